@@ -1,0 +1,76 @@
+//! Typed errors. Library code never panics on user input: it returns one of these.
+
+use thiserror::Error;
+
+/// Every failure ridelab reports.
+///
+/// `Invalid` carries the key path of the offending value (the same dotted path syntax
+/// that scenario files, sweeps and overrides use, e.g. `vehicle.body.mass`) and a message
+/// that says what is allowed. The CLI prefixes the file name.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum Error {
+    /// A value in the input is missing, of the wrong type, non-finite or out of range.
+    #[error("{path}: {message}")]
+    Invalid { path: String, message: String },
+    /// The state became non-finite during a run.
+    #[error("simulation diverged at t = {t} s: state `{state}` = {value}")]
+    Diverged { t: f64, state: String, value: f64 },
+    /// A linear-algebra operation failed (singular matrix, no convergence).
+    #[error("linear algebra: {0}")]
+    Linalg(String),
+    /// An integrator could not proceed (step size underflow, too many steps).
+    #[error("integrator: {0}")]
+    Integrator(String),
+    /// Reading an input file failed.
+    #[error("{path}: {message}")]
+    Io { path: String, message: String },
+}
+
+impl Error {
+    /// Shorthand for [`Error::Invalid`].
+    pub fn invalid(path: impl Into<String>, message: impl Into<String>) -> Self {
+        Error::Invalid {
+            path: path.into(),
+            message: message.into(),
+        }
+    }
+}
+
+/// Result alias used throughout the library.
+pub type Result<T> = std::result::Result<T, Error>;
+
+/// Checks that `value` is finite and strictly positive; names `path` otherwise.
+pub fn require_positive(path: &str, value: f64) -> Result<f64> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(Error::invalid(
+            path,
+            format!("must be a finite number > 0, got {value}"),
+        ))
+    }
+}
+
+/// Checks that `value` is finite and ≥ 0; names `path` otherwise.
+pub fn require_non_negative(path: &str, value: f64) -> Result<f64> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(value)
+    } else {
+        Err(Error::invalid(
+            path,
+            format!("must be a finite number >= 0, got {value}"),
+        ))
+    }
+}
+
+/// Checks that `value` is finite; names `path` otherwise.
+pub fn require_finite(path: &str, value: f64) -> Result<f64> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(Error::invalid(
+            path,
+            format!("must be a finite number, got {value}"),
+        ))
+    }
+}

@@ -1,0 +1,4 @@
+//! Ride metrics: r.m.s., peak, crest factor, ISO 2631-1 weighting and VDV, Welch PSD.
+
+pub mod iso2631;
+pub mod psd;
