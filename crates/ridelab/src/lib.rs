@@ -2,8 +2,15 @@
 //!
 //! See `docs/models.md` for every equation and sign convention.
 
+pub mod control;
+pub mod element;
 pub mod error;
 pub mod metrics;
 pub mod road;
+pub mod scenario;
+pub mod sim;
+pub mod table;
+pub mod vehicle;
 
 pub use error::{Error, Result};
+pub use table::TimeTable;

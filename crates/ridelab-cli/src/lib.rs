@@ -1,0 +1,4 @@
+//! The `ridelab` command-line tool as a library: thin commands over `ridelab`, plus report
+//! writing (plots, HTML). `main.rs` only parses arguments and prints errors.
+
+pub mod report;

@@ -1,0 +1,33 @@
+//! Sampled controllers behind one trait. The Runner calls `update` every `sample_time`
+//! seconds and holds the commands (zero-order hold) while the plant is integrated.
+
+pub mod open_loop;
+pub mod passive;
+
+pub use open_loop::OpenLoopTable;
+pub use passive::Passive;
+
+use crate::error::Result;
+use crate::sim::Channel;
+
+/// What a controller sees at a sample instant: the time, the plant's channel values
+/// (named by `Plant::channels`, resolved in `bind`) and, for controllers that ask for
+/// it, the true state.
+pub struct Measurement<'a> {
+    pub t: f64,
+    pub channels: &'a [f64],
+    pub state: &'a [f64],
+}
+
+/// A sampled controller.
+pub trait Controller: Send {
+    /// Short name for reports.
+    fn name(&self) -> &str;
+    /// Sample time in s, or `None` for a controller that never acts (passive).
+    fn sample_time(&self) -> Option<f64>;
+    /// Called once before a run with the plant's channels and number of commands;
+    /// returns a located error for unknown channels or a command-count mismatch.
+    fn bind(&mut self, channels: &[Channel], n_commands: usize) -> Result<()>;
+    /// Computes the commands to hold until the next sample.
+    fn update(&mut self, m: &Measurement, commands: &mut [f64]) -> Result<()>;
+}

@@ -1,0 +1,25 @@
+//! The passive "controller": no commands, never sampled.
+
+use super::{Controller, Measurement};
+use crate::error::Result;
+use crate::sim::Channel;
+
+/// No control action: every command stays 0 (an ideal actuator then exerts no force).
+#[derive(Debug, Clone, Default)]
+pub struct Passive;
+
+impl Controller for Passive {
+    fn name(&self) -> &str {
+        "passive"
+    }
+    fn sample_time(&self) -> Option<f64> {
+        None
+    }
+    fn bind(&mut self, _channels: &[Channel], _n_commands: usize) -> Result<()> {
+        Ok(())
+    }
+    fn update(&mut self, _m: &Measurement, commands: &mut [f64]) -> Result<()> {
+        commands.iter_mut().for_each(|c| *c = 0.0);
+        Ok(())
+    }
+}

@@ -1,0 +1,46 @@
+//! Passive viscous dampers: linear and asymmetric bilinear.
+
+use super::{DamperElement, ElementInput};
+
+/// F_body = −c·Δ̇ (N), c in N·s/m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinearDamper {
+    pub coefficient: f64,
+}
+
+impl DamperElement for LinearDamper {
+    fn model_name(&self) -> &'static str {
+        "linear"
+    }
+    fn force(&self, input: &ElementInput, _states: &[f64]) -> f64 {
+        -self.coefficient * input.travel_vel
+    }
+}
+
+/// Asymmetric bilinear damper: F_body = −c_bump·Δ̇ in compression (Δ̇ < 0, bump) and
+/// −c_rebound·Δ̇ in extension (Δ̇ > 0, rebound), N·s/m. Production dampers are typically
+/// 2–4× stiffer in rebound. The force is continuous but its slope jumps at Δ̇ = 0; the
+/// Runner locates that switch as an event. Linear analysis uses the mean coefficient
+/// (c_bump + c_rebound)/2 (central difference about Δ̇ = 0).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BilinearDamper {
+    pub bump: f64,
+    pub rebound: f64,
+}
+
+impl DamperElement for BilinearDamper {
+    fn model_name(&self) -> &'static str {
+        "bilinear"
+    }
+    fn force(&self, input: &ElementInput, _states: &[f64]) -> f64 {
+        let v = input.travel_vel;
+        if v < 0.0 {
+            -self.bump * v
+        } else {
+            -self.rebound * v
+        }
+    }
+    fn switches_at_zero_velocity(&self) -> bool {
+        true
+    }
+}

@@ -1,0 +1,79 @@
+//! Suspension force elements. Each element owns its physics: parameters, internal
+//! states, force law and documented equation. Elements act in parallel between the body
+//! mount and the wheel of one corner.
+//!
+//! Sign convention (docs/models.md): travel Δ = z_body − z_wheel (m, positive in
+//! extension, measured from static equilibrium), Δ̇ its rate; an element returns the force
+//! it exerts ON THE BODY (N, up positive); the wheel receives the opposite force.
+
+pub mod actuator;
+pub mod damper;
+pub mod spring;
+
+pub use actuator::Actuator;
+pub use damper::{BilinearDamper, LinearDamper};
+pub use spring::LinearSpring;
+
+/// The unit of a command an element accepts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CommandUnit {
+    /// Force in N (ideal actuator).
+    Newton,
+    /// Current in A (MR damper coil).
+    Ampere,
+    /// Voltage in V (MR damper driver).
+    Volt,
+}
+
+impl CommandUnit {
+    pub fn symbol(&self) -> &'static str {
+        match self {
+            CommandUnit::Newton => "N",
+            CommandUnit::Ampere => "A",
+            CommandUnit::Volt => "V",
+        }
+    }
+}
+
+/// Kinematic input to an element at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ElementInput {
+    /// Travel Δ (m), extension positive.
+    pub travel: f64,
+    /// Travel rate Δ̇ (m/s).
+    pub travel_vel: f64,
+    /// Held command in the element's unit (0 if it takes none).
+    pub command: f64,
+}
+
+/// A damper-like element with optional internal states (hysteresis, coil current).
+/// Springs and ideal actuators are handled directly by the corner (they are linear and
+/// stateless); everything that goes in the `damper` slot implements this.
+pub trait DamperElement: Send + Sync + std::fmt::Debug {
+    /// Short name of the model (for reports).
+    fn model_name(&self) -> &'static str;
+    /// Number of internal states.
+    fn n_states(&self) -> usize {
+        0
+    }
+    /// Names of the internal states (suffixes, e.g. "z"), SI units in their docs.
+    fn state_names(&self) -> Vec<String> {
+        Vec::new()
+    }
+    /// Initial internal states.
+    fn initial_states(&self) -> Vec<f64> {
+        vec![0.0; self.n_states()]
+    }
+    /// The command this element takes, if any.
+    fn command_unit(&self) -> Option<CommandUnit> {
+        None
+    }
+    /// Force on the body (N, up positive).
+    fn force(&self, input: &ElementInput, states: &[f64]) -> f64;
+    /// Internal state rates.
+    fn state_rates(&self, _input: &ElementInput, _states: &[f64], _rates: &mut [f64]) {}
+    /// Whether the force law switches at Δ̇ = 0 (then the Runner locates the switch).
+    fn switches_at_zero_velocity(&self) -> bool {
+        false
+    }
+}

@@ -1,0 +1,40 @@
+//! Superposition of profiles (e.g. a rough road plus a bump).
+
+use super::Profile;
+
+/// h(s) = Σ h_k(s); breakpoints are the union of the parts'.
+#[derive(Debug)]
+pub struct SumProfile {
+    pub parts: Vec<Box<dyn Profile>>,
+}
+
+impl Profile for SumProfile {
+    fn height(&self, s: f64) -> f64 {
+        self.parts.iter().map(|p| p.height(s)).sum()
+    }
+    fn slope(&self, s: f64) -> f64 {
+        self.parts.iter().map(|p| p.slope(s)).sum()
+    }
+    fn breakpoints(&self) -> Vec<f64> {
+        let mut b: Vec<f64> = self.parts.iter().flat_map(|p| p.breakpoints()).collect();
+        b.sort_by(f64::total_cmp);
+        b.dedup();
+        b
+    }
+}
+
+/// The flat road: h = 0.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Flat;
+
+impl Profile for Flat {
+    fn height(&self, _s: f64) -> f64 {
+        0.0
+    }
+    fn slope(&self, _s: f64) -> f64 {
+        0.0
+    }
+    fn breakpoints(&self) -> Vec<f64> {
+        Vec::new()
+    }
+}

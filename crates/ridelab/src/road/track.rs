@@ -1,0 +1,62 @@
+//! A road with a left and a right track, driven at a speed profile.
+
+use super::{Motion, Profile};
+use std::sync::Arc;
+
+/// Which track a wheel runs on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Side {
+    Left,
+    Right,
+}
+
+/// Two-track road plus the vehicle's forward motion. A wheel that runs `lag` metres
+/// behind the front axle reads its track at s(t) − lag, so the rear wheels see the front
+/// input delayed by wheelbase / speed with no special case.
+#[derive(Debug, Clone)]
+pub struct Road {
+    pub left: Arc<dyn Profile>,
+    pub right: Arc<dyn Profile>,
+    pub motion: Motion,
+}
+
+impl Road {
+    fn track(&self, side: Side) -> &dyn Profile {
+        match side {
+            Side::Left => self.left.as_ref(),
+            Side::Right => self.right.as_ref(),
+        }
+    }
+
+    /// Road height (m) and rate ż_r = V(t)·dh/ds (m/s) under a wheel.
+    pub fn input(&self, t: f64, lag: f64, side: Side) -> (f64, f64) {
+        let s = self.motion.distance(t) - lag;
+        let p = self.track(side);
+        (p.height(s), self.motion.speed(t) * p.slope(s))
+    }
+
+    /// Times in (t0, t1) at which any of the given wheels crosses a breakpoint of its
+    /// track, plus the speed table's knots; sorted, deduplicated.
+    pub fn breakpoint_times(&self, wheels: &[(f64, Side)], t0: f64, t1: f64) -> Vec<f64> {
+        let mut out: Vec<f64> = self
+            .motion
+            .breakpoint_times()
+            .iter()
+            .copied()
+            .filter(|&t| t > t0 && t < t1)
+            .collect();
+        let mut sides: Vec<(f64, Side)> = wheels.to_vec();
+        sides.dedup();
+        for (lag, side) in sides {
+            for s in self.track(side).breakpoints() {
+                let t = self.motion.time_at(s + lag);
+                if t > t0 && t < t1 {
+                    out.push(t);
+                }
+            }
+        }
+        out.sort_by(f64::total_cmp);
+        out.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * (1.0 + b.abs()));
+        out
+    }
+}

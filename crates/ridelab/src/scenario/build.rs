@@ -1,0 +1,621 @@
+//! From a validated schema to models: every range check here names its key path.
+
+use super::schema::*;
+use crate::control::{Controller, OpenLoopTable, Passive};
+use crate::element::{Actuator, BilinearDamper, DamperElement, LinearDamper, LinearSpring};
+use crate::error::{require_finite, require_non_negative, require_positive, Error, Result};
+use crate::road::iso8608::{Iso8608Profile, Iso8608Settings, RoadClass};
+use crate::road::{
+    Bump, BumpHole, Chirp, Flat, Motion, Profile, Road, Sine, Step, SumProfile, TableProfile,
+};
+use crate::sim::{Dopri5Settings, Method, RunSettings};
+use crate::vehicle::{
+    AntiRollBar, Body, Corner, Loads, Seat, Tire, Topology, Vehicle, STANDARD_GRAVITY,
+};
+use crate::TimeTable;
+use rand_chacha::ChaCha8Rng;
+use rand_core::SeedableRng;
+use std::path::Path;
+use std::sync::Arc;
+
+/// Prefixes the path of an `Invalid` error with `prefix.`.
+pub(crate) fn within(prefix: &str, e: Error) -> Error {
+    match e {
+        Error::Invalid { path, message } => Error::Invalid {
+            path: if path.is_empty() {
+                prefix.to_string()
+            } else {
+                format!("{prefix}.{path}")
+            },
+            message,
+        },
+        other => other,
+    }
+}
+
+fn positive_opt(path: &str, v: Option<f64>, what: &str) -> Result<f64> {
+    match v {
+        Some(x) => require_positive(path, x),
+        None => Err(Error::invalid(path, format!("missing: {what}"))),
+    }
+}
+
+/// Builds the vehicle. `corners` are the merged corner tables, already typed.
+pub fn vehicle(spec: &VehicleSpec, corners: &[(String, CornerSpec)]) -> Result<Vehicle> {
+    let topology = Topology::from_name(&spec.topology).ok_or_else(|| {
+        Error::invalid(
+            "vehicle.topology",
+            format!(
+                "unknown topology `{}`; allowed: {}",
+                spec.topology,
+                Topology::NAMES.join(", ")
+            ),
+        )
+    })?;
+    let body = Body {
+        mass: require_positive("vehicle.body.mass", spec.body.mass)?,
+        pitch_inertia: if topology.has_pitch() {
+            positive_opt(
+                "vehicle.body.pitch_inertia",
+                spec.body.pitch_inertia,
+                "pitch inertia I_yy in kg·m², required by this topology",
+            )?
+        } else {
+            0.0
+        },
+        roll_inertia: if topology.has_roll() {
+            positive_opt(
+                "vehicle.body.roll_inertia",
+                spec.body.roll_inertia,
+                "roll inertia I_xx in kg·m², required by this topology",
+            )?
+        } else {
+            0.0
+        },
+    };
+    let g = &spec.geometry;
+    let (a, b) = if topology.has_pitch() {
+        (
+            positive_opt("vehicle.geometry.a", g.a, "CG to front axle distance in m")?,
+            positive_opt("vehicle.geometry.b", g.b, "CG to rear axle distance in m")?,
+        )
+    } else {
+        (0.0, 0.0)
+    };
+    let (tf, tr) = if topology.has_roll() {
+        let t = g.track;
+        let tf = g.track_front.or(t);
+        let tr = g.track_rear.or(t);
+        (
+            positive_opt(
+                "vehicle.geometry.track_front",
+                tf,
+                "front track in m (or `track` for both axles)",
+            )?,
+            positive_opt(
+                "vehicle.geometry.track_rear",
+                tr,
+                "rear track in m (or `track` for both axles)",
+            )?,
+        )
+    } else {
+        (0.0, 0.0)
+    };
+    let positions: Vec<(f64, f64)> = match topology {
+        Topology::Quarter => vec![(0.0, 0.0)],
+        Topology::HalfPitch => vec![(a, 0.0), (-b, 0.0)],
+        Topology::HalfRoll => vec![(0.0, tf / 2.0), (0.0, -tf / 2.0)],
+        Topology::Full | Topology::FullSeat => vec![
+            (a, tf / 2.0),
+            (a, -tf / 2.0),
+            (-b, tr / 2.0),
+            (-b, -tr / 2.0),
+        ],
+    };
+    let ids = topology.corner_ids();
+    let mut out = Vec::new();
+    for (k, id) in ids.iter().enumerate() {
+        let (_, cs) = corners.iter().find(|(n, _)| n == id).ok_or_else(|| {
+            Error::invalid(
+                format!("vehicle.corners.{id}"),
+                "missing corner (give it, or vehicle.corner_defaults)",
+            )
+        })?;
+        let p = format!("vehicle.corners.{id}");
+        let damper: Option<Arc<dyn DamperElement>> = match &cs.damper {
+            None => None,
+            Some(DamperSpec::Linear { coefficient }) => Some(Arc::new(LinearDamper {
+                coefficient: require_non_negative(
+                    &format!("{p}.damper.coefficient"),
+                    *coefficient,
+                )?,
+            })),
+            Some(DamperSpec::Bilinear { bump, rebound }) => Some(Arc::new(BilinearDamper {
+                bump: require_non_negative(&format!("{p}.damper.bump"), *bump)?,
+                rebound: require_non_negative(&format!("{p}.damper.rebound"), *rebound)?,
+            })),
+        };
+        out.push(Corner {
+            id: id.to_string(),
+            x: positions[k].0,
+            y: positions[k].1,
+            unsprung_mass: require_positive(&format!("{p}.unsprung_mass"), cs.unsprung_mass)?,
+            tire: Tire {
+                stiffness: require_positive(&format!("{p}.tire.stiffness"), cs.tire.stiffness)?,
+                damping: require_non_negative(&format!("{p}.tire.damping"), cs.tire.damping)?,
+                lift_off: cs.tire.lift_off,
+            },
+            spring: match &cs.spring {
+                Some(s) => Some(LinearSpring {
+                    stiffness: require_non_negative(&format!("{p}.spring.stiffness"), s.stiffness)?,
+                }),
+                None => None,
+            },
+            damper,
+            actuator: match &cs.actuator {
+                Some(a) => Some(Actuator {
+                    max_force: match a.max_force {
+                        Some(f) => require_positive(&format!("{p}.actuator.max_force"), f)?,
+                        None => f64::INFINITY,
+                    },
+                }),
+                None => None,
+            },
+        });
+    }
+    for (n, _) in corners {
+        if !ids.contains(&n.as_str()) {
+            return Err(Error::invalid(
+                format!("vehicle.corners.{n}"),
+                format!(
+                    "unknown corner for topology `{}`; allowed: {}",
+                    topology.name(),
+                    ids.join(", ")
+                ),
+            ));
+        }
+    }
+    let seat = match (&spec.seat, topology.has_seat()) {
+        (Some(s), true) => Some(Seat {
+            mass: require_positive("vehicle.seat.mass", s.mass)?,
+            stiffness: require_positive("vehicle.seat.stiffness", s.stiffness)?,
+            damping: require_non_negative("vehicle.seat.damping", s.damping)?,
+            x: require_finite("vehicle.seat.x", s.x)?,
+            y: require_finite("vehicle.seat.y", s.y)?,
+        }),
+        (None, true) => {
+            return Err(Error::invalid(
+                "vehicle.seat",
+                "missing: the full-seat topology needs a [vehicle.seat] table",
+            ))
+        }
+        (Some(_), false) => {
+            return Err(Error::invalid(
+                "vehicle.seat",
+                format!(
+                    "a seat needs topology `full-seat`, not `{}`",
+                    topology.name()
+                ),
+            ))
+        }
+        (None, false) => None,
+    };
+    let mut bars = Vec::new();
+    if let Some(arb) = &spec.anti_roll_bar {
+        if !topology.has_roll() {
+            return Err(Error::invalid(
+                "vehicle.anti_roll_bar",
+                format!(
+                    "topology `{}` does not roll; anti-roll bars need half-roll, full or full-seat",
+                    topology.name()
+                ),
+            ));
+        }
+        let axles: Vec<(&str, Option<f64>, usize, usize)> = match topology {
+            Topology::HalfRoll => {
+                if arb.rear.is_some() {
+                    return Err(Error::invalid(
+                        "vehicle.anti_roll_bar.rear",
+                        "the half car in roll has one axle: use `front`",
+                    ));
+                }
+                vec![("front", arb.front, 0, 1)]
+            }
+            _ => vec![("front", arb.front, 0, 1), ("rear", arb.rear, 2, 3)],
+        };
+        for (name, k, l, r) in axles {
+            if let Some(k) = k {
+                bars.push(AntiRollBar {
+                    left: l,
+                    right: r,
+                    stiffness: require_non_negative(&format!("vehicle.anti_roll_bar.{name}"), k)?,
+                });
+            }
+        }
+    }
+    Ok(Vehicle {
+        topology,
+        body,
+        corners: out,
+        seat,
+        anti_roll_bars: bars,
+        gravity: require_positive("vehicle.gravity", spec.gravity.unwrap_or(STANDARD_GRAVITY))?,
+    })
+}
+
+fn table(path: &str, t: &TableSpec) -> Result<TimeTable> {
+    TimeTable::new(t.t.clone(), t.value.clone(), path)
+}
+
+/// Forward motion from `road.speed` and `road.start`.
+pub fn motion(spec: &RoadSpec) -> Result<Motion> {
+    let start = require_finite("road.start", spec.start)?;
+    match &spec.speed {
+        SpeedSpec::Constant(v) => {
+            require_positive("road.speed", *v)?;
+            Motion::constant(start, *v)
+        }
+        SpeedSpec::Table(t) => Motion::table(start, t.t.clone(), t.value.clone(), "road.speed"),
+    }
+}
+
+/// Reads a CSV road (distance, left height, right height; SI; optional header line).
+pub fn read_csv_road(file: &Path, path: &str) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>)> {
+    let text = std::fs::read_to_string(file)
+        .map_err(|e| Error::invalid(path, format!("cannot read `{}`: {e}", file.display())))?;
+    let (mut s, mut l, mut r) = (Vec::new(), Vec::new(), Vec::new());
+    for (k, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let cols: Vec<&str> = line.split(',').map(str::trim).collect();
+        let nums: std::result::Result<Vec<f64>, _> =
+            cols.iter().map(|c| c.parse::<f64>()).collect();
+        match nums {
+            Ok(n) if n.len() == 2 || n.len() == 3 => {
+                s.push(n[0]);
+                l.push(n[1]);
+                r.push(*n.get(2).unwrap_or(&n[1]));
+            }
+            Ok(n) => {
+                return Err(Error::invalid(path, format!("`{}` line {}: expected 2 or 3 columns (distance m, left height m[, right height m]), got {}", file.display(), k + 1, n.len())))
+            }
+            Err(_) if s.is_empty() && k == 0 => continue, // header
+            Err(_) => {
+                return Err(Error::invalid(path, format!("`{}` line {}: not a number", file.display(), k + 1)))
+            }
+        }
+    }
+    Ok((s, l, r))
+}
+
+/// One profile part. `side` is "left" or "right" (selects the CSV column by default).
+fn profile(
+    p: &ProfileSpec,
+    path: &str,
+    side: &str,
+    base_dir: &Path,
+    range: (f64, f64),
+    rng: &mut ChaCha8Rng,
+) -> Result<Box<dyn Profile>> {
+    let f = |k: &str, v: f64| require_finite(&format!("{path}.{k}"), v);
+    let pos = |k: &str, v: f64| require_positive(&format!("{path}.{k}"), v);
+    let nonneg = |k: &str, v: f64| require_non_negative(&format!("{path}.{k}"), v);
+    Ok(match p {
+        ProfileSpec::Flat {} => Box::new(Flat),
+        ProfileSpec::Step {
+            at,
+            height,
+            rise_length,
+        } => Box::new(Step {
+            at: f("at", *at)?,
+            height: f("height", *height)?,
+            rise_length: nonneg("rise_length", *rise_length)?,
+        }),
+        ProfileSpec::Bump {
+            start,
+            length,
+            height,
+        } => Box::new(Bump {
+            start: f("start", *start)?,
+            length: pos("length", *length)?,
+            height: f("height", *height)?,
+        }),
+        ProfileSpec::BumpHole {
+            start,
+            edge,
+            height,
+            bump_length,
+            gap,
+            depth,
+            hole_length,
+        } => Box::new(BumpHole {
+            start: f("start", *start)?,
+            edge: nonneg("edge", *edge)?,
+            height: f("height", *height)?,
+            bump_length: nonneg("bump_length", *bump_length)?,
+            gap: nonneg("gap", *gap)?,
+            depth: f("depth", *depth)?,
+            hole_length: nonneg("hole_length", *hole_length)?,
+        }),
+        ProfileSpec::Sine {
+            start,
+            length,
+            amplitude,
+            wavelength,
+            phase,
+        } => Box::new(Sine {
+            start: f("start", *start)?,
+            length: match length {
+                Some(l) => pos("length", *l)?,
+                None => f64::INFINITY,
+            },
+            amplitude: f("amplitude", *amplitude)?,
+            wavelength: pos("wavelength", *wavelength)?,
+            phase: f("phase", *phase)?,
+        }),
+        ProfileSpec::Chirp {
+            start,
+            length,
+            amplitude,
+            n_start,
+            n_end,
+        } => Box::new(Chirp {
+            start: f("start", *start)?,
+            length: pos("length", *length)?,
+            amplitude: f("amplitude", *amplitude)?,
+            n_start: pos("n_start", *n_start)?,
+            n_end: pos("n_end", *n_end)?,
+        }),
+        ProfileSpec::Iso8608 {
+            class,
+            gd_n0,
+            waviness,
+            n_min,
+            n_max,
+        } => {
+            let c = RoadClass::from_letter(class).ok_or_else(|| {
+                Error::invalid(
+                    format!("{path}.class"),
+                    format!("unknown ISO 8608 class `{class}`; allowed: A, B, C, D, E, F, G, H"),
+                )
+            })?;
+            let d = Iso8608Settings::from_class(c);
+            let set = Iso8608Settings {
+                gd_n0: gd_n0.unwrap_or(d.gd_n0),
+                waviness: waviness.unwrap_or(d.waviness),
+                n_min: n_min.unwrap_or(d.n_min),
+                n_max: n_max.unwrap_or(d.n_max),
+            };
+            set.validate().map_err(|e| within(path, e))?;
+            Box::new(
+                Iso8608Profile::generate(&set, range.0, range.1, rng)
+                    .map_err(|e| within(path, e))?,
+            )
+        }
+        ProfileSpec::Csv { file, column } => {
+            let fp = format!("{path}.file");
+            let (s, l, r) = read_csv_road(&base_dir.join(file), &fp)?;
+            let col = column.as_deref().unwrap_or(side);
+            let h = match col {
+                "left" => l,
+                "right" => r,
+                other => {
+                    return Err(Error::invalid(
+                        format!("{path}.column"),
+                        format!("unknown column `{other}`; allowed: left, right"),
+                    ))
+                }
+            };
+            Box::new(TableProfile::new(s, h, &fp)?)
+        }
+    })
+}
+
+fn track(
+    list: &[ProfileSpec],
+    path: &str,
+    side: &str,
+    base_dir: &Path,
+    range: (f64, f64),
+    rng: &mut ChaCha8Rng,
+) -> Result<Arc<dyn Profile>> {
+    let mut parts = Vec::new();
+    for (k, p) in list.iter().enumerate() {
+        parts.push(profile(
+            p,
+            &format!("{path}[{k}]"),
+            side,
+            base_dir,
+            range,
+            rng,
+        )?);
+    }
+    Ok(match parts.len() {
+        0 => Arc::new(Flat),
+        1 => Arc::from(parts.remove(0)),
+        _ => Arc::new(SumProfile { parts }),
+    })
+}
+
+/// Builds the two-track road. `range` is the distance span the wheels cover (m).
+/// Random parts draw from `rng` in order: left track parts, then right track parts.
+pub fn road(
+    spec: &RoadSpec,
+    base_dir: &Path,
+    range: (f64, f64),
+    rng: &mut ChaCha8Rng,
+) -> Result<Road> {
+    let motion = motion(spec)?;
+    let independent = match spec.tracks.as_deref() {
+        None | Some("identical") => false,
+        Some("independent") => true,
+        Some(other) => {
+            return Err(Error::invalid(
+                "road.tracks",
+                format!("unknown value `{other}`; allowed: identical, independent"),
+            ))
+        }
+    };
+    let (left, right) = match (&spec.profile, &spec.left, &spec.right) {
+        (Some(p), None, None) => {
+            let l = track(p, "road.profile", "left", base_dir, range, rng)?;
+            let r = if independent {
+                track(p, "road.profile", "right", base_dir, range, rng)?
+            } else {
+                l.clone()
+            };
+            (l, r)
+        }
+        (None, l, r) => {
+            if spec.tracks.is_some() {
+                return Err(Error::invalid("road.tracks", "applies only with road.profile (both tracks); with road.left / road.right each track is given"));
+            }
+            let empty = Vec::new();
+            (
+                track(
+                    l.as_ref().unwrap_or(&empty),
+                    "road.left",
+                    "left",
+                    base_dir,
+                    range,
+                    rng,
+                )?,
+                track(
+                    r.as_ref().unwrap_or(&empty),
+                    "road.right",
+                    "right",
+                    base_dir,
+                    range,
+                    rng,
+                )?,
+            )
+        }
+        (Some(_), _, _) => {
+            return Err(Error::invalid(
+                "road.profile",
+                "give either road.profile (both tracks) or road.left / road.right, not both",
+            ))
+        }
+    };
+    Ok(Road {
+        left,
+        right,
+        motion,
+    })
+}
+
+pub fn loads(spec: &LoadsSpec) -> Result<Loads> {
+    Ok(Loads {
+        heave_force: spec
+            .heave_force
+            .as_ref()
+            .map(|t| table("loads.heave_force", t))
+            .transpose()?,
+        pitch_moment: spec
+            .pitch_moment
+            .as_ref()
+            .map(|t| table("loads.pitch_moment", t))
+            .transpose()?,
+        roll_moment: spec
+            .roll_moment
+            .as_ref()
+            .map(|t| table("loads.roll_moment", t))
+            .transpose()?,
+    })
+}
+
+/// Simulation settings with documented defaults (docs/scenarios.md).
+pub fn settings(spec: &SimulationSpec) -> Result<RunSettings> {
+    let method = match spec.integrator.as_deref().unwrap_or("dopri5") {
+        "dopri5" => {
+            if spec.step.is_some() {
+                return Err(Error::invalid("simulation.step", "applies to integrator = \"rk4\" only (dopri5 adapts its step: use rtol, atol, max_step)"));
+            }
+            let d = Dopri5Settings::default();
+            Method::Dopri5(Dopri5Settings {
+                rtol: spec.rtol.unwrap_or(d.rtol),
+                atol: spec.atol.unwrap_or(d.atol),
+                max_step: spec.max_step.unwrap_or(d.max_step),
+            })
+        }
+        "rk4" => {
+            for (k, v) in [
+                ("rtol", spec.rtol),
+                ("atol", spec.atol),
+                ("max_step", spec.max_step),
+            ] {
+                if v.is_some() {
+                    return Err(Error::invalid(
+                        format!("simulation.{k}"),
+                        "applies to integrator = \"dopri5\" only (rk4 takes `step`)",
+                    ));
+                }
+            }
+            Method::Rk4 {
+                step: spec.step.unwrap_or(1e-4),
+            }
+        }
+        other => {
+            return Err(Error::invalid(
+                "simulation.integrator",
+                format!("unknown integrator `{other}`; allowed: dopri5, rk4"),
+            ))
+        }
+    };
+    let s = RunSettings {
+        duration: spec.duration,
+        output_rate: spec.output_rate.unwrap_or(1000.0),
+        method,
+    };
+    crate::sim::runner::validate_settings(&s)?;
+    Ok(s)
+}
+
+/// A fresh controller for one run (controllers carry state).
+pub fn controller(
+    spec: &ControlSpec,
+    vehicle: &Vehicle,
+    command_index: &[Option<usize>],
+) -> Result<Box<dyn Controller>> {
+    Ok(match spec {
+        ControlSpec::Passive {} => Box::new(Passive),
+        ControlSpec::OpenLoop {
+            sample_time,
+            commands,
+        } => {
+            require_positive("control.sample_time", *sample_time)?;
+            let n = command_index.iter().flatten().count();
+            let mut tables = vec![None; n];
+            for (id, t) in commands {
+                let p = format!("control.commands.{id}");
+                let k = vehicle
+                    .corners
+                    .iter()
+                    .position(|c| &c.id == id)
+                    .ok_or_else(|| {
+                        let ids: Vec<&str> =
+                            vehicle.corners.iter().map(|c| c.id.as_str()).collect();
+                        Error::invalid(&p, format!("unknown corner; allowed: {}", ids.join(", ")))
+                    })?;
+                let ci = command_index[k].ok_or_else(|| {
+                    Error::invalid(
+                        &p,
+                        "this corner has no commanded element (add vehicle.corners.<id>.actuator)",
+                    )
+                })?;
+                tables[ci] = Some(table(&p, t)?);
+            }
+            Box::new(OpenLoopTable::new(*sample_time, tables))
+        }
+    })
+}
+
+/// The master random stream of run `run_index` of a scenario with `seed`: ChaCha8
+/// seeded from the seed, on stream `run_index` (one independent stream per run).
+pub fn rng(seed: u64, run_index: u64) -> ChaCha8Rng {
+    let mut r = ChaCha8Rng::seed_from_u64(seed);
+    r.set_stream(run_index);
+    r
+}

@@ -1,0 +1,288 @@
+//! Scenario files: parse, expand presets, apply parameter-path overrides, validate with
+//! located errors, and build the model, road, controller and run settings.
+//!
+//! Order of operations (docs/scenarios.md): TOML text → tree → preset merged under
+//! `[vehicle]` → overrides applied by path → single profile tables normalised to arrays →
+//! typed schema (unknown keys, missing keys and wrong types are errors with their key
+//! path) → range checks (each names its key) → models.
+
+pub mod build;
+pub mod path;
+pub mod presets;
+pub mod schema;
+
+use crate::control::Controller;
+use crate::error::{Error, Result};
+use crate::sim::{Recording, RunSettings, Runner};
+use crate::vehicle::VehicleModel;
+use schema::{CornerPartial, CornerSpec, ScenarioSpec, SCHEMA_VERSION};
+use std::path::{Path, PathBuf};
+use toml::Value;
+
+/// A scenario ready to run.
+pub struct Scenario {
+    /// The scenario's name (`name`, or the file stem).
+    pub name: String,
+    /// The expanded tree (preset merged, overrides applied): "the scenario as run".
+    pub tree: Value,
+    pub spec: ScenarioSpec,
+    pub model: VehicleModel,
+    pub settings: RunSettings,
+    /// Seed actually used (the scenario's, or 0 when it has none), and whether the road
+    /// draws random numbers at all.
+    pub seed: u64,
+    pub uses_random: bool,
+    /// Directory that relative file names (CSV roads) resolve against.
+    pub base_dir: PathBuf,
+}
+
+/// Parses TOML text into a tree; syntax errors become `Invalid` at path "(syntax)".
+pub fn parse_text(text: &str) -> Result<Value> {
+    text.parse::<toml::Table>()
+        .map(Value::Table)
+        .map_err(|e| Error::invalid("(syntax)", e.to_string().trim().replace('\n', " ")))
+}
+
+/// Reads a scenario file into a tree.
+pub fn read_tree(file: &Path) -> Result<Value> {
+    let text = std::fs::read_to_string(file).map_err(|e| Error::Io {
+        path: file.display().to_string(),
+        message: e.to_string(),
+    })?;
+    parse_text(&text)
+}
+
+/// Merges the preset named by `vehicle.preset` under the scenario's `[vehicle]`.
+pub fn expand_preset(tree: &mut Value) -> Result<()> {
+    let Some(name) = path::get(tree, "vehicle.preset")? else {
+        return Ok(());
+    };
+    let name = name
+        .as_str()
+        .ok_or_else(|| Error::invalid("vehicle.preset", "must be a string"))?
+        .to_string();
+    let text = presets::preset(&name).ok_or_else(|| {
+        Error::invalid(
+            "vehicle.preset",
+            format!(
+                "unknown preset `{name}`; allowed: {}",
+                presets::NAMES.join(", ")
+            ),
+        )
+    })?;
+    let mut base = parse_text(&text)?;
+    if let Some(v) = path::get(tree, "vehicle")? {
+        path::merge(&mut base, v);
+    }
+    path::set(tree, "vehicle", base)
+}
+
+/// Sets `path = value` in the tree (a sweep or comparison override).
+pub fn apply_override(tree: &mut Value, key: &str, value: Value) -> Result<()> {
+    path::set(tree, key, value)
+}
+
+fn typed<T: serde::de::DeserializeOwned>(
+    v: Value,
+    prefix: &str,
+    renames: &[(String, String)],
+) -> Result<T> {
+    serde_path_to_error::deserialize::<_, T>(v).map_err(|e| {
+        let mut p = e.path().to_string();
+        for (from, to) in renames {
+            if p.starts_with(from.as_str()) {
+                p = format!("{to}{}", &p[from.len()..]);
+            }
+        }
+        let full = match (prefix.is_empty(), p == ".") {
+            (true, _) => p,
+            (false, true) => prefix.to_string(),
+            (false, false) => format!("{prefix}.{p}"),
+        };
+        let mut msg = e.into_inner().to_string();
+        if msg.contains("untagged enum SpeedSpec") {
+            msg = "must be a speed in m/s (a number) or a table { t = [s...], value = [m/s...] }"
+                .into();
+        }
+        let msg = msg
+            .split(", expected one of")
+            .next()
+            .map_or(msg.clone(), |head| {
+                if msg.contains(", expected one of") {
+                    format!(
+                        "{head}; allowed:{}",
+                        &msg[head.len() + ", expected one of".len()..]
+                    )
+                } else {
+                    head.to_string()
+                }
+            });
+        Error::invalid(full, msg)
+    })
+}
+
+/// Normalises `road.profile` / `road.left` / `road.right` single tables into one-element
+/// arrays; returns the renames that map error paths back to what the user wrote.
+fn normalise_profiles(tree: &mut Value) -> Vec<(String, String)> {
+    let mut renames = Vec::new();
+    if let Some(Value::Table(road)) = tree.get_mut("road") {
+        for key in ["profile", "left", "right"] {
+            if let Some(v) = road.get_mut(key) {
+                if v.is_table() {
+                    let t = v.clone();
+                    *v = Value::Array(vec![t]);
+                    renames.push((format!("road.{key}[0]"), format!("road.{key}")));
+                }
+            }
+        }
+    }
+    renames
+}
+
+impl Scenario {
+    /// Loads a scenario file, applying `overrides` (path = value) after the preset.
+    pub fn from_file(file: &Path, overrides: &[(String, Value)]) -> Result<Self> {
+        let tree = read_tree(file)?;
+        let base_dir = file.parent().map(Path::to_path_buf).unwrap_or_default();
+        let stem = file
+            .file_stem()
+            .map(|s| s.to_string_lossy().to_string())
+            .unwrap_or_default();
+        Self::from_tree(tree, &base_dir, &stem, overrides, 0)
+    }
+
+    /// Builds a scenario from a tree. `run_index` selects the random stream (sweeps and
+    /// comparisons give each run its own).
+    pub fn from_tree(
+        mut tree: Value,
+        base_dir: &Path,
+        default_name: &str,
+        overrides: &[(String, Value)],
+        run_index: u64,
+    ) -> Result<Self> {
+        expand_preset(&mut tree)?;
+        for (k, v) in overrides {
+            apply_override(&mut tree, k, v.clone())?;
+        }
+        match path::get(&tree, "schema_version")? {
+            None => {
+                return Err(Error::invalid(
+                    "schema_version",
+                    format!("missing; this ridelab reads schema_version = {SCHEMA_VERSION}"),
+                ))
+            }
+            Some(Value::Integer(v)) if *v == SCHEMA_VERSION => {}
+            Some(other) => {
+                return Err(Error::invalid(
+                    "schema_version",
+                    format!("unsupported value {other}; allowed: {SCHEMA_VERSION}"),
+                ))
+            }
+        }
+        let as_run = tree.clone();
+        let renames = normalise_profiles(&mut tree);
+        let spec: ScenarioSpec = typed(tree, "", &renames)?;
+        // Corners: corner_defaults merged under each corner table.
+        let ids = crate::vehicle::Topology::from_name(&spec.vehicle.topology)
+            .map(|t| t.corner_ids().to_vec())
+            .unwrap_or_default();
+        let defaults = match &spec.vehicle.corner_defaults {
+            Some(d) => Value::try_from(d)
+                .map_err(|e| Error::invalid("vehicle.corner_defaults", e.to_string()))?,
+            None => Value::Table(Default::default()),
+        };
+        let mut names: Vec<String> = ids.iter().map(|s| s.to_string()).collect();
+        for k in spec.vehicle.corners.keys() {
+            if !names.contains(k) {
+                names.push(k.clone());
+            }
+        }
+        let mut corners = Vec::new();
+        for id in names {
+            let mut t = defaults.clone();
+            match spec.vehicle.corners.get(&id) {
+                Some(own) => path::merge(&mut t, &Value::Table(own.clone())),
+                None if spec.vehicle.corner_defaults.is_none() => {
+                    return Err(Error::invalid(
+                        format!("vehicle.corners.{id}"),
+                        "missing corner (give it, or vehicle.corner_defaults)",
+                    ))
+                }
+                None => {}
+            }
+            let _: CornerPartial = typed(t.clone(), &format!("vehicle.corners.{id}"), &[])?;
+            let c: CornerSpec = typed(t, &format!("vehicle.corners.{id}"), &[])?;
+            corners.push((id, c));
+        }
+        let vehicle = build::vehicle(&spec.vehicle, &corners)?;
+        let settings = build::settings(&spec.simulation)?;
+        let seed = match spec.seed {
+            None => 0,
+            Some(s) if s >= 0 => s as u64,
+            Some(s) => {
+                return Err(Error::invalid(
+                    "seed",
+                    format!("must be a non-negative integer, got {s}"),
+                ))
+            }
+        };
+        let uses_random = format!("{:?}", spec.road).contains("Iso8608");
+        // Distance span the wheels cover: from the rearmost wheel at t = 0 to the front
+        // axle at the end, with 1 m margins.
+        let motion = build::motion(&spec.road)?;
+        let x_front = vehicle
+            .corners
+            .iter()
+            .map(|c| c.x)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let x_rear = vehicle
+            .corners
+            .iter()
+            .map(|c| c.x)
+            .fold(f64::INFINITY, f64::min);
+        let range = (
+            motion.distance(0.0) - (x_front - x_rear) - 1.0,
+            motion.distance(settings.duration) + 1.0,
+        );
+        let mut rng = build::rng(seed, run_index);
+        let road = build::road(&spec.road, base_dir, range, &mut rng)?;
+        let loads = build::loads(&spec.loads)?;
+        let model = VehicleModel::new(vehicle, road, loads)?;
+        // Check the controller once now, so that bad input fails before any run.
+        build::controller(&spec.control, &model.vehicle, model.command_index())?;
+        let name = spec
+            .name
+            .clone()
+            .unwrap_or_else(|| default_name.to_string());
+        Ok(Self {
+            name,
+            tree: as_run,
+            spec,
+            model,
+            settings,
+            seed,
+            uses_random,
+            base_dir: base_dir.to_path_buf(),
+        })
+    }
+
+    /// A fresh controller for one run.
+    pub fn controller(&self) -> Result<Box<dyn Controller>> {
+        build::controller(
+            &self.spec.control,
+            &self.model.vehicle,
+            self.model.command_index(),
+        )
+    }
+
+    /// Runs the scenario once.
+    pub fn run(&self) -> Result<Recording> {
+        let mut c = self.controller()?;
+        Runner::run(&self.model, c.as_mut(), &self.settings)
+    }
+
+    /// The scenario as run, as TOML text.
+    pub fn as_run_toml(&self) -> String {
+        toml::to_string(&self.tree).unwrap_or_else(|e| format!("# could not serialise: {e}"))
+    }
+}

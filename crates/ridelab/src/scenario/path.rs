@@ -1,0 +1,187 @@
+//! Parameter paths: one syntax to address any scenario value, used by overrides, sweeps,
+//! comparisons and (later) optimisation and Monte Carlo.
+//!
+//! A path is dot-separated keys with optional array indices: `vehicle.body.mass`,
+//! `vehicle.corner_defaults.tire.stiffness`, `road.profile[0].height`.
+
+use crate::error::{Error, Result};
+use toml::Value;
+
+/// One step of a path.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Segment {
+    Key(String),
+    Index(usize),
+}
+
+/// Parses `a.b[2].c` into segments. Keys are non-empty runs of `[A-Za-z0-9_-]`.
+pub fn parse(path: &str) -> Result<Vec<Segment>> {
+    let bad = |why: &str| {
+        Error::invalid(
+            path,
+            format!("not a parameter path ({why}); allowed: keys of letters, digits, '_' or '-' joined by '.', with optional [N] indices, e.g. road.profile[0].height"),
+        )
+    };
+    let mut out = Vec::new();
+    for part in path.split('.') {
+        let (key, mut rest) = match part.find('[') {
+            Some(i) => (&part[..i], &part[i..]),
+            None => (part, ""),
+        };
+        if key.is_empty()
+            || !key
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+        {
+            return Err(bad("empty or invalid key"));
+        }
+        out.push(Segment::Key(key.to_string()));
+        while !rest.is_empty() {
+            let close = rest.find(']').ok_or_else(|| bad("unclosed ["))?;
+            let idx: usize = rest[1..close]
+                .parse()
+                .map_err(|_| bad("index is not a whole number"))?;
+            out.push(Segment::Index(idx));
+            rest = &rest[close + 1..];
+            if !rest.is_empty() && !rest.starts_with('[') {
+                return Err(bad("text after ]"));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Formats segments back into the canonical path text.
+pub fn format(segments: &[Segment]) -> String {
+    let mut s = String::new();
+    for seg in segments {
+        match seg {
+            Segment::Key(k) => {
+                if !s.is_empty() {
+                    s.push('.');
+                }
+                s.push_str(k);
+            }
+            Segment::Index(i) => s.push_str(&format!("[{i}]")),
+        }
+    }
+    s
+}
+
+/// The value at `path`, if present.
+pub fn get<'a>(root: &'a Value, path: &str) -> Result<Option<&'a Value>> {
+    let mut cur = root;
+    for seg in parse(path)? {
+        let next = match (&seg, cur) {
+            (Segment::Key(k), Value::Table(t)) => t.get(k),
+            (Segment::Index(i), Value::Array(a)) => a.get(*i),
+            _ => None,
+        };
+        match next {
+            Some(v) => cur = v,
+            None => return Ok(None),
+        }
+    }
+    Ok(Some(cur))
+}
+
+/// Sets the value at `path`, creating intermediate tables for missing keys. Indexing
+/// past the end of an array, or through a value that is not a table/array, is an error.
+pub fn set(root: &mut Value, path: &str, value: Value) -> Result<()> {
+    let segs = parse(path)?;
+    let mut cur = root;
+    for (k, seg) in segs.iter().enumerate() {
+        let last = k + 1 == segs.len();
+        let here = format(&segs[..k]);
+        cur = match (seg, cur) {
+            (Segment::Key(key), Value::Table(t)) => {
+                if last {
+                    t.insert(key.clone(), value);
+                    return Ok(());
+                }
+                t.entry(key.clone())
+                    .or_insert_with(|| Value::Table(Default::default()))
+            }
+            (Segment::Index(i), Value::Array(a)) => {
+                let n = a.len();
+                let slot = a.get_mut(*i).ok_or_else(|| {
+                    Error::invalid(
+                        path,
+                        format!("index {i} is past the end of `{here}` ({n} entries)"),
+                    )
+                })?;
+                if last {
+                    *slot = value;
+                    return Ok(());
+                }
+                slot
+            }
+            (Segment::Key(_), _) => {
+                return Err(Error::invalid(path, format!("`{here}` is not a table")));
+            }
+            (Segment::Index(_), _) => {
+                return Err(Error::invalid(path, format!("`{here}` is not an array")));
+            }
+        };
+    }
+    Ok(())
+}
+
+/// Deep merge: keys of `over` replace or extend those of `base`; tables merge
+/// recursively, any other value (arrays included) is replaced whole.
+pub fn merge(base: &mut Value, over: &Value) {
+    match (base, over) {
+        (Value::Table(b), Value::Table(o)) => {
+            for (k, v) in o {
+                match b.get_mut(k) {
+                    Some(bv) => merge(bv, v),
+                    None => {
+                        b.insert(k.clone(), v.clone());
+                    }
+                }
+            }
+        }
+        (b, o) => *b = o.clone(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_and_formats_paths() {
+        let p = parse("road.profile[0].height").expect("valid");
+        assert_eq!(
+            p,
+            vec![
+                Segment::Key("road".into()),
+                Segment::Key("profile".into()),
+                Segment::Index(0),
+                Segment::Key("height".into())
+            ]
+        );
+        assert_eq!(format(&p), "road.profile[0].height");
+        for bad in ["", "a..b", "a[", "a[x]", "a]b", "a.b c", "a[0]x"] {
+            assert!(parse(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn set_get_and_merge() {
+        let mut v: Value = toml::from_str("[a]\nb = 1\nc = [ {d = 2} ]\n").expect("toml");
+        set(&mut v, "a.b", Value::Float(3.0)).expect("set");
+        set(&mut v, "a.c[0].d", Value::Integer(5)).expect("set");
+        set(&mut v, "x.y", Value::Integer(1)).expect("set creates tables");
+        assert_eq!(get(&v, "a.b").expect("ok"), Some(&Value::Float(3.0)));
+        assert_eq!(get(&v, "a.c[0].d").expect("ok"), Some(&Value::Integer(5)));
+        assert_eq!(get(&v, "x.y").expect("ok"), Some(&Value::Integer(1)));
+        assert!(set(&mut v, "a.c[3].d", Value::Integer(1)).is_err());
+        assert!(set(&mut v, "a.b.z", Value::Integer(1)).is_err());
+        let over: Value = toml::from_str("[a]\nb = 9\ne = 1\n").expect("toml");
+        merge(&mut v, &over);
+        assert_eq!(get(&v, "a.b").expect("ok"), Some(&Value::Integer(9)));
+        assert_eq!(get(&v, "a.e").expect("ok"), Some(&Value::Integer(1)));
+        assert_eq!(get(&v, "a.c[0].d").expect("ok"), Some(&Value::Integer(5)));
+    }
+}

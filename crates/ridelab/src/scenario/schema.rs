@@ -1,0 +1,324 @@
+//! The scenario file schema (docs/scenarios.md documents every key). Types here mirror
+//! the TOML one to one; `build.rs` validates values and turns them into models.
+
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// Current scenario schema version.
+pub const SCHEMA_VERSION: i64 = 1;
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioSpec {
+    pub schema_version: i64,
+    #[serde(default)]
+    pub name: Option<String>,
+    #[serde(default)]
+    pub description: Option<String>,
+    /// Master seed for random roads (non-negative integer).
+    #[serde(default)]
+    pub seed: Option<i64>,
+    pub vehicle: VehicleSpec,
+    pub road: RoadSpec,
+    #[serde(default)]
+    pub loads: LoadsSpec,
+    #[serde(default)]
+    pub control: ControlSpec,
+    pub simulation: SimulationSpec,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct VehicleSpec {
+    /// Name of the preset this vehicle was expanded from (informational once expanded).
+    #[serde(default)]
+    pub preset: Option<String>,
+    #[serde(default)]
+    pub source: Option<String>,
+    pub topology: String,
+    #[serde(default)]
+    pub gravity: Option<f64>,
+    pub body: BodySpec,
+    #[serde(default)]
+    pub geometry: GeometrySpec,
+    /// Merged under every corner (corner keys win) before `corners` is read.
+    #[serde(default)]
+    pub corner_defaults: Option<CornerPartial>,
+    #[serde(default)]
+    pub corners: BTreeMap<String, toml::Table>,
+    #[serde(default)]
+    pub seat: Option<SeatSpec>,
+    #[serde(default)]
+    pub anti_roll_bar: Option<AntiRollBarSpec>,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct BodySpec {
+    pub mass: f64,
+    #[serde(default)]
+    pub pitch_inertia: Option<f64>,
+    #[serde(default)]
+    pub roll_inertia: Option<f64>,
+}
+
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct GeometrySpec {
+    /// CG to front axle (m).
+    #[serde(default)]
+    pub a: Option<f64>,
+    /// CG to rear axle (m).
+    #[serde(default)]
+    pub b: Option<f64>,
+    /// Track width (m), both axles.
+    #[serde(default)]
+    pub track: Option<f64>,
+    #[serde(default)]
+    pub track_front: Option<f64>,
+    #[serde(default)]
+    pub track_rear: Option<f64>,
+}
+
+/// A corner as written in `corner_defaults` (every key optional).
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct CornerPartial {
+    #[serde(default)]
+    pub unsprung_mass: Option<f64>,
+    #[serde(default)]
+    pub tire: Option<TirePartial>,
+    #[serde(default)]
+    pub spring: Option<SpringSpec>,
+    #[serde(default)]
+    pub damper: Option<DamperSpec>,
+    #[serde(default)]
+    pub actuator: Option<ActuatorSpec>,
+}
+
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct TirePartial {
+    #[serde(default)]
+    pub stiffness: Option<f64>,
+    #[serde(default)]
+    pub damping: Option<f64>,
+    #[serde(default)]
+    pub lift_off: Option<bool>,
+}
+
+/// A corner after `corner_defaults` were merged in.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct CornerSpec {
+    pub unsprung_mass: f64,
+    pub tire: TireSpec,
+    #[serde(default)]
+    pub spring: Option<SpringSpec>,
+    #[serde(default)]
+    pub damper: Option<DamperSpec>,
+    #[serde(default)]
+    pub actuator: Option<ActuatorSpec>,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct TireSpec {
+    pub stiffness: f64,
+    #[serde(default)]
+    pub damping: f64,
+    #[serde(default)]
+    pub lift_off: bool,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpringSpec {
+    pub stiffness: f64,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum DamperSpec {
+    Linear { coefficient: f64 },
+    Bilinear { bump: f64, rebound: f64 },
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActuatorSpec {
+    /// Saturation (N); omitted = unlimited.
+    #[serde(default)]
+    pub max_force: Option<f64>,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SeatSpec {
+    pub mass: f64,
+    pub stiffness: f64,
+    pub damping: f64,
+    #[serde(default)]
+    pub x: f64,
+    #[serde(default)]
+    pub y: f64,
+}
+
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct AntiRollBarSpec {
+    /// Equivalent vertical rate at the wheels (N/m).
+    #[serde(default)]
+    pub front: Option<f64>,
+    #[serde(default)]
+    pub rear: Option<f64>,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RoadSpec {
+    /// Constant speed (m/s) or a table `{ t = [...], value = [...] }`.
+    pub speed: SpeedSpec,
+    /// Distance of the front axle at t = 0 (m).
+    #[serde(default)]
+    pub start: f64,
+    /// "identical" (default) or "independent": whether random parts of `profile` are the
+    /// same on both tracks or drawn separately.
+    #[serde(default)]
+    pub tracks: Option<String>,
+    /// Profile for both tracks: one table, or an array of tables whose heights add up
+    /// (a single table is read as a one-element array).
+    #[serde(default)]
+    pub profile: Option<Vec<ProfileSpec>>,
+    #[serde(default)]
+    pub left: Option<Vec<ProfileSpec>>,
+    #[serde(default)]
+    pub right: Option<Vec<ProfileSpec>>,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(untagged)]
+pub enum SpeedSpec {
+    Constant(f64),
+    Table(TableSpec),
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct TableSpec {
+    pub t: Vec<f64>,
+    pub value: Vec<f64>,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum ProfileSpec {
+    Flat {},
+    Step {
+        at: f64,
+        height: f64,
+        #[serde(default)]
+        rise_length: f64,
+    },
+    Bump {
+        start: f64,
+        length: f64,
+        height: f64,
+    },
+    BumpHole {
+        start: f64,
+        #[serde(default)]
+        edge: f64,
+        height: f64,
+        bump_length: f64,
+        #[serde(default)]
+        gap: f64,
+        depth: f64,
+        hole_length: f64,
+    },
+    Sine {
+        #[serde(default)]
+        start: f64,
+        #[serde(default)]
+        length: Option<f64>,
+        amplitude: f64,
+        wavelength: f64,
+        #[serde(default)]
+        phase: f64,
+    },
+    Chirp {
+        #[serde(default)]
+        start: f64,
+        length: f64,
+        amplitude: f64,
+        n_start: f64,
+        n_end: f64,
+    },
+    Iso8608 {
+        class: String,
+        #[serde(default)]
+        gd_n0: Option<f64>,
+        #[serde(default)]
+        waviness: Option<f64>,
+        #[serde(default)]
+        n_min: Option<f64>,
+        #[serde(default)]
+        n_max: Option<f64>,
+    },
+    Csv {
+        file: String,
+        /// "left" (2nd column) or "right" (3rd column); default: the track's own.
+        #[serde(default)]
+        column: Option<String>,
+    },
+}
+
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct LoadsSpec {
+    #[serde(default)]
+    pub heave_force: Option<TableSpec>,
+    #[serde(default)]
+    pub pitch_moment: Option<TableSpec>,
+    #[serde(default)]
+    pub roll_moment: Option<TableSpec>,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum ControlSpec {
+    Passive {},
+    OpenLoop {
+        sample_time: f64,
+        /// Command tables by corner id.
+        commands: BTreeMap<String, TableSpec>,
+    },
+}
+
+impl Default for ControlSpec {
+    fn default() -> Self {
+        ControlSpec::Passive {}
+    }
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationSpec {
+    /// Simulated time (s).
+    pub duration: f64,
+    /// Output samples per second (Hz). Default 1000.
+    #[serde(default)]
+    pub output_rate: Option<f64>,
+    /// "dopri5" (default) or "rk4".
+    #[serde(default)]
+    pub integrator: Option<String>,
+    /// RK4 step (s). Default 1e-4.
+    #[serde(default)]
+    pub step: Option<f64>,
+    #[serde(default)]
+    pub rtol: Option<f64>,
+    #[serde(default)]
+    pub atol: Option<f64>,
+    #[serde(default)]
+    pub max_step: Option<f64>,
+}

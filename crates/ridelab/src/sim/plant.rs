@@ -1,0 +1,46 @@
+//! The Plant trait: what an integrator and the Runner need from a model.
+
+/// A recorded signal: name (see docs/outputs.md), SI unit, one-line description.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Channel {
+    pub name: String,
+    pub unit: String,
+    pub description: String,
+}
+
+impl Channel {
+    pub fn new(name: impl Into<String>, unit: &str, description: impl Into<String>) -> Self {
+        Self {
+            name: name.into(),
+            unit: unit.to_string(),
+            description: description.into(),
+        }
+    }
+}
+
+/// A continuous-time model ẋ = f(t, x, u) with held commands `u` (zero-order hold from a
+/// sampled controller), named states, named output channels, breakpoints (times where f
+/// is not smooth in t) and event functions (state-dependent switching surfaces, such as
+/// tyre lift-off, located by the integrator).
+pub trait Plant: Sync {
+    /// State names, in state-vector order.
+    fn state_names(&self) -> &[String];
+    /// Number of command inputs (held between controller samples).
+    fn n_commands(&self) -> usize;
+    /// Initial state x(0).
+    fn initial_state(&self) -> Vec<f64>;
+    /// Right-hand side: writes ẋ = f(t, x, u) into `dx`.
+    fn rhs(&self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]);
+    /// Output channels, in the order `outputs` writes them.
+    fn channels(&self) -> &[Channel];
+    /// Writes the channel values at (t, x, u) into `y`.
+    fn outputs(&self, t: f64, x: &[f64], u: &[f64], y: &mut [f64]);
+    /// Times in (t0, t1) where f is not smooth in t (road edges, load-table knots).
+    fn breakpoints(&self, t0: f64, t1: f64) -> Vec<f64>;
+    /// Number of event functions.
+    fn n_events(&self) -> usize {
+        0
+    }
+    /// Event functions g(t, x, u); an event is a sign change of one of them.
+    fn events(&self, _t: f64, _x: &[f64], _u: &[f64], _g: &mut [f64]) {}
+}

@@ -1,0 +1,397 @@
+//! The Runner: integrates a plant between controller samples (zero-order hold), lands
+//! steps on breakpoints, locates events, samples outputs at a fixed rate.
+
+use super::dopri5::{Dopri5, Dopri5Settings};
+use super::rk4::Rk4;
+use super::stepper::Stepper;
+use super::{Plant, Recording, SolverStats};
+use crate::control::{Controller, Measurement};
+use crate::error::{Error, Result};
+
+/// Integration method.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Method {
+    /// Classical RK4 with at most `step` s per step.
+    Rk4 { step: f64 },
+    /// Adaptive Dormand–Prince 5(4).
+    Dopri5(Dopri5Settings),
+}
+
+/// What to simulate for how long and how to sample it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunSettings {
+    /// Simulated time in s (> 0).
+    pub duration: f64,
+    /// Output samples per second (Hz); outputs are independent of the step size.
+    pub output_rate: f64,
+    pub method: Method,
+}
+
+/// Two times closer than this (s, relative to max(1, |t|)) are the same instant.
+const SAME_TIME: f64 = 1e-9;
+
+fn same(a: f64, b: f64) -> bool {
+    (a - b).abs() <= SAME_TIME * a.abs().max(1.0)
+}
+
+/// Steps a plant with a controller. `advance(t_target)` is what an FMI `doStep` needs;
+/// `run` drives it over a whole scenario and records the outputs.
+pub struct Runner<'a> {
+    plant: &'a dyn Plant,
+    controller: &'a mut dyn Controller,
+    stepper: Box<dyn Stepper + 'a>,
+    t: f64,
+    x: Vec<f64>,
+    u: Vec<f64>,
+    stats: SolverStats,
+    sample_time: Option<f64>,
+    next_sample: u64,
+    breakpoints: Vec<f64>,
+    next_break: usize,
+    g_old: Vec<f64>,
+    g_new: Vec<f64>,
+    y: Vec<f64>,
+    xs: Vec<f64>,
+}
+
+/// Output sampler: the fixed output grid and the recorded columns.
+struct Sampler {
+    rate: f64,
+    n: usize,
+    k: usize,
+    t: Vec<f64>,
+    data: Vec<Vec<f64>>,
+}
+
+impl Sampler {
+    fn time(&self, k: usize) -> f64 {
+        k as f64 / self.rate
+    }
+    fn record(&mut self, t: f64, y: &[f64], names: &[super::Channel]) -> Result<()> {
+        for (j, v) in y.iter().enumerate() {
+            if !v.is_finite() {
+                return Err(Error::Diverged {
+                    t,
+                    state: names[j].name.clone(),
+                    value: *v,
+                });
+            }
+            self.data[j].push(*v);
+        }
+        self.t.push(t);
+        self.k += 1;
+        Ok(())
+    }
+}
+
+impl<'a> Runner<'a> {
+    /// Prepares a run over [0, horizon]: binds the controller, collects breakpoints,
+    /// takes the first controller sample at t = 0.
+    pub fn new(
+        plant: &'a dyn Plant,
+        controller: &'a mut dyn Controller,
+        method: Method,
+        horizon: f64,
+    ) -> Result<Self> {
+        let n = plant.state_names().len();
+        let stepper: Box<dyn Stepper> = match method {
+            Method::Rk4 { step } => Box::new(Rk4::new(step, n)),
+            Method::Dopri5(set) => Box::new(Dopri5::new(set, n)),
+        };
+        controller.bind(plant.channels(), plant.n_commands())?;
+        let sample_time = controller.sample_time();
+        if let Some(ts) = sample_time {
+            if !(ts.is_finite() && ts > 0.0) {
+                return Err(Error::invalid(
+                    "control.sample_time",
+                    format!("must be a finite number > 0 s, got {ts}"),
+                ));
+            }
+        }
+        let mut r = Self {
+            plant,
+            controller,
+            stepper,
+            t: 0.0,
+            x: plant.initial_state(),
+            u: vec![0.0; plant.n_commands()],
+            stats: SolverStats::default(),
+            sample_time,
+            next_sample: 0,
+            breakpoints: plant.breakpoints(0.0, horizon),
+            next_break: 0,
+            g_old: vec![0.0; plant.n_events()],
+            g_new: vec![0.0; plant.n_events()],
+            y: vec![0.0; plant.channels().len()],
+            xs: vec![0.0; n],
+        };
+        r.sample_controller()?;
+        Ok(r)
+    }
+
+    /// Current time (s), state and held commands.
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+    pub fn state(&self) -> &[f64] {
+        &self.x
+    }
+    pub fn commands(&self) -> &[f64] {
+        &self.u
+    }
+    pub fn stats(&self) -> SolverStats {
+        self.stats
+    }
+
+    /// Runs the controller if a sample is due at the current time.
+    fn sample_controller(&mut self) -> Result<()> {
+        let Some(ts) = self.sample_time else {
+            return Ok(());
+        };
+        if !same(self.t, self.next_sample as f64 * ts) {
+            return Ok(());
+        }
+        self.plant.outputs(self.t, &self.x, &self.u, &mut self.y);
+        self.stats.rhs_evals += 1;
+        let m = Measurement {
+            t: self.t,
+            channels: &self.y,
+            state: &self.x,
+        };
+        self.controller.update(&m, &mut self.u)?;
+        if let Some((k, v)) = self.u.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(Error::Diverged {
+                t: self.t,
+                state: format!("command {k}"),
+                value: *v,
+            });
+        }
+        self.next_sample += 1;
+        Ok(())
+    }
+
+    /// End of the current smooth segment: next controller sample, breakpoint or target.
+    fn segment_end(&mut self, target: f64) -> f64 {
+        while self.next_break < self.breakpoints.len()
+            && self.breakpoints[self.next_break] <= self.t + SAME_TIME * self.t.abs().max(1.0)
+        {
+            self.next_break += 1;
+        }
+        let mut end = target;
+        if let Some(ts) = self.sample_time {
+            end = end.min(self.next_sample as f64 * ts);
+        }
+        if let Some(&b) = self.breakpoints.get(self.next_break) {
+            end = end.min(b);
+        }
+        end
+    }
+
+    /// Advances to `target` (s), sampling the controller on its grid. Calls `sample`
+    /// for every output time strictly inside the span it covers.
+    pub fn advance(&mut self, target: f64) -> Result<()> {
+        self.advance_sampled(target, &mut None)
+    }
+
+    fn advance_sampled(&mut self, target: f64, sampler: &mut Option<&mut Sampler>) -> Result<()> {
+        while !same(self.t, target) && self.t < target {
+            let end = self.segment_end(target);
+            self.integrate_segment(end, sampler)?;
+            self.t = end;
+            self.sample_controller()?;
+            if let Some(s) = sampler.as_deref_mut() {
+                while s.k < s.n && same(s.time(s.k), self.t) {
+                    self.plant.outputs(self.t, &self.x, &self.u, &mut self.y);
+                    self.stats.rhs_evals += 1;
+                    s.record(self.t, &self.y, self.plant.channels())?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Integrates one smooth segment [t, end]: no breakpoint or sample inside.
+    fn integrate_segment(&mut self, end: f64, sampler: &mut Option<&mut Sampler>) -> Result<()> {
+        let plant = self.plant;
+        let mut t = self.t;
+        self.stepper
+            .start(plant, t, &self.x, &self.u, &mut self.stats);
+        let ne = plant.n_events();
+        if ne > 0 {
+            plant.events(t, &self.x, &self.u, &mut self.g_old);
+        }
+        let mut cap = end; // shortened to an event time while landing on it
+        let mut guard: u64 = 0;
+        while t < end && !same(t, end) {
+            guard += 1;
+            if guard > 50_000_000 {
+                return Err(Error::Integrator(format!(
+                    "more than 5e7 steps in one segment at t = {t} s"
+                )));
+            }
+            let mut h = self
+                .stepper
+                .propose(plant, t, &self.x, &self.u, cap, &mut self.stats);
+            if same(t + h, cap) || t + h > cap {
+                h = cap - t;
+            }
+            if !(h > 0.0) || h < 1e-14 * t.abs().max(1.0) {
+                return Err(Error::Integrator(format!(
+                    "step size underflow (h = {h:e} s) at t = {t} s"
+                )));
+            }
+            let att = self
+                .stepper
+                .attempt(plant, t, &self.x, &self.u, h, &mut self.stats);
+            if !att.accepted {
+                self.stats.rejected_steps += 1;
+                continue;
+            }
+            let t1 = t + h;
+            let landing = cap < end && same(t1, cap);
+            if ne > 0 && !landing {
+                plant.events(t1, self.stepper.x1(), &self.u, &mut self.g_new);
+                if let Some(te) = self.locate_event(t, t1) {
+                    // Retake the step so that it ends exactly on the event.
+                    self.stats.rejected_steps += 1;
+                    cap = te;
+                    continue;
+                }
+            }
+            // Outputs strictly inside the segment.
+            if let Some(s) = sampler.as_deref_mut() {
+                while s.k < s.n {
+                    let ts = s.time(s.k);
+                    if ts > t1 || same(ts, end) || ts > end {
+                        break;
+                    }
+                    self.stepper.dense().eval(ts, &mut self.xs);
+                    plant.outputs(ts, &self.xs, &self.u, &mut self.y);
+                    self.stats.rhs_evals += 1;
+                    s.record(ts, &self.y, plant.channels())?;
+                }
+            }
+            self.stepper.commit();
+            self.stats.steps += 1;
+            t = t1;
+            self.x.copy_from_slice(self.stepper.x1());
+            if let Some((k, v)) = self.x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+                return Err(Error::Diverged {
+                    t,
+                    state: plant.state_names()[k].clone(),
+                    value: *v,
+                });
+            }
+            if landing {
+                // A switching surface was crossed: restart the method from here.
+                self.stats.events += 1;
+                cap = end;
+                self.stepper
+                    .start(plant, t, &self.x, &self.u, &mut self.stats);
+            }
+            if ne > 0 {
+                plant.events(t, &self.x, &self.u, &mut self.g_old);
+            }
+        }
+        Ok(())
+    }
+
+    /// If an event function changed sign over [t0, t1], the earliest crossing time,
+    /// found by bisection on the dense output to ~1e-13 s. `g_old`/`g_new` hold the
+    /// values at the ends.
+    fn locate_event(&mut self, t0: f64, t1: f64) -> Option<f64> {
+        let crossed: Vec<usize> = (0..self.g_old.len())
+            .filter(|&e| (self.g_old[e] > 0.0) != (self.g_new[e] > 0.0))
+            .collect();
+        if crossed.is_empty() {
+            return None;
+        }
+        let mut lo = t0;
+        let mut hi = t1;
+        let mut g = vec![0.0; self.g_old.len()];
+        for _ in 0..80 {
+            if hi - lo <= 1e-13 * hi.abs().max(1.0) {
+                break;
+            }
+            let mid = 0.5 * (lo + hi);
+            self.stepper.dense().eval(mid, &mut self.xs);
+            self.plant.events(mid, &self.xs, &self.u, &mut g);
+            if crossed
+                .iter()
+                .any(|&e| (g[e] > 0.0) != (self.g_old[e] > 0.0))
+            {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        // Land just past the crossing so the new side is the one integrated next.
+        if hi - t0 <= 1e-12 * t0.abs().max(1.0) || same(hi, t1) {
+            None
+        } else {
+            Some(hi)
+        }
+    }
+
+    /// Runs from t = 0 to `settings.duration` and records every channel at
+    /// `settings.output_rate`.
+    pub fn run(
+        plant: &'a dyn Plant,
+        controller: &'a mut dyn Controller,
+        settings: &RunSettings,
+    ) -> Result<Recording> {
+        validate_settings(settings)?;
+        let mut r = Runner::new(plant, controller, settings.method, settings.duration)?;
+        let n_out = (settings.duration * settings.output_rate + 1e-9).floor() as usize + 1;
+        let n_ch = plant.channels().len();
+        let mut sampler = Sampler {
+            rate: settings.output_rate,
+            n: n_out,
+            k: 0,
+            t: Vec::with_capacity(n_out),
+            data: (0..n_ch).map(|_| Vec::with_capacity(n_out)).collect(),
+        };
+        plant.outputs(0.0, &r.x, &r.u, &mut r.y);
+        r.stats.rhs_evals += 1;
+        sampler.record(0.0, &r.y, plant.channels())?;
+        let last = sampler.time(n_out - 1);
+        r.advance_sampled(last, &mut Some(&mut sampler))?;
+        if last < settings.duration && !same(last, settings.duration) {
+            r.advance(settings.duration)?;
+        }
+        Ok(Recording {
+            channels: plant.channels().to_vec(),
+            t: sampler.t,
+            data: sampler.data,
+            stats: r.stats,
+            duration: settings.duration,
+        })
+    }
+}
+
+/// Checks duration, output rate and method settings; errors name the scenario key.
+pub fn validate_settings(s: &RunSettings) -> Result<()> {
+    crate::error::require_positive("simulation.duration", s.duration)?;
+    crate::error::require_positive("simulation.output_rate", s.output_rate)?;
+    match s.method {
+        Method::Rk4 { step } => {
+            crate::error::require_positive("simulation.step", step)?;
+            if s.output_rate > 1.0 / step * (1.0 + 1e-12) {
+                return Err(Error::invalid(
+                    "simulation.output_rate",
+                    format!(
+                        "output rate {} Hz is above the step rate {} Hz (1/step); allowed: output_rate <= 1/step",
+                        s.output_rate,
+                        1.0 / step
+                    ),
+                ));
+            }
+        }
+        Method::Dopri5(d) => {
+            crate::error::require_positive("simulation.rtol", d.rtol)?;
+            crate::error::require_positive("simulation.atol", d.atol)?;
+            crate::error::require_positive("simulation.max_step", d.max_step)?;
+        }
+    }
+    Ok(())
+}

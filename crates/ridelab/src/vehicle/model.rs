@@ -1,0 +1,721 @@
+//! The vehicle as a Plant: equations of motion, outputs, breakpoints and events.
+//!
+//! Equations (docs/models.md §2), all displacements from static equilibrium:
+//! z_c,i = z + x_i θ + y_i φ, Δ_i = z_c,i − z_u,i, F_i = spring + damper + actuator + bar
+//! (force on the body, up positive), F_t,i = k_t (z_r,i − z_u,i) + c_t (ż_r,i − ż_u,i)
+//! (dynamic tyre force, compression positive; with lift-off F_t,i = max(0, W_i + F_t,i) − W_i);
+//! m_s z̈ = Σ F_i + F_seat + F_z(t), I_yy θ̈ = Σ x_i F_i + x_s F_seat + M_θ(t),
+//! I_xx φ̈ = Σ y_i F_i + y_s F_seat + M_φ(t), m_u,i z̈_u,i = −F_i + F_t,i.
+
+use super::layout::Layout;
+use super::statics::static_tire_loads;
+use super::{Loads, Vehicle};
+use crate::element::{CommandUnit, ElementInput};
+use crate::error::{Error, Result};
+use crate::road::{Road, Side};
+use crate::sim::{Channel, Plant};
+
+/// Corners a model may have (the full car).
+pub const MAX_CORNERS: usize = 4;
+const MAX_Q: usize = 8;
+
+/// Per-corner quantities at one instant (all SI, signs as in the module docs).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct CornerEval {
+    pub road: f64,
+    pub road_rate: f64,
+    pub body: f64,
+    pub body_vel: f64,
+    pub wheel: f64,
+    pub wheel_vel: f64,
+    pub travel: f64,
+    pub travel_vel: f64,
+    pub spring: f64,
+    pub damper: f64,
+    pub actuator: f64,
+    pub bar: f64,
+    /// Dynamic tyre force (N, compression positive, static load removed).
+    pub tire: f64,
+    /// Contact force before clipping, W + F_dyn (N); its zero is the lift-off event.
+    pub contact_unclipped: f64,
+    pub command: f64,
+}
+
+/// All quantities at one instant.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Eval {
+    pub corner: [CornerEval; MAX_CORNERS],
+    /// Generalised accelerations q̈.
+    pub acc: [f64; MAX_Q],
+    pub seat_force: f64,
+}
+
+#[derive(Debug, Clone, Copy)]
+enum Out {
+    Q(usize),
+    V(usize),
+    A(usize),
+    Corner(usize, Cq),
+    DamperState(usize, usize),
+}
+
+#[derive(Debug, Clone, Copy)]
+enum Cq {
+    Road,
+    RoadRate,
+    Wheel,
+    WheelVel,
+    Body,
+    BodyVel,
+    BodyAcc,
+    Travel,
+    TravelVel,
+    Spring,
+    Damper,
+    Tire,
+    Command,
+    ActuatorForce,
+    ActuatorPower,
+    Bar,
+}
+
+/// A vehicle on a road with external loads: the Plant that the Runner integrates.
+#[derive(Debug, Clone)]
+pub struct VehicleModel {
+    pub vehicle: Vehicle,
+    pub road: Road,
+    pub loads: Loads,
+    lay: Layout,
+    static_loads: Vec<f64>,
+    /// Distance each wheel runs behind the front axle (m), and its track.
+    wheels: Vec<(f64, Side)>,
+    /// Command index per corner.
+    cmd: Vec<Option<usize>>,
+    n_cmd: usize,
+    state_names: Vec<String>,
+    channels: Vec<Channel>,
+    outs: Vec<Out>,
+    /// Event sources: (corner, is_lift_off) — lift-off contact force or damper switch.
+    events: Vec<(usize, bool)>,
+    /// 1/mass or 1/inertia per generalised coordinate.
+    inv_m: [f64; MAX_Q],
+}
+
+impl VehicleModel {
+    /// Assembles the model: layout, static loads, channels. Errors if the vehicle is
+    /// inconsistent (e.g. more than one commanded element at a corner).
+    pub fn new(vehicle: Vehicle, road: Road, loads: Loads) -> Result<Self> {
+        if vehicle.corners.is_empty() || vehicle.corners.len() > MAX_CORNERS {
+            return Err(Error::invalid(
+                "vehicle.corners",
+                format!(
+                    "a model has 1 to {MAX_CORNERS} corners, got {}",
+                    vehicle.corners.len()
+                ),
+            ));
+        }
+        let lay = Layout::new(&vehicle);
+        let static_loads = static_tire_loads(&vehicle, &lay)?;
+        for (c, w) in vehicle.corners.iter().zip(&static_loads) {
+            if c.tire.lift_off && *w <= 0.0 {
+                return Err(Error::invalid(
+                    format!("vehicle.corners.{}.tire.lift_off", c.id),
+                    format!(
+                        "the static tyre load is {w} N (must be > 0 for lift-off to be meaningful)"
+                    ),
+                ));
+            }
+        }
+        let x_front = vehicle
+            .corners
+            .iter()
+            .map(|c| c.x)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let wheels = vehicle
+            .corners
+            .iter()
+            .map(|c| (x_front - c.x, c.side()))
+            .collect();
+        let mut cmd = Vec::new();
+        let mut n_cmd = 0;
+        for c in &vehicle.corners {
+            let damper_cmd = c.damper.as_ref().and_then(|d| d.command_unit()).is_some();
+            if damper_cmd && c.actuator.is_some() {
+                return Err(Error::invalid(
+                    format!("vehicle.corners.{}", c.id),
+                    "a corner takes one command: either a commanded damper or an actuator, not both",
+                ));
+            }
+            if damper_cmd || c.actuator.is_some() {
+                cmd.push(Some(n_cmd));
+                n_cmd += 1;
+            } else {
+                cmd.push(None);
+            }
+        }
+        let mut inv_m = [0.0; MAX_Q];
+        inv_m[0] = 1.0 / vehicle.body.mass;
+        if let Some(p) = lay.pitch {
+            inv_m[p] = 1.0 / vehicle.body.pitch_inertia;
+        }
+        if let Some(r) = lay.roll {
+            inv_m[r] = 1.0 / vehicle.body.roll_inertia;
+        }
+        if let (Some(s), Some(j)) = (&vehicle.seat, lay.seat) {
+            inv_m[j] = 1.0 / s.mass;
+        }
+        for (i, c) in vehicle.corners.iter().enumerate() {
+            inv_m[lay.wheel(i)] = 1.0 / c.unsprung_mass;
+        }
+        let mut m = Self {
+            vehicle,
+            road,
+            loads,
+            lay,
+            static_loads,
+            wheels,
+            cmd,
+            n_cmd,
+            state_names: Vec::new(),
+            channels: Vec::new(),
+            outs: Vec::new(),
+            events: Vec::new(),
+            inv_m,
+        };
+        m.build_names();
+        Ok(m)
+    }
+
+    /// Static tyre loads (N) per corner, in corner order.
+    pub fn static_tire_loads(&self) -> &[f64] {
+        &self.static_loads
+    }
+
+    /// Number of generalised coordinates.
+    pub fn n_dof(&self) -> usize {
+        self.lay.nq
+    }
+
+    /// Command index of each corner, if commanded.
+    pub fn command_index(&self) -> &[Option<usize>] {
+        &self.cmd
+    }
+
+    fn q_names(&self) -> Vec<(String, &'static str, String)> {
+        let mut v = vec![(
+            "body.heave".to_string(),
+            "m",
+            "body heave at the CG, up positive".to_string(),
+        )];
+        if self.lay.pitch.is_some() {
+            v.push((
+                "body.pitch".into(),
+                "rad",
+                "body pitch, nose up positive".into(),
+            ));
+        }
+        if self.lay.roll.is_some() {
+            v.push((
+                "body.roll".into(),
+                "rad",
+                "body roll, left side up positive".into(),
+            ));
+        }
+        if self.lay.seat.is_some() {
+            v.push((
+                "seat.heave".into(),
+                "m",
+                "seat (driver) heave, up positive".into(),
+            ));
+        }
+        for c in &self.vehicle.corners {
+            v.push((
+                format!("{}.wheel", c.id),
+                "m",
+                format!("{} unsprung mass displacement, up positive", c.id),
+            ));
+        }
+        v
+    }
+
+    fn build_names(&mut self) {
+        let q = self.q_names();
+        let nq = q.len();
+        let rate_unit = |u: &str| if u == "rad" { "rad/s" } else { "m/s" };
+        let acc_unit = |u: &str| if u == "rad" { "rad/s^2" } else { "m/s^2" };
+        self.state_names = q.iter().map(|(n, _, _)| n.clone()).collect();
+        self.state_names
+            .extend(q.iter().map(|(n, _, _)| format!("{n}_vel")));
+        for (i, c) in self.vehicle.corners.iter().enumerate() {
+            if let Some(d) = &c.damper {
+                for s in d.state_names() {
+                    self.state_names.push(format!("{}.damper.{s}", c.id));
+                }
+            }
+            let _ = i;
+        }
+        let mut ch = Vec::new();
+        let mut outs = Vec::new();
+        // Body (and seat) motion: displacement, velocity, acceleration.
+        for (j, (n, u, d)) in q.iter().enumerate().take(self.lay.wheel0) {
+            ch.push(Channel::new(n.clone(), u, d.clone()));
+            outs.push(Out::Q(j));
+            ch.push(Channel::new(
+                format!("{n}_vel"),
+                rate_unit(u),
+                format!("rate of {n}"),
+            ));
+            outs.push(Out::V(j));
+            ch.push(Channel::new(
+                format!("{n}_acc"),
+                acc_unit(u),
+                format!("acceleration of {n}"),
+            ));
+            outs.push(Out::A(j));
+        }
+        let _ = nq;
+        for (i, c) in self.vehicle.corners.iter().enumerate() {
+            let id = &c.id;
+            let mut add = |name: &str, unit: &str, desc: String, q: Cq| {
+                ch.push(Channel::new(format!("{id}.{name}"), unit, desc));
+                outs.push(Out::Corner(i, q));
+            };
+            add("road", "m", "road height under the tyre".into(), Cq::Road);
+            add(
+                "road_rate",
+                "m/s",
+                "road height rate under the tyre".into(),
+                Cq::RoadRate,
+            );
+            add(
+                "wheel",
+                "m",
+                "unsprung mass displacement, up positive".into(),
+                Cq::Wheel,
+            );
+            add(
+                "wheel_vel",
+                "m/s",
+                "unsprung mass velocity".into(),
+                Cq::WheelVel,
+            );
+            add(
+                "body",
+                "m",
+                "body displacement at the suspension mount".into(),
+                Cq::Body,
+            );
+            add(
+                "body_vel",
+                "m/s",
+                "body velocity at the suspension mount".into(),
+                Cq::BodyVel,
+            );
+            add(
+                "body_acc",
+                "m/s^2",
+                "body acceleration at the suspension mount".into(),
+                Cq::BodyAcc,
+            );
+            add(
+                "travel",
+                "m",
+                "suspension deflection body - wheel, negative in compression".into(),
+                Cq::Travel,
+            );
+            add(
+                "travel_vel",
+                "m/s",
+                "suspension deflection rate".into(),
+                Cq::TravelVel,
+            );
+            if c.spring.is_some() {
+                add(
+                    "spring_force",
+                    "N",
+                    "dynamic spring force on the body, up positive".into(),
+                    Cq::Spring,
+                );
+            }
+            if c.damper.is_some() {
+                add(
+                    "damper_force",
+                    "N",
+                    "damper force on the body, up positive".into(),
+                    Cq::Damper,
+                );
+            }
+            add(
+                "tire_force",
+                "N",
+                "dynamic tyre force, compression positive, static load removed".into(),
+                Cq::Tire,
+            );
+            if let Some(k) = self.cmd[i] {
+                let unit = if c.actuator.is_some() {
+                    CommandUnit::Newton
+                } else {
+                    c.damper
+                        .as_ref()
+                        .and_then(|d| d.command_unit())
+                        .unwrap_or(CommandUnit::Newton)
+                };
+                add(
+                    "command",
+                    unit.symbol(),
+                    format!("controller output (command {k})"),
+                    Cq::Command,
+                );
+            }
+            if c.actuator.is_some() {
+                add(
+                    "actuator_force",
+                    "N",
+                    "actuator force on the body, up positive".into(),
+                    Cq::ActuatorForce,
+                );
+                add(
+                    "actuator_power",
+                    "W",
+                    "mechanical power delivered by the actuator".into(),
+                    Cq::ActuatorPower,
+                );
+            }
+            if self
+                .vehicle
+                .anti_roll_bars
+                .iter()
+                .any(|b| b.left == i || b.right == i)
+            {
+                add(
+                    "arb_force",
+                    "N",
+                    "anti-roll bar force on the body, up positive".into(),
+                    Cq::Bar,
+                );
+            }
+            if let Some(d) = &c.damper {
+                let (_, n) = self.lay.elem[i];
+                for (k, s) in d.state_names().into_iter().enumerate().take(n) {
+                    ch.push(Channel::new(
+                        format!("{id}.damper.{s}"),
+                        "",
+                        format!("{} damper internal state {s}", d.model_name()),
+                    ));
+                    outs.push(Out::DamperState(i, k));
+                }
+            }
+        }
+        let mut events = Vec::new();
+        for (i, c) in self.vehicle.corners.iter().enumerate() {
+            if c.tire.lift_off {
+                events.push((i, true));
+            }
+            if c.damper
+                .as_ref()
+                .is_some_and(|d| d.switches_at_zero_velocity())
+            {
+                events.push((i, false));
+            }
+        }
+        self.channels = ch;
+        self.outs = outs;
+        self.events = events;
+    }
+
+    /// Road height and rate under each wheel at time t.
+    fn road_inputs(&self, t: f64, out: &mut [(f64, f64); MAX_CORNERS]) {
+        let s = self.road.motion.distance(t);
+        let v = self.road.motion.speed(t);
+        for (k, (lag, side)) in self.wheels.iter().enumerate() {
+            let p = match side {
+                Side::Left => &self.road.left,
+                Side::Right => &self.road.right,
+            };
+            out[k] = (p.height(s - lag), v * p.slope(s - lag));
+        }
+    }
+
+    fn load_inputs(&self, t: f64) -> [f64; 3] {
+        let f = |tab: &Option<crate::TimeTable>| tab.as_ref().map_or(0.0, |x| x.value(t));
+        [
+            f(&self.loads.heave_force),
+            f(&self.loads.pitch_moment),
+            f(&self.loads.roll_moment),
+        ]
+    }
+
+    /// Evaluates every force and acceleration for explicit road and load inputs; writes
+    /// ẋ into `dx` if given. This is the model; `rhs` and `outputs` only supply inputs.
+    pub fn evaluate(
+        &self,
+        x: &[f64],
+        u: &[f64],
+        road: &[(f64, f64)],
+        loads: [f64; 3],
+        ev: &mut Eval,
+        dx: Option<&mut [f64]>,
+    ) {
+        let lay = &self.lay;
+        let nq = lay.nq;
+        let (q, v) = (&x[..nq], &x[nq..2 * nq]);
+        let pitch = lay.pitch.map_or(0.0, |j| q[j]);
+        let roll = lay.roll.map_or(0.0, |j| q[j]);
+        let pitch_v = lay.pitch.map_or(0.0, |j| v[j]);
+        let roll_v = lay.roll.map_or(0.0, |j| v[j]);
+        let mut gen = [0.0; MAX_Q];
+        gen[0] = loads[0];
+        if let Some(j) = lay.pitch {
+            gen[j] = loads[1];
+        }
+        if let Some(j) = lay.roll {
+            gen[j] = loads[2];
+        }
+        let nc = self.vehicle.corners.len();
+        for (i, c) in self.vehicle.corners.iter().enumerate() {
+            let e = &mut ev.corner[i];
+            let w = lay.wheel(i);
+            e.body = q[0] + c.x * pitch + c.y * roll;
+            e.body_vel = v[0] + c.x * pitch_v + c.y * roll_v;
+            e.wheel = q[w];
+            e.wheel_vel = v[w];
+            e.travel = e.body - e.wheel;
+            e.travel_vel = e.body_vel - e.wheel_vel;
+            e.road = road[i].0;
+            e.road_rate = road[i].1;
+            e.command = self.cmd[i].map_or(0.0, |k| u[k]);
+            e.spring = c.spring.map_or(0.0, |s| s.force(e.travel));
+            let (off, n) = lay.elem[i];
+            let input = ElementInput {
+                travel: e.travel,
+                travel_vel: e.travel_vel,
+                command: e.command,
+            };
+            e.damper = c
+                .damper
+                .as_ref()
+                .map_or(0.0, |d| d.force(&input, &x[off..off + n]));
+            e.actuator = c.actuator.map_or(0.0, |a| a.force(e.command));
+            e.bar = 0.0;
+            let dyn_tire = c.tire.stiffness * (e.road - e.wheel)
+                + c.tire.damping * (e.road_rate - e.wheel_vel);
+            e.contact_unclipped = self.static_loads[i] + dyn_tire;
+            e.tire = if c.tire.lift_off && e.contact_unclipped < 0.0 {
+                -self.static_loads[i]
+            } else {
+                dyn_tire
+            };
+        }
+        for bar in &self.vehicle.anti_roll_bars {
+            let f = -bar.stiffness * (ev.corner[bar.left].travel - ev.corner[bar.right].travel);
+            ev.corner[bar.left].bar += f;
+            ev.corner[bar.right].bar -= f;
+        }
+        for (i, c) in self.vehicle.corners.iter().enumerate() {
+            let e = &ev.corner[i];
+            let f = e.spring + e.damper + e.actuator + e.bar;
+            gen[0] += f;
+            if let Some(j) = lay.pitch {
+                gen[j] += c.x * f;
+            }
+            if let Some(j) = lay.roll {
+                gen[j] += c.y * f;
+            }
+            gen[lay.wheel(i)] += -f + e.tire;
+        }
+        ev.seat_force = 0.0;
+        if let (Some(s), Some(js)) = (&self.vehicle.seat, lay.seat) {
+            let zb = q[0] + s.x * pitch + s.y * roll;
+            let vb = v[0] + s.x * pitch_v + s.y * roll_v;
+            // Force on the seat mass, up positive; the body receives its opposite.
+            let fs = -s.stiffness * (q[js] - zb) - s.damping * (v[js] - vb);
+            ev.seat_force = fs;
+            gen[js] += fs;
+            gen[0] -= fs;
+            if let Some(j) = lay.pitch {
+                gen[j] -= s.x * fs;
+            }
+            if let Some(j) = lay.roll {
+                gen[j] -= s.y * fs;
+            }
+        }
+        for j in 0..nq {
+            ev.acc[j] = gen[j] * self.inv_m[j];
+        }
+        if let Some(dx) = dx {
+            dx[..nq].copy_from_slice(v);
+            dx[nq..2 * nq].copy_from_slice(&ev.acc[..nq]);
+            for (i, c) in self.vehicle.corners.iter().enumerate().take(nc) {
+                if let Some(d) = &c.damper {
+                    let (off, n) = lay.elem[i];
+                    if n > 0 {
+                        let e = &ev.corner[i];
+                        let input = ElementInput {
+                            travel: e.travel,
+                            travel_vel: e.travel_vel,
+                            command: e.command,
+                        };
+                        d.state_rates(&input, &x[off..off + n], &mut dx[off..off + n]);
+                    }
+                }
+            }
+        }
+    }
+
+    /// ẋ for explicit inputs (used by linearisation): `road` per corner (height, rate).
+    pub fn rhs_explicit(
+        &self,
+        x: &[f64],
+        u: &[f64],
+        road: &[(f64, f64)],
+        loads: [f64; 3],
+        dx: &mut [f64],
+    ) {
+        let mut ev = Eval::default();
+        self.evaluate(x, u, road, loads, &mut ev, Some(dx));
+    }
+
+    /// Channel values for explicit inputs.
+    pub fn outputs_explicit(
+        &self,
+        x: &[f64],
+        u: &[f64],
+        road: &[(f64, f64)],
+        loads: [f64; 3],
+        y: &mut [f64],
+    ) {
+        let mut ev = Eval::default();
+        self.evaluate(x, u, road, loads, &mut ev, None);
+        let lay = &self.lay;
+        let nq = lay.nq;
+        for (k, o) in self.outs.iter().enumerate() {
+            y[k] = match *o {
+                Out::Q(j) => x[j],
+                Out::V(j) => x[nq + j],
+                Out::A(j) => ev.acc[j],
+                Out::DamperState(i, s) => x[lay.elem[i].0 + s],
+                Out::Corner(i, cq) => {
+                    let e = &ev.corner[i];
+                    let c = &self.vehicle.corners[i];
+                    match cq {
+                        Cq::Road => e.road,
+                        Cq::RoadRate => e.road_rate,
+                        Cq::Wheel => e.wheel,
+                        Cq::WheelVel => e.wheel_vel,
+                        Cq::Body => e.body,
+                        Cq::BodyVel => e.body_vel,
+                        Cq::BodyAcc => {
+                            let mut a = ev.acc[0];
+                            if let Some(j) = lay.pitch {
+                                a += c.x * ev.acc[j];
+                            }
+                            if let Some(j) = lay.roll {
+                                a += c.y * ev.acc[j];
+                            }
+                            a
+                        }
+                        Cq::Travel => e.travel,
+                        Cq::TravelVel => e.travel_vel,
+                        Cq::Spring => e.spring,
+                        Cq::Damper => e.damper,
+                        Cq::Tire => e.tire,
+                        Cq::Command => e.command,
+                        Cq::ActuatorForce => e.actuator,
+                        Cq::ActuatorPower => e.actuator * e.travel_vel,
+                        Cq::Bar => e.bar,
+                    }
+                }
+            };
+        }
+    }
+
+    /// Distance behind the front axle and track of each wheel.
+    pub fn wheel_positions(&self) -> &[(f64, Side)] {
+        &self.wheels
+    }
+}
+
+impl Plant for VehicleModel {
+    fn state_names(&self) -> &[String] {
+        &self.state_names
+    }
+    fn n_commands(&self) -> usize {
+        self.n_cmd
+    }
+    fn initial_state(&self) -> Vec<f64> {
+        let mut x = vec![0.0; self.lay.nx];
+        for (i, c) in self.vehicle.corners.iter().enumerate() {
+            if let Some(d) = &c.damper {
+                let (off, n) = self.lay.elem[i];
+                x[off..off + n].copy_from_slice(&d.initial_states()[..n]);
+            }
+        }
+        x
+    }
+    fn rhs(&self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+        let mut road = [(0.0, 0.0); MAX_CORNERS];
+        self.road_inputs(t, &mut road);
+        let mut ev = Eval::default();
+        self.evaluate(
+            x,
+            u,
+            &road[..self.vehicle.corners.len()],
+            self.load_inputs(t),
+            &mut ev,
+            Some(dx),
+        );
+    }
+    fn channels(&self) -> &[Channel] {
+        &self.channels
+    }
+    fn outputs(&self, t: f64, x: &[f64], u: &[f64], y: &mut [f64]) {
+        let mut road = [(0.0, 0.0); MAX_CORNERS];
+        self.road_inputs(t, &mut road);
+        self.outputs_explicit(
+            x,
+            u,
+            &road[..self.vehicle.corners.len()],
+            self.load_inputs(t),
+            y,
+        );
+    }
+    fn breakpoints(&self, t0: f64, t1: f64) -> Vec<f64> {
+        let mut b = self.road.breakpoint_times(&self.wheels, t0, t1);
+        for tab in [
+            &self.loads.heave_force,
+            &self.loads.pitch_moment,
+            &self.loads.roll_moment,
+        ]
+        .into_iter()
+        .flatten()
+        {
+            b.extend(tab.knots().iter().copied().filter(|&t| t > t0 && t < t1));
+        }
+        b.sort_by(f64::total_cmp);
+        b.dedup();
+        b
+    }
+    fn n_events(&self) -> usize {
+        self.events.len()
+    }
+    fn events(&self, t: f64, x: &[f64], u: &[f64], g: &mut [f64]) {
+        let mut road = [(0.0, 0.0); MAX_CORNERS];
+        self.road_inputs(t, &mut road);
+        let mut ev = Eval::default();
+        self.evaluate(
+            x,
+            u,
+            &road[..self.vehicle.corners.len()],
+            self.load_inputs(t),
+            &mut ev,
+            None,
+        );
+        for (k, &(i, lift)) in self.events.iter().enumerate() {
+            g[k] = if lift {
+                ev.corner[i].contact_unclipped
+            } else {
+                ev.corner[i].travel_vel
+            };
+        }
+    }
+}
