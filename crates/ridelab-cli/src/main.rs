@@ -1,1 +1,131 @@
-fn main() {}
+//! `ridelab`: run scenarios, analyse, sweep and compare (docs/outputs.md).
+
+use clap::{Parser, Subcommand};
+use ridelab_cli::commands;
+use ridelab_cli::error::{CliError, CliResult};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "ridelab", version, about = "Vehicle suspension simulation and controller design", long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scenario: timeseries.csv, channels.json, metrics.json, plots, report.html.
+    Run {
+        scenario: PathBuf,
+        /// Output directory (created; refused if non-empty unless --force).
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long)]
+        force: bool,
+        /// Override a scenario value by parameter path, e.g. --set vehicle.body.mass=350
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        set: Vec<String>,
+    },
+    /// Linearise about static equilibrium: state-space matrices and modes.
+    Linear {
+        scenario: PathBuf,
+        /// Print JSON (states, inputs, A, B, modes).
+        #[arg(long)]
+        json: bool,
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        set: Vec<String>,
+    },
+    /// Frequency response of body acceleration, travel and tyre force to each road input.
+    Freq {
+        scenario: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long)]
+        force: bool,
+        /// Lowest frequency in Hz.
+        #[arg(long, default_value_t = 0.1)]
+        from: f64,
+        /// Highest frequency in Hz.
+        #[arg(long, default_value_t = 50.0)]
+        to: f64,
+        /// Number of log-spaced points.
+        #[arg(long, default_value_t = 200)]
+        points: usize,
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        set: Vec<String>,
+    },
+    /// Run several configurations of a scenario and compare their metrics.
+    Compare {
+        study: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long)]
+        force: bool,
+    },
+    /// Vary parameters (in parallel) and tabulate the metrics of every run.
+    Sweep {
+        sweep: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long)]
+        force: bool,
+    },
+}
+
+/// Parses `PATH=VALUE`; VALUE is read as a TOML value (a bare word becomes a string).
+fn parse_sets(sets: &[String]) -> CliResult<Vec<(String, toml::Value)>> {
+    sets.iter()
+        .map(|s| {
+            let (k, v) = s.split_once('=').ok_or_else(|| {
+                CliError::plain(format!(
+                    "--set {s}: expected PATH=VALUE, e.g. vehicle.body.mass=350"
+                ))
+            })?;
+            let value = match format!("x = {v}").parse::<toml::Table>() {
+                Ok(t) => t
+                    .get("x")
+                    .cloned()
+                    .unwrap_or(toml::Value::String(v.to_string())),
+                Err(_) => toml::Value::String(v.to_string()),
+            };
+            Ok((k.trim().to_string(), value))
+        })
+        .collect()
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Run {
+            scenario,
+            out,
+            force,
+            set,
+        } => parse_sets(&set).and_then(|s| commands::run::cmd(&scenario, &out, force, &s)),
+        Command::Linear {
+            scenario,
+            json,
+            set,
+        } => parse_sets(&set).and_then(|s| commands::linear::cmd(&scenario, json, &s)),
+        Command::Freq {
+            scenario,
+            out,
+            force,
+            from,
+            to,
+            points,
+            set,
+        } => parse_sets(&set)
+            .and_then(|s| commands::freq::cmd(&scenario, &out, force, from, to, points, &s)),
+        Command::Compare { study, out, force } => commands::compare::cmd(&study, &out, force),
+        Command::Sweep { sweep, out, force } => commands::sweep::cmd(&sweep, &out, force),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -2,6 +2,7 @@
 //!
 //! See `docs/models.md` for every equation and sign convention.
 
+pub mod analysis;
 pub mod control;
 pub mod element;
 pub mod error;

@@ -2,3 +2,4 @@
 
 pub mod iso2631;
 pub mod psd;
+pub mod summary;

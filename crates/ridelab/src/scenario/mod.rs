@@ -19,6 +19,10 @@ use schema::{CornerPartial, CornerSpec, ScenarioSpec, SCHEMA_VERSION};
 use std::path::{Path, PathBuf};
 use toml::Value;
 
+/// Road length (m) generated behind the front axle's starting point: covers the rear
+/// wheels of any vehicle up to 19 m long.
+pub const ROAD_LEAD: f64 = 20.0;
+
 /// A scenario ready to run.
 pub struct Scenario {
     /// The scenario's name (`name`, or the file stem).
@@ -227,8 +231,9 @@ impl Scenario {
             }
         };
         let uses_random = format!("{:?}", spec.road).contains("Iso8608");
-        // Distance span the wheels cover: from the rearmost wheel at t = 0 to the front
-        // axle at the end, with 1 m margins.
+        // Distance span the wheels cover. It does not depend on the vehicle (a fixed
+        // ROAD_LEAD metres behind the front axle's start), so that models of different
+        // wheelbase compared on one scenario drive over the very same random road.
         let motion = build::motion(&spec.road)?;
         let x_front = vehicle
             .corners
@@ -240,8 +245,9 @@ impl Scenario {
             .iter()
             .map(|c| c.x)
             .fold(f64::INFINITY, f64::min);
+        let lead = ROAD_LEAD.max(x_front - x_rear + 1.0);
         let range = (
-            motion.distance(0.0) - (x_front - x_rear) - 1.0,
+            motion.distance(0.0) - lead,
             motion.distance(settings.duration) + 1.0,
         );
         let mut rng = build::rng(seed, run_index);

@@ -1,0 +1,221 @@
+//! `ridelab run SCENARIO.toml --out DIR`: one run, its time series, metrics, plots, report.
+
+use crate::error::{CliError, CliResult};
+use crate::figures;
+use crate::output::{csv, json, num, Staging};
+use crate::report::{render_html, Block};
+use ridelab::scenario::Scenario;
+use ridelab::sim::Recording;
+use serde_json::json;
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::time::Instant;
+
+/// A finished run with its timing.
+pub struct RunResult {
+    pub recording: Recording,
+    pub metrics: BTreeMap<String, f64>,
+    pub wall_time_s: f64,
+}
+
+impl RunResult {
+    pub fn real_time_factor(&self) -> f64 {
+        self.recording.duration / self.wall_time_s.max(1e-12)
+    }
+}
+
+/// Runs a loaded scenario and computes its metrics; errors name the scenario file.
+pub fn execute(s: &Scenario, file: &str) -> CliResult<RunResult> {
+    let start = Instant::now();
+    let recording = s.run().map_err(|e| CliError::new(file, e))?;
+    let wall_time_s = start.elapsed().as_secs_f64();
+    let loads: Vec<(String, f64)> = s
+        .model
+        .vehicle
+        .corners
+        .iter()
+        .zip(s.model.static_tire_loads())
+        .map(|(c, w)| (c.id.clone(), *w))
+        .collect();
+    let metrics = ridelab::metrics::summary::summarize(&recording, &loads)
+        .map_err(|e| CliError::new(file, e))?;
+    Ok(RunResult {
+        recording,
+        metrics,
+        wall_time_s,
+    })
+}
+
+/// The metrics.json document (docs/outputs.md).
+pub fn metrics_json(s: &Scenario, r: &RunResult) -> serde_json::Value {
+    let st = r.recording.stats;
+    json!({
+        "ridelab_version": env!("CARGO_PKG_VERSION"),
+        "scenario": s.name,
+        "seed": if s.uses_random { json!(s.seed) } else { serde_json::Value::Null },
+        "metrics": r.metrics,
+        "run": {
+            "wall_time_s": r.wall_time_s,
+            "real_time_factor": r.real_time_factor(),
+            "steps": st.steps,
+            "rejected_steps": st.rejected_steps,
+            "rhs_evals": st.rhs_evals,
+            "events": st.events,
+        }
+    })
+}
+
+/// One line for the terminal: what ran, how fast.
+pub fn summary_line(name: &str, r: &RunResult) -> String {
+    format!(
+        "{name}: {} s simulated in {:.3} ms (real-time factor {:.0}), {} steps, {} rejected, {} rhs evaluations",
+        num(r.recording.duration),
+        r.wall_time_s * 1e3,
+        r.real_time_factor(),
+        r.recording.stats.steps,
+        r.recording.stats.rejected_steps,
+        r.recording.stats.rhs_evals
+    )
+}
+
+/// timeseries.csv: `t` then every channel.
+pub fn timeseries_csv(rec: &Recording) -> String {
+    let mut header = vec!["t".to_string()];
+    header.extend(rec.channels.iter().map(|c| c.name.clone()));
+    let mut cols: Vec<Vec<Option<f64>>> = vec![rec.t.iter().map(|v| Some(*v)).collect()];
+    cols.extend(
+        rec.data
+            .iter()
+            .map(|c| c.iter().map(|v| Some(*v)).collect()),
+    );
+    csv(&header, &cols)
+}
+
+pub fn channels_json(rec: &Recording) -> serde_json::Value {
+    let mut v = vec![json!({"name": "t", "unit": "s", "description": "time"})];
+    v.extend(
+        rec.channels
+            .iter()
+            .map(|c| json!({"name": c.name, "unit": c.unit, "description": c.description})),
+    );
+    serde_json::Value::Array(v)
+}
+
+/// Metrics as report table rows: channel, rms, peak, crest.
+pub fn metric_rows(rec: &Recording, m: &BTreeMap<String, f64>) -> Vec<Vec<String>> {
+    rec.channels
+        .iter()
+        .map(|c| {
+            let g = |s: &str| {
+                m.get(&format!("{}.{s}", c.name))
+                    .map_or(String::new(), |v| format!("{v:.6}"))
+            };
+            vec![
+                format!("{} [{}]", c.name, c.unit),
+                g("rms"),
+                g("peak"),
+                g("crest"),
+            ]
+        })
+        .collect()
+}
+
+/// Key ride metrics (weighted acceleration, VDV, tyre load) as key-value pairs.
+pub fn key_metrics(m: &BTreeMap<String, f64>) -> Vec<(String, String)> {
+    m.iter()
+        .filter(|(k, _)| {
+            k.ends_with(".wk_rms")
+                || k.ends_with(".vdv")
+                || k.ends_with(".rel_rms")
+                || k.ends_with(".lift_off_fraction")
+        })
+        .map(|(k, v)| (k.clone(), format!("{v:.6}")))
+        .collect()
+}
+
+/// Timestamp for the report (the only non-deterministic text besides timings).
+pub fn timestamp() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    format!("{secs} s since the Unix epoch")
+}
+
+pub fn cmd(
+    file: &Path,
+    out: &Path,
+    force: bool,
+    overrides: &[(String, toml::Value)],
+) -> CliResult<()> {
+    let f = file.display().to_string();
+    let s = Scenario::from_file(file, overrides).map_err(|e| CliError::new(&f, e))?;
+    let stage = Staging::new(out, force)?;
+    let r = execute(&s, &f)?;
+    stage.write("timeseries.csv", timeseries_csv(&r.recording))?;
+    stage.write("channels.json", json(&channels_json(&r.recording)))?;
+    stage.write("metrics.json", json(&metrics_json(&s, &r)))?;
+    stage.write("scenario.toml", s.as_run_toml())?;
+    let plots = figures::standard_plots(&stage, &[(s.name.clone(), &r.recording)])?;
+    let mut blocks = vec![
+        Block::Paragraph(s.spec.description.clone().unwrap_or_default()),
+        Block::KeyValues(vec![
+            ("scenario".into(), s.name.clone()),
+            ("file".into(), f.clone()),
+            ("ridelab version".into(), env!("CARGO_PKG_VERSION").into()),
+            (
+                "seed".into(),
+                if s.uses_random {
+                    s.seed.to_string()
+                } else {
+                    "none (no random input)".into()
+                },
+            ),
+            (
+                "simulated time".into(),
+                format!("{} s", num(r.recording.duration)),
+            ),
+            ("wall time".into(), format!("{:.3} ms", r.wall_time_s * 1e3)),
+            (
+                "real-time factor".into(),
+                format!("{:.0}", r.real_time_factor()),
+            ),
+            (
+                "solver".into(),
+                format!(
+                    "{} steps, {} rejected, {} rhs evaluations, {} events",
+                    r.recording.stats.steps,
+                    r.recording.stats.rejected_steps,
+                    r.recording.stats.rhs_evals,
+                    r.recording.stats.events
+                ),
+            ),
+            ("generated".into(), timestamp()),
+        ]),
+    ];
+    for (title, svg) in plots {
+        blocks.push(Block::Heading(title));
+        blocks.push(Block::Svg(svg));
+    }
+    blocks.push(Block::Heading("Ride metrics".into()));
+    blocks.push(Block::KeyValues(key_metrics(&r.metrics)));
+    blocks.push(Block::Heading("Every channel".into()));
+    blocks.push(Block::Table {
+        headers: vec![
+            "channel".into(),
+            "rms".into(),
+            "peak".into(),
+            "crest".into(),
+        ],
+        rows: metric_rows(&r.recording, &r.metrics),
+    });
+    blocks.push(Block::Heading("Scenario as run".into()));
+    blocks.push(Block::Pre(s.as_run_toml()));
+    stage.write(
+        "report.html",
+        render_html(&format!("ridelab run: {}", s.name), &blocks),
+    )?;
+    let dir = stage.commit()?;
+    eprintln!("{}", summary_line(&s.name, &r));
+    eprintln!("wrote {}", dir.display());
+    Ok(())
+}

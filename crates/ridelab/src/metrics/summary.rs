@@ -1,0 +1,80 @@
+//! The metrics of one run (docs/outputs.md, `metrics.json`).
+
+use super::iso2631::{vdv, weight_signal, Weighting};
+use crate::error::{Error, Result};
+use crate::sim::Recording;
+use std::collections::BTreeMap;
+
+/// r.m.s. over the samples: sqrt(Σ x_k² / N).
+pub fn rms(x: &[f64]) -> f64 {
+    if x.is_empty() {
+        return 0.0;
+    }
+    (x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64).sqrt()
+}
+
+/// Peak: max |x_k|.
+pub fn peak(x: &[f64]) -> f64 {
+    x.iter().fold(0.0, |m, v| m.max(v.abs()))
+}
+
+/// Channels that get ISO 2631-1 Wk-weighted r.m.s. and VDV.
+pub const WEIGHTED_CHANNELS: [&str; 2] = ["body.heave_acc", "seat.heave_acc"];
+
+/// Computes every metric of a run, keyed `<channel>.<stat>`:
+/// - `rms`, `peak` (max |x|) and `crest` (peak / rms; omitted when rms = 0) of every
+///   channel (for `<c>.tire_force` these are of the dynamic part, as recorded);
+/// - `wk_rms` (m/s², ISO 2631-1 Wk, the analog filter applied exactly to the
+///   linearly interpolated samples, including its start-up transient) and `vdv`
+///   (m/s^1.75) for `body.heave_acc` and `seat.heave_acc`;
+/// - `<c>.tire_force.rel_rms` = r.m.s. dynamic tyre force / static load, and
+///   `<c>.lift_off_fraction` = fraction of samples whose contact force
+///   (static + dynamic) is ≤ 0: zero contact with lift-off enabled, or a tyre that
+///   would have to pull on the road without it.
+///
+/// `static_loads` pairs corner ids with static tyre loads (N).
+pub fn summarize(rec: &Recording, static_loads: &[(String, f64)]) -> Result<BTreeMap<String, f64>> {
+    let mut m = BTreeMap::new();
+    if rec.t.len() < 2 {
+        return Err(Error::invalid(
+            "simulation",
+            "a run needs at least 2 output samples for metrics",
+        ));
+    }
+    let dt = rec.t[1] - rec.t[0];
+    for (ch, x) in rec.channels.iter().zip(&rec.data) {
+        let r = rms(x);
+        let p = peak(x);
+        m.insert(format!("{}.rms", ch.name), r);
+        m.insert(format!("{}.peak", ch.name), p);
+        if r > 0.0 {
+            m.insert(format!("{}.crest", ch.name), p / r);
+        }
+        if WEIGHTED_CHANNELS.contains(&ch.name.as_str()) {
+            let w = weight_signal(Weighting::Wk, x, dt)?;
+            m.insert(
+                format!("{}.wk_rms", ch.name),
+                super::iso2631::weighted_rms(Weighting::Wk, x, dt)?,
+            );
+            m.insert(format!("{}.vdv", ch.name), vdv(&w, dt));
+        }
+    }
+    for (id, w) in static_loads {
+        if let Some(f) = rec.channel(&format!("{id}.tire_force")) {
+            m.insert(format!("{id}.tire_force.rel_rms"), rms(f) / w);
+            let off = f.iter().filter(|v| *w + **v <= 0.0).count();
+            m.insert(
+                format!("{id}.lift_off_fraction"),
+                off as f64 / f.len() as f64,
+            );
+        }
+    }
+    if let Some((k, v)) = m.iter().find(|(_, v)| !v.is_finite()) {
+        return Err(Error::Diverged {
+            t: rec.duration,
+            state: format!("metric {k}"),
+            value: *v,
+        });
+    }
+    Ok(m)
+}

@@ -1,0 +1,71 @@
+//! Shared helpers for the integration tests.
+#![allow(dead_code)]
+
+use ridelab::scenario::Scenario;
+use std::path::{Path, PathBuf};
+
+pub fn repo_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+pub fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures")
+        .join(name)
+}
+
+/// Reads a CSV with a header into (names, columns).
+pub fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).expect("fixture readable");
+    let mut lines = text.lines();
+    let names: Vec<String> = lines
+        .next()
+        .expect("header")
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let mut cols = vec![Vec::new(); names.len()];
+    for l in lines {
+        for (k, v) in l.split(',').enumerate() {
+            cols[k].push(v.parse::<f64>().expect("number"));
+        }
+    }
+    (names, cols)
+}
+
+/// A scenario from TOML text (relative files resolve against the repository root).
+pub fn scenario(text: &str) -> Scenario {
+    let tree = ridelab::scenario::parse_text(text).expect("valid TOML");
+    Scenario::from_tree(tree, &repo_root(), "test", &[], 0)
+        .unwrap_or_else(|e| panic!("scenario: {e}"))
+}
+
+pub fn scenario_err(text: &str) -> ridelab::Error {
+    let tree = match ridelab::scenario::parse_text(text) {
+        Ok(t) => t,
+        Err(e) => return e,
+    };
+    match Scenario::from_tree(tree, &repo_root(), "test", &[], 0) {
+        Ok(_) => panic!("scenario was accepted but should have been rejected"),
+        Err(e) => e,
+    }
+}
+
+/// The standard test road "bump-hole-A" starting at `start` m.
+pub fn bump_hole_a(start: f64) -> String {
+    format!("{{ type = \"bump-hole\", start = {start:?}, edge = 1.5, height = 0.1, bump_length = 3.0, gap = 6.0, depth = 0.1, hole_length = 3.0 }}")
+}
+
+pub fn max_abs_diff_rel_peak(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    let peak = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let d = a
+        .iter()
+        .zip(b)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+    if peak > 0.0 {
+        d / peak
+    } else {
+        d
+    }
+}
