@@ -128,10 +128,14 @@ pub fn set(root: &mut Value, path: &str, value: Value) -> Result<()> {
 }
 
 /// Deep merge: keys of `over` replace or extend those of `base`; tables merge
-/// recursively, any other value (arrays included) is replaced whole.
+/// recursively, any other value (arrays included) is replaced whole. A table whose
+/// `type` differs from the base's (e.g. a bilinear damper over a linear one) replaces it
+/// whole, since the keys of one type mean nothing to another.
 pub fn merge(base: &mut Value, over: &Value) {
     match (base, over) {
-        (Value::Table(b), Value::Table(o)) => {
+        (Value::Table(b), Value::Table(o))
+            if o.get("type").is_none() || o.get("type") == b.get("type") =>
+        {
             for (k, v) in o {
                 match b.get_mut(k) {
                     Some(bv) => merge(bv, v),
@@ -183,5 +187,12 @@ mod tests {
         assert_eq!(get(&v, "a.b").expect("ok"), Some(&Value::Integer(9)));
         assert_eq!(get(&v, "a.e").expect("ok"), Some(&Value::Integer(1)));
         assert_eq!(get(&v, "a.c[0].d").expect("ok"), Some(&Value::Integer(5)));
+        // A different `type` replaces the table whole.
+        let mut d: Value =
+            toml::from_str("[x]\ntype = \"linear\"\ncoefficient = 1.0\n").expect("toml");
+        let o: Value = toml::from_str("[x]\ntype = \"bilinear\"\nbump = 2.0\n").expect("toml");
+        merge(&mut d, &o);
+        assert_eq!(get(&d, "x.coefficient").expect("ok"), None);
+        assert_eq!(get(&d, "x.bump").expect("ok"), Some(&Value::Float(2.0)));
     }
 }
