@@ -344,3 +344,24 @@ fn bilinear_damper_switch_is_located_and_dissipates() {
         assert!((f[k] + c * v[k]).abs() < 1e-9 * (1.0 + f[k].abs()));
     }
 }
+
+#[test]
+fn random_roads_fade_in_so_runs_start_at_equilibrium() {
+    let text = "schema_version = 1\nseed = 7\n[vehicle]\npreset = \"study002-full\"\n[road]\nspeed = 20.0\ntracks = \"independent\"\nprofile = { type = \"iso8608\", class = \"D\" }\n[simulation]\nduration = 2.0\noutput_rate = 100.0\n";
+    let rec = run(text);
+    for c in ["fl", "fr", "rl", "rr"] {
+        let r = rec.channel(&format!("{c}.road")).expect("road");
+        assert_eq!(r[0], 0.0, "{c} starts on a flat road");
+    }
+    // After the 10 m fade-in (0.5 s at 20 m/s) the two tracks differ: independent.
+    let (l, r) = (
+        rec.channel("fl.road").expect("l"),
+        rec.channel("fr.road").expect("r"),
+    );
+    assert!(l.iter().zip(r).skip(60).any(|(a, b)| (a - b).abs() > 1e-3));
+    // Same seed, same road; another seed, another road.
+    let again = run(text);
+    assert_eq!(again.channel("fl.road"), rec.channel("fl.road"));
+    let other = run(&text.replace("seed = 7", "seed = 8"));
+    assert_ne!(other.channel("fl.road"), rec.channel("fl.road"));
+}

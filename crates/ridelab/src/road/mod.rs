@@ -3,6 +3,7 @@
 
 pub mod bump;
 pub mod bump_hole;
+pub mod fade;
 pub mod iso8608;
 pub mod motion;
 pub mod profile;

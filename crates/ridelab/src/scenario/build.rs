@@ -4,6 +4,7 @@ use super::schema::*;
 use crate::control::{Controller, OpenLoopTable, Passive};
 use crate::element::{Actuator, BilinearDamper, DamperElement, LinearDamper, LinearSpring};
 use crate::error::{require_finite, require_non_negative, require_positive, Error, Result};
+use crate::road::fade::FadeIn;
 use crate::road::iso8608::{Iso8608Profile, Iso8608Settings, RoadClass};
 use crate::road::{
     Bump, BumpHole, Chirp, Flat, Motion, Profile, Road, Sine, Step, SumProfile, TableProfile,
@@ -54,6 +55,7 @@ pub fn vehicle(spec: &VehicleSpec, corners: &[(String, CornerSpec)]) -> Result<V
     })?;
     let body = Body {
         mass: require_positive("vehicle.body.mass", spec.body.mass)?,
+        // Inertias the topology does not use are still checked when given.
         pitch_inertia: if topology.has_pitch() {
             positive_opt(
                 "vehicle.body.pitch_inertia",
@@ -61,6 +63,10 @@ pub fn vehicle(spec: &VehicleSpec, corners: &[(String, CornerSpec)]) -> Result<V
                 "pitch inertia I_yy in kg·m², required by this topology",
             )?
         } else {
+            spec.body
+                .pitch_inertia
+                .map(|v| require_positive("vehicle.body.pitch_inertia", v))
+                .transpose()?;
             0.0
         },
         roll_inertia: if topology.has_roll() {
@@ -70,6 +76,10 @@ pub fn vehicle(spec: &VehicleSpec, corners: &[(String, CornerSpec)]) -> Result<V
                 "roll inertia I_xx in kg·m², required by this topology",
             )?
         } else {
+            spec.body
+                .roll_inertia
+                .map(|v| require_positive("vehicle.body.roll_inertia", v))
+                .transpose()?;
             0.0
         },
     };
@@ -290,9 +300,15 @@ pub fn read_csv_road(file: &Path, path: &str) -> Result<(Vec<f64>, Vec<f64>, Vec
     Ok((s, l, r))
 }
 
-/// One profile part. `side` is "left" or "right" (selects the CSV column by default).
+/// Default fade-in length of random profiles (m).
+pub const DEFAULT_FADE_IN: f64 = 10.0;
+
+/// One profile part; `start` is the front axle's distance at t = 0 (random profiles
+/// fade in from there).
+#[allow(clippy::too_many_arguments)]
 fn profile(
     p: &ProfileSpec,
+    start: f64,
     path: &str,
     side: &str,
     base_dir: &Path,
@@ -374,6 +390,7 @@ fn profile(
             waviness,
             n_min,
             n_max,
+            fade_in,
         } => {
             let c = RoadClass::from_letter(class).ok_or_else(|| {
                 Error::invalid(
@@ -389,10 +406,16 @@ fn profile(
                 n_max: n_max.unwrap_or(d.n_max),
             };
             set.validate().map_err(|e| within(path, e))?;
-            Box::new(
+            let fade = nonneg("fade_in", fade_in.unwrap_or(DEFAULT_FADE_IN))?;
+            let inner = Box::new(
                 Iso8608Profile::generate(&set, range.0, range.1, rng)
                     .map_err(|e| within(path, e))?,
-            )
+            );
+            Box::new(FadeIn {
+                inner,
+                from: start,
+                length: fade,
+            })
         }
         ProfileSpec::Csv { file, column } => {
             let fp = format!("{path}.file");
@@ -415,6 +438,7 @@ fn profile(
 
 fn track(
     list: &[ProfileSpec],
+    start: f64,
     path: &str,
     side: &str,
     base_dir: &Path,
@@ -425,6 +449,7 @@ fn track(
     for (k, p) in list.iter().enumerate() {
         parts.push(profile(
             p,
+            start,
             &format!("{path}[{k}]"),
             side,
             base_dir,
@@ -460,9 +485,9 @@ pub fn road(
     };
     let (left, right) = match (&spec.profile, &spec.left, &spec.right) {
         (Some(p), None, None) => {
-            let l = track(p, "road.profile", "left", base_dir, range, rng)?;
+            let l = track(p, spec.start, "road.profile", "left", base_dir, range, rng)?;
             let r = if independent {
-                track(p, "road.profile", "right", base_dir, range, rng)?
+                track(p, spec.start, "road.profile", "right", base_dir, range, rng)?
             } else {
                 l.clone()
             };
@@ -476,6 +501,7 @@ pub fn road(
             (
                 track(
                     l.as_ref().unwrap_or(&empty),
+                    spec.start,
                     "road.left",
                     "left",
                     base_dir,
@@ -484,6 +510,7 @@ pub fn road(
                 )?,
                 track(
                     r.as_ref().unwrap_or(&empty),
+                    spec.start,
                     "road.right",
                     "right",
                     base_dir,

@@ -86,6 +86,69 @@ pub fn apply_override(tree: &mut Value, key: &str, value: Value) -> Result<()> {
     path::set(tree, key, value)
 }
 
+/// Maps a path written against the normalised tree (`road.profile[0].x`) back to what
+/// the user wrote (`road.profile.x`).
+fn rename(path: &str, renames: &[(String, String)]) -> String {
+    for (from, to) in renames {
+        if let Some(rest) = path.strip_prefix(from.as_str()) {
+            return format!("{to}{rest}");
+        }
+    }
+    path.to_string()
+}
+
+/// Applies [`rename`] to the path of an `Invalid` error.
+fn rename_err(e: Error, renames: &[(String, String)]) -> Error {
+    match e {
+        Error::Invalid { path, message } => Error::Invalid {
+            path: rename(&path, renames),
+            message,
+        },
+        other => other,
+    }
+}
+
+/// The name inside the first backticks after `marker`, e.g. "missing field `mass`".
+fn quoted_after<'a>(msg: &'a str, marker: &str) -> Option<&'a str> {
+    let rest = &msg[msg.find(marker)? + marker.len()..];
+    rest.find('`').map(|end| &rest[..end])
+}
+
+/// Deserialises any ridelab input tree (scenario, study or sweep file) into `T` with
+/// located, one-line errors.
+pub fn deserialize_located<T: serde::de::DeserializeOwned>(v: Value) -> Result<T> {
+    typed(v, "", &[])
+}
+
+/// Turns a serde message into one line that says what is allowed, in user terms.
+fn tidy_message(raw: &str) -> String {
+    let mut msg = raw.lines().next().unwrap_or("").trim().to_string();
+    if msg.contains("untagged enum SpeedSpec") {
+        return "must be a speed in m/s (a number) or a table { t = [s...], value = [m/s...] }"
+            .into();
+    }
+    if let Some(i) = msg.find(", expected one of ") {
+        msg = format!(
+            "{}; allowed: {}",
+            &msg[..i],
+            &msg[i + ", expected one of ".len()..]
+        );
+    } else if msg.starts_with("unknown") {
+        if let Some(i) = msg.find(", expected ") {
+            msg = format!(
+                "{}; allowed: {}",
+                &msg[..i],
+                &msg[i + ", expected ".len()..]
+            );
+        }
+    }
+    msg.replace("expected f64", "expected a number")
+        .replace("expected i64", "expected a whole number")
+        .replace("expected u32", "expected a whole number")
+}
+
+/// Deserialises a tree with located errors: the key path of the offending value
+/// (missing and unknown keys are located at the key itself), one line of message.
 fn typed<T: serde::de::DeserializeOwned>(
     v: Value,
     prefix: &str,
@@ -93,35 +156,29 @@ fn typed<T: serde::de::DeserializeOwned>(
 ) -> Result<T> {
     serde_path_to_error::deserialize::<_, T>(v).map_err(|e| {
         let mut p = e.path().to_string();
-        for (from, to) in renames {
-            if p.starts_with(from.as_str()) {
-                p = format!("{to}{}", &p[from.len()..]);
+        if p == "." {
+            p.clear();
+        }
+        let raw = e.into_inner().to_string();
+        let key =
+            quoted_after(&raw, "missing field `").or_else(|| quoted_after(&raw, "unknown field `"));
+        if let Some(k) = key {
+            let last = p.rsplit('.').next().unwrap_or("");
+            if last != k {
+                p = if p.is_empty() {
+                    k.to_string()
+                } else {
+                    format!("{p}.{k}")
+                };
             }
         }
-        let full = match (prefix.is_empty(), p == ".") {
+        let p = rename(&p, renames);
+        let full = match (prefix.is_empty(), p.is_empty()) {
             (true, _) => p,
             (false, true) => prefix.to_string(),
             (false, false) => format!("{prefix}.{p}"),
         };
-        let mut msg = e.into_inner().to_string();
-        if msg.contains("untagged enum SpeedSpec") {
-            msg = "must be a speed in m/s (a number) or a table { t = [s...], value = [m/s...] }"
-                .into();
-        }
-        let msg = msg
-            .split(", expected one of")
-            .next()
-            .map_or(msg.clone(), |head| {
-                if msg.contains(", expected one of") {
-                    format!(
-                        "{head}; allowed:{}",
-                        &msg[head.len() + ", expected one of".len()..]
-                    )
-                } else {
-                    head.to_string()
-                }
-            });
-        Error::invalid(full, msg)
+        Error::invalid(full, tidy_message(&raw))
     })
 }
 
@@ -251,7 +308,8 @@ impl Scenario {
             motion.distance(settings.duration) + 1.0,
         );
         let mut rng = build::rng(seed, run_index);
-        let road = build::road(&spec.road, base_dir, range, &mut rng)?;
+        let road = build::road(&spec.road, base_dir, range, &mut rng)
+            .map_err(|e| rename_err(e, &renames))?;
         let loads = build::loads(&spec.loads)?;
         let model = VehicleModel::new(vehicle, road, loads)?;
         // Check the controller once now, so that bad input fails before any run.

@@ -75,6 +75,7 @@ pub fn get<'a>(root: &'a Value, path: &str) -> Result<Option<&'a Value>> {
         let next = match (&seg, cur) {
             (Segment::Key(k), Value::Table(t)) => t.get(k),
             (Segment::Index(i), Value::Array(a)) => a.get(*i),
+            (Segment::Index(0), t @ Value::Table(_)) => Some(t),
             _ => None,
         };
         match next {
@@ -107,7 +108,10 @@ pub fn set(root: &mut Value, path: &str, value: Value) -> Result<()> {
                 let slot = a.get_mut(*i).ok_or_else(|| {
                     Error::invalid(
                         path,
-                        format!("index {i} is past the end of `{here}` ({n} entries)"),
+                        format!(
+                            "index {i} is past the end of `{here}` (it has {n} entr{})",
+                            if n == 1 { "y" } else { "ies" }
+                        ),
                     )
                 })?;
                 if last {
@@ -115,6 +119,13 @@ pub fn set(root: &mut Value, path: &str, value: Value) -> Result<()> {
                     return Ok(());
                 }
                 slot
+            }
+            (Segment::Index(0), t @ Value::Table(_)) => {
+                if last {
+                    *t = value;
+                    return Ok(());
+                }
+                t
             }
             (Segment::Key(_), _) => {
                 return Err(Error::invalid(path, format!("`{here}` is not a table")));

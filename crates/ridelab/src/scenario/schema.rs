@@ -264,6 +264,10 @@ pub enum ProfileSpec {
         n_min: Option<f64>,
         #[serde(default)]
         n_max: Option<f64>,
+        /// Distance (m) from `road.start` over which the profile fades in from 0
+        /// (half-cosine window); default 10 m, 0 to disable.
+        #[serde(default)]
+        fade_in: Option<f64>,
     },
     Csv {
         file: String,

@@ -55,12 +55,14 @@ pub struct Runner<'a> {
 }
 
 /// Output sampler: the fixed output grid and the recorded columns.
+/// Samples are kept row by row (one contiguous push per sample) and turned into columns
+/// once at the end.
 struct Sampler {
     rate: f64,
     n: usize,
     k: usize,
     t: Vec<f64>,
-    data: Vec<Vec<f64>>,
+    rows: Vec<f64>,
 }
 
 impl Sampler {
@@ -68,19 +70,25 @@ impl Sampler {
         k as f64 / self.rate
     }
     fn record(&mut self, t: f64, y: &[f64], names: &[super::Channel]) -> Result<()> {
-        for (j, v) in y.iter().enumerate() {
-            if !v.is_finite() {
-                return Err(Error::Diverged {
-                    t,
-                    state: names[j].name.clone(),
-                    value: *v,
-                });
-            }
-            self.data[j].push(*v);
+        if let Some(j) = y.iter().position(|v| !v.is_finite()) {
+            return Err(Error::Diverged {
+                t,
+                state: names[j].name.clone(),
+                value: y[j],
+            });
         }
+        self.rows.extend_from_slice(y);
         self.t.push(t);
         self.k += 1;
         Ok(())
+    }
+
+    /// The recorded rows as one vector per channel.
+    fn columns(&self, n_ch: usize) -> Vec<Vec<f64>> {
+        let n = self.t.len();
+        (0..n_ch)
+            .map(|j| (0..n).map(|k| self.rows[k * n_ch + j]).collect())
+            .collect()
     }
 }
 
@@ -349,7 +357,7 @@ impl<'a> Runner<'a> {
             n: n_out,
             k: 0,
             t: Vec::with_capacity(n_out),
-            data: (0..n_ch).map(|_| Vec::with_capacity(n_out)).collect(),
+            rows: Vec::with_capacity(n_out * n_ch),
         };
         plant.outputs(0.0, &r.x, &r.u, &mut r.y);
         r.stats.rhs_evals += 1;
@@ -359,10 +367,11 @@ impl<'a> Runner<'a> {
         if last < settings.duration && !same(last, settings.duration) {
             r.advance(settings.duration)?;
         }
+        let data = sampler.columns(n_ch);
         Ok(Recording {
             channels: plant.channels().to_vec(),
             t: sampler.t,
-            data: sampler.data,
+            data,
             stats: r.stats,
             duration: settings.duration,
         })

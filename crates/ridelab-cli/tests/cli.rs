@@ -1,0 +1,901 @@
+//! End-to-end tests through the `ridelab` binary against the output contract
+//! (/work/shared/design/OUTPUTS.md): files, names, determinism, refusal, atomicity,
+//! linear modes and frequency responses against closed-form results, studies.
+#![allow(clippy::unwrap_used)]
+
+use serde_json::Value as Json;
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const BUMP_HOLE: &str = "studies/model-comparison/quarter-bump-hole.toml";
+const RANDOM: &str = "studies/model-comparison/quarter-random.toml";
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// Runs the binary from the repository root.
+fn ridelab<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ridelab"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Asserts success and returns stdout.
+fn ok(o: &Output, what: &str) -> String {
+    assert!(
+        o.status.success(),
+        "{what} failed ({}):\n{}",
+        o.status,
+        stderr(o)
+    );
+    String::from_utf8(o.stdout.clone()).unwrap()
+}
+
+/// A scratch directory unique to this process and test, removed when dropped.
+struct Scratch(PathBuf);
+
+impl Scratch {
+    fn new(test: &str) -> Self {
+        let p = std::env::temp_dir().join(format!("ridelab-cli-{}-{test}", std::process::id()));
+        if p.exists() {
+            std::fs::remove_dir_all(&p).unwrap();
+        }
+        std::fs::create_dir_all(&p).unwrap();
+        Self(p)
+    }
+    fn join(&self, rel: &str) -> PathBuf {
+        self.0.join(rel)
+    }
+    /// Writes a file into the scratch directory and returns its path.
+    fn write(&self, rel: &str, text: &str) -> PathBuf {
+        let p = self.join(rel);
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+    /// Entries of the scratch directory (names).
+    fn entries(&self) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(&self.0)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn read(p: &Path) -> String {
+    std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+fn read_json(p: &Path) -> Json {
+    serde_json::from_str(&read(p)).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// A CSV with a header: (header, rows of cells).
+fn read_csv(p: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let text = read(p);
+    let mut lines = text.lines();
+    let header = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let rows = lines
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect();
+    (header, rows)
+}
+
+/// Column `name` of a numeric CSV.
+fn column(header: &[String], rows: &[Vec<String>], name: &str) -> Vec<f64> {
+    let k = header
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("no column `{name}` in {header:?}"));
+    rows.iter()
+        .map(|r| {
+            r[k].parse::<f64>()
+                .unwrap_or_else(|_| panic!("`{name}`: {:?} is not a number", r[k]))
+        })
+        .collect()
+}
+
+/// A TOML string literal (for absolute paths in study files).
+fn toml_str(p: &Path) -> String {
+    toml::Value::String(p.display().to_string()).to_string()
+}
+
+fn scenario_abs(rel: &str) -> PathBuf {
+    root().join(rel).canonicalize().unwrap()
+}
+
+/// metrics.json without the timing fields that may differ between runs.
+fn metrics_without_timing(p: &Path) -> Json {
+    let mut m = read_json(p);
+    let run = m["run"].as_object_mut().unwrap();
+    assert!(run.remove("wall_time_s").is_some());
+    assert!(run.remove("real_time_factor").is_some());
+    m
+}
+
+fn run_scenario(scenario: &str, out: &Path, extra: &[&str]) -> Output {
+    let mut args: Vec<String> = vec![
+        "run".into(),
+        scenario.into(),
+        "--out".into(),
+        out.display().to_string(),
+    ];
+    args.extend(extra.iter().map(|s| s.to_string()));
+    ridelab(&args)
+}
+
+// ---- run ------------------------------------------------------------------------------------
+
+#[test]
+fn run_writes_the_documented_outputs() {
+    let dir = Scratch::new("run-outputs");
+    let out = dir.join("out");
+    ok(&run_scenario(BUMP_HOLE, &out, &[]), "run");
+
+    // timeseries.csv
+    let (header, rows) = read_csv(&out.join("timeseries.csv"));
+    assert_eq!(header[0], "t");
+    for ch in [
+        "body.heave",
+        "body.heave_acc",
+        "wheel.travel",
+        "wheel.tire_force",
+        "wheel.road",
+    ] {
+        assert!(header.iter().any(|h| h == ch), "{ch} missing in {header:?}");
+    }
+    let unique: BTreeSet<&String> = header.iter().collect();
+    assert_eq!(unique.len(), header.len(), "duplicate columns");
+    // 4 s at 1000 Hz, both ends included.
+    assert_eq!(rows.len(), 4001);
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!(r.len(), header.len(), "row {i}");
+        for (j, cell) in r.iter().enumerate() {
+            let v: f64 = cell
+                .parse()
+                .unwrap_or_else(|_| panic!("row {i} `{}`: {cell:?}", header[j]));
+            assert!(v.is_finite(), "row {i} `{}`: {cell}", header[j]);
+        }
+    }
+    let t = column(&header, &rows, "t");
+    assert_eq!(t[0], 0.0);
+    assert!((t[4000] - 4.0).abs() < 1e-12);
+    assert!(t.windows(2).all(|w| w[1] > w[0]));
+
+    // channels.json: the same columns, in the same order, with units.
+    let channels = read_json(&out.join("channels.json"));
+    let channels = channels.as_array().unwrap();
+    let names: Vec<&str> = channels
+        .iter()
+        .map(|c| c["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, header.iter().map(String::as_str).collect::<Vec<_>>());
+    for c in channels {
+        assert!(!c["unit"].as_str().unwrap().is_empty(), "{c}: unit missing");
+        assert!(c["description"].is_string(), "{c}");
+    }
+    let unit = |n: &str| {
+        channels
+            .iter()
+            .find(|c| c["name"] == n)
+            .unwrap()
+            .get("unit")
+            .unwrap()
+            .as_str()
+            .unwrap()
+            .to_string()
+    };
+    assert_eq!(unit("t"), "s");
+    assert_eq!(unit("body.heave"), "m");
+    assert_eq!(unit("wheel.travel"), "m");
+    assert_eq!(unit("wheel.tire_force"), "N");
+
+    // metrics.json
+    let m = read_json(&out.join("metrics.json"));
+    let keys: BTreeSet<&str> = m.as_object().unwrap().keys().map(String::as_str).collect();
+    for k in ["ridelab_version", "scenario", "seed", "metrics", "run"] {
+        assert!(keys.contains(k), "metrics.json lacks `{k}`");
+    }
+    assert_eq!(m["ridelab_version"], env!("CARGO_PKG_VERSION"));
+    assert_eq!(m["scenario"], "quarter-bump-hole");
+    assert!(
+        m["seed"].is_null(),
+        "deterministic road: seed {}",
+        m["seed"]
+    );
+    let metrics = m["metrics"].as_object().unwrap();
+    for k in [
+        "body.heave_acc.wk_rms",
+        "body.heave_acc.vdv",
+        "wheel.tire_force.rel_rms",
+        "wheel.lift_off_fraction",
+        "wheel.travel.rms",
+        "wheel.travel.peak",
+        "body.heave.crest",
+    ] {
+        let v = metrics
+            .get(k)
+            .unwrap_or_else(|| panic!("metric `{k}` missing"));
+        assert!(v.as_f64().unwrap().is_finite(), "{k} = {v}");
+    }
+    for (k, v) in metrics {
+        assert!(v.as_f64().is_some_and(f64::is_finite), "{k} = {v}");
+    }
+    // rms and peak for every channel.
+    for ch in header.iter().skip(1) {
+        for stat in ["rms", "peak"] {
+            assert!(
+                metrics.contains_key(&format!("{ch}.{stat}")),
+                "{ch}.{stat} missing"
+            );
+        }
+    }
+    let run = &m["run"];
+    assert!(run["wall_time_s"].as_f64().unwrap() > 0.0);
+    assert!(
+        run["real_time_factor"].as_f64().unwrap() > 1.0,
+        "real-time factor {}",
+        run["real_time_factor"]
+    );
+    let steps = run["steps"].as_u64().unwrap();
+    assert!(steps > 0);
+    assert!(run["rejected_steps"].as_u64().is_some());
+    assert!(run["rhs_evals"].as_u64().unwrap() > steps);
+
+    // Plots as SVG and PNG.
+    let plots: Vec<String> = std::fs::read_dir(out.join("plots"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    let svgs: Vec<&String> = plots.iter().filter(|p| p.ends_with(".svg")).collect();
+    assert!(!svgs.is_empty(), "no SVG plots: {plots:?}");
+    for svg in &svgs {
+        let png = svg.replace(".svg", ".png");
+        assert!(plots.contains(&png), "{png} missing");
+        let bytes = std::fs::read(out.join("plots").join(&png)).unwrap();
+        assert!(bytes.starts_with(b"\x89PNG"), "{png} is not a PNG");
+    }
+
+    // report.html: self-contained.
+    let html = read(&out.join("report.html"));
+    assert!(html.contains("<svg"), "plots inline");
+    let stripped = html.replace("http://www.w3.org/2000/svg", "");
+    assert!(
+        !stripped.contains("http://") && !stripped.contains("https://"),
+        "report.html refers to an external URL"
+    );
+}
+
+#[test]
+fn runs_are_deterministic() {
+    let dir = Scratch::new("determinism");
+    for (scenario, seed) in [(BUMP_HOLE, Json::Null), (RANDOM, Json::from(2026))] {
+        let a = dir.join("a");
+        let b = dir.join("b");
+        ok(&run_scenario(scenario, &a, &["--force"]), scenario);
+        ok(&run_scenario(scenario, &b, &["--force"]), scenario);
+        for f in ["timeseries.csv", "channels.json", "scenario.toml"] {
+            assert!(
+                std::fs::read(a.join(f)).unwrap() == std::fs::read(b.join(f)).unwrap(),
+                "{scenario}: {f} differs between two runs"
+            );
+        }
+        let ma = metrics_without_timing(&a.join("metrics.json"));
+        let mb = metrics_without_timing(&b.join("metrics.json"));
+        assert_eq!(ma, mb, "{scenario}: metrics.json differs");
+        assert_eq!(ma["seed"], seed, "{scenario}");
+    }
+}
+
+#[test]
+fn existing_output_directory_is_refused_without_force() {
+    let dir = Scratch::new("refusal");
+    let out = dir.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("keep.txt"), "user data").unwrap();
+    let o = run_scenario(BUMP_HOLE, &out, &[]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(e.starts_with("error: ") && e.contains("--force"), "{e}");
+    assert!(
+        out.join("keep.txt").exists(),
+        "refused run touched the directory"
+    );
+    assert!(!out.join("timeseries.csv").exists());
+    assert_eq!(dir.entries(), vec!["out".to_string()], "leftovers");
+
+    ok(&run_scenario(BUMP_HOLE, &out, &["--force"]), "run --force");
+    assert!(out.join("timeseries.csv").exists());
+    assert!(
+        !out.join("keep.txt").exists(),
+        "--force replaces the directory"
+    );
+    assert_eq!(dir.entries(), vec!["out".to_string()], "leftovers");
+
+    // An existing empty directory is fine without --force.
+    let empty = dir.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    ok(
+        &run_scenario(BUMP_HOLE, &empty, &[]),
+        "run into an empty dir",
+    );
+    assert!(empty.join("metrics.json").exists());
+}
+
+/// A copy of `BUMP_HOLE` with `extra` TOML appended, in `dir` as `name`.
+fn bump_hole_with(dir: &Scratch, name: &str, extra: &str) -> PathBuf {
+    let text = read(&root().join(BUMP_HOLE));
+    dir.write(name, &format!("{text}\n{extra}\n"))
+}
+
+/// The one `error: ` line of a failed command; asserts there is exactly one line.
+fn one_error_line(o: &Output) -> String {
+    assert!(!o.status.success(), "should have failed");
+    let e = stderr(o);
+    let lines: Vec<&str> = e.lines().collect();
+    assert_eq!(lines.len(), 1, "stderr should be one line: {e:?}");
+    assert!(lines[0].starts_with("error: "), "{e:?}");
+    lines[0].to_string()
+}
+
+#[test]
+fn bad_scenario_leaves_no_output() {
+    let dir = Scratch::new("atomic-bad-value");
+    let file = bump_hole_with(&dir, "bad-mass.toml", "[vehicle.body]\nmass = -300.0");
+    let out = dir.join("out");
+    let line = one_error_line(&run_scenario(file.to_str().unwrap(), &out, &[]));
+    assert!(line.contains("bad-mass.toml"), "{line}");
+    assert!(line.contains("vehicle.body.mass"), "{line}");
+    assert!(line.contains("allowed") || line.contains("must"), "{line}");
+    assert!(!out.exists(), "output directory created");
+    assert_eq!(
+        dir.entries(),
+        vec!["bad-mass.toml".to_string()],
+        "leftovers"
+    );
+
+    // Same through --set.
+    let o = run_scenario(BUMP_HOLE, &out, &["--set", "vehicle.body.mass=-1"]);
+    let line = one_error_line(&o);
+    assert!(
+        line.contains("quarter-bump-hole.toml") && line.contains("vehicle.body.mass"),
+        "{line}"
+    );
+    assert!(!out.exists());
+}
+
+/// A run that fails after the output directory was staged leaves nothing behind either.
+#[test]
+fn failed_run_leaves_no_output() {
+    let dir = Scratch::new("atomic-failed-run");
+    // A 1e308 N actuator command: valid input, but the run cannot proceed.
+    let file = bump_hole_with(
+        &dir,
+        "huge-force.toml",
+        "[vehicle.corner_defaults.actuator]\n[control]\ntype = \"open-loop\"\nsample_time = 0.01\ncommands.wheel = { t = [0.0], value = [1e308] }",
+    );
+    let out = dir.join("out");
+    let line = one_error_line(&run_scenario(file.to_str().unwrap(), &out, &[]));
+    assert!(line.contains("huge-force.toml"), "{line}");
+    assert!(!out.exists(), "output directory created");
+    assert_eq!(
+        dir.entries(),
+        vec!["huge-force.toml".to_string()],
+        "leftovers (e.g. .out.partial-*)"
+    );
+    // An existing directory is kept as it was when --force was given but the run failed.
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("keep.txt"), "previous results").unwrap();
+    let o = run_scenario(file.to_str().unwrap(), &out, &["--force"]);
+    assert!(!o.status.success());
+    assert!(
+        out.join("keep.txt").exists(),
+        "failed --force run removed old output"
+    );
+    assert_eq!(
+        dir.entries(),
+        vec!["huge-force.toml".to_string(), "out".to_string()]
+    );
+}
+
+#[test]
+
+fn wrong_type_error_is_one_line() {
+    let dir = Scratch::new("wrong-type-line");
+    let text = read(&root().join(BUMP_HOLE)).replace("duration = 4.0", "duration = \"long\"");
+    let file = dir.write("wrong-type.toml", &text);
+    let line = one_error_line(&run_scenario(file.to_str().unwrap(), &dir.join("out"), &[]));
+    assert!(
+        line.contains("wrong-type.toml") && line.contains("simulation.duration"),
+        "{line}"
+    );
+}
+
+#[test]
+fn set_override_changes_the_results() {
+    let dir = Scratch::new("set-override");
+    let base = dir.join("base");
+    let heavy = dir.join("heavy");
+    ok(&run_scenario(BUMP_HOLE, &base, &[]), "run");
+    ok(
+        &run_scenario(BUMP_HOLE, &heavy, &["--set", "vehicle.body.mass=350"]),
+        "run --set",
+    );
+    let rms = |d: &Path| {
+        read_json(&d.join("metrics.json"))["metrics"]["body.heave.rms"]
+            .as_f64()
+            .unwrap()
+    };
+    let (a, b) = (rms(&base), rms(&heavy));
+    assert!(
+        (a - b).abs() > 1e-6 * a.abs(),
+        "body.heave.rms unchanged: {a} vs {b}"
+    );
+    // The override is recorded in the scenario as run.
+    assert!(read(&heavy.join("scenario.toml")).contains("350"));
+    // A malformed --set is refused with a hint.
+    let o = run_scenario(BUMP_HOLE, &dir.join("x"), &["--set", "vehicle.body.mass"]);
+    let line = one_error_line(&o);
+    assert!(line.contains("PATH=VALUE"), "{line}");
+}
+
+// ---- linear -------------------------------------------------------------------------------
+
+#[test]
+fn linear_json_modes_match_the_closed_form_eigenvalues() {
+    let out = ok(&ridelab(&["linear", BUMP_HOLE, "--json"]), "linear --json");
+    let doc: Json = serde_json::from_str(&out).unwrap();
+    let states = doc["states"].as_array().unwrap();
+    let inputs = doc["inputs"].as_array().unwrap();
+    let n = states.len();
+    assert_eq!(n, 4, "{states:?}");
+    assert!(inputs.iter().any(|i| i == "wheel.road"), "{inputs:?}");
+    let a = doc["A"].as_array().unwrap();
+    assert_eq!(a.len(), n);
+    assert!(a.iter().all(|r| r.as_array().unwrap().len() == n));
+    let b = doc["B"].as_array().unwrap();
+    assert_eq!(b.len(), n);
+    assert!(b
+        .iter()
+        .all(|r| r.as_array().unwrap().len() == inputs.len()));
+
+    let reference = read_json(&root().join("crates/ridelab/tests/fixtures/linear_reference.json"));
+    let upper: Vec<(f64, f64)> = reference["quarter"]["eigenvalues"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| (e[0].as_f64().unwrap(), e[1].as_f64().unwrap()))
+        .filter(|(_, im)| *im >= 0.0)
+        .collect();
+    assert_eq!(upper.len(), 2);
+    let modes = doc["modes"].as_array().unwrap();
+    assert_eq!(modes.len(), 2, "{modes:?}");
+    let mut matched = BTreeSet::new();
+    let mut last_f = 0.0;
+    for m in modes {
+        let re = m["eigenvalue"][0].as_f64().unwrap();
+        let im = m["eigenvalue"][1].as_f64().unwrap().abs();
+        let (k, (rr, ri)) = upper
+            .iter()
+            .enumerate()
+            .min_by(|(_, x), (_, y)| {
+                let dx = (x.0 - re).hypot(x.1 - im);
+                let dy = (y.0 - re).hypot(y.1 - im);
+                dx.total_cmp(&dy)
+            })
+            .unwrap();
+        matched.insert(k);
+        let mag = rr.hypot(*ri);
+        let err = (re - rr).hypot(im - ri) / mag;
+        assert!(
+            err < 1e-6,
+            "mode {m}: relative error {err:e} against ({rr}, {ri})"
+        );
+        let f = m["frequency_hz"].as_f64().unwrap();
+        let z = m["damping_ratio"].as_f64().unwrap();
+        let lam = re.hypot(im);
+        assert!(
+            (f - lam / (2.0 * std::f64::consts::PI)).abs() < 1e-9 * f,
+            "frequency_hz {f}"
+        );
+        assert!((z - (-re / lam)).abs() < 1e-9, "damping_ratio {z}");
+        assert!(f > last_f, "modes sorted by frequency");
+        last_f = f;
+    }
+    assert_eq!(matched.len(), 2, "both modes matched");
+}
+
+// ---- freq ---------------------------------------------------------------------------------
+
+/// Quarter-car responses to road height at f Hz: (body.heave_acc, wheel.travel,
+/// wheel.tire_force) per metre of road, the road's rate taken as s times it.
+fn quarter_response(f: f64) -> [num::Complex; 3] {
+    use num::Complex as C;
+    let (ms, mu, ks, cs, kt, ct) = (300.0, 50.0, 18000.0, 1200.0, 180000.0, 120.0);
+    let s = C::new(0.0, 2.0 * std::f64::consts::PI * f);
+    let k = C::re(ks).add(s.scale(cs));
+    let t = C::re(kt).add(s.scale(ct));
+    // (ms s² + K) zs − K zu = 0;  −K zs + (mu s² + K + T) zu = T zr,  zr = 1.
+    let a11 = s.mul(s).scale(ms).add(k);
+    let a12 = k.neg();
+    let a21 = k.neg();
+    let a22 = s.mul(s).scale(mu).add(k).add(t);
+    let det = a11.mul(a22).sub(a12.mul(a21));
+    let zs = a12.neg().mul(t).div(det);
+    let zu = a11.mul(t).div(det);
+    [s.mul(s).mul(zs), zs.sub(zu), t.mul(C::re(1.0).sub(zu))]
+}
+
+/// Minimal complex arithmetic (the CLI crate has no complex-number dependency).
+mod num {
+    #[derive(Clone, Copy, Debug)]
+    pub struct Complex {
+        pub re: f64,
+        pub im: f64,
+    }
+    impl Complex {
+        pub fn new(re: f64, im: f64) -> Self {
+            Self { re, im }
+        }
+        pub fn re(re: f64) -> Self {
+            Self { re, im: 0.0 }
+        }
+        pub fn add(self, o: Self) -> Self {
+            Self::new(self.re + o.re, self.im + o.im)
+        }
+        pub fn sub(self, o: Self) -> Self {
+            Self::new(self.re - o.re, self.im - o.im)
+        }
+        pub fn neg(self) -> Self {
+            Self::new(-self.re, -self.im)
+        }
+        pub fn scale(self, k: f64) -> Self {
+            Self::new(self.re * k, self.im * k)
+        }
+        pub fn mul(self, o: Self) -> Self {
+            Self::new(
+                self.re * o.re - self.im * o.im,
+                self.re * o.im + self.im * o.re,
+            )
+        }
+        pub fn div(self, o: Self) -> Self {
+            let d = o.re * o.re + o.im * o.im;
+            Self::new(
+                (self.re * o.re + self.im * o.im) / d,
+                (self.im * o.re - self.re * o.im) / d,
+            )
+        }
+        pub fn abs(self) -> f64 {
+            self.re.hypot(self.im)
+        }
+        pub fn arg_deg(self) -> f64 {
+            self.im.atan2(self.re).to_degrees()
+        }
+    }
+}
+
+/// Difference of two angles in degrees, wrapped to [−180, 180).
+fn angle_diff(a: f64, b: f64) -> f64 {
+    (a - b + 540.0).rem_euclid(360.0) - 180.0
+}
+
+#[test]
+fn freq_matches_the_analytic_quarter_car() {
+    let dir = Scratch::new("freq");
+    let out = dir.join("out");
+    let args = [
+        "freq",
+        BUMP_HOLE,
+        "--out",
+        out.to_str().unwrap(),
+        "--from",
+        "0.1",
+        "--to",
+        "50",
+        "--points",
+        "50",
+    ];
+    ok(&ridelab(&args), "freq");
+    let (header, rows) = read_csv(&out.join("frequency_response.csv"));
+    let outputs = ["body.heave_acc", "wheel.travel", "wheel.tire_force"];
+    let mut expected = vec!["f_hz".to_string()];
+    for o in outputs {
+        expected.push(format!("{o}/wheel.road.mag"));
+        expected.push(format!("{o}/wheel.road.phase_deg"));
+    }
+    assert_eq!(header, expected);
+    assert_eq!(rows.len(), 50);
+    let f = column(&header, &rows, "f_hz");
+    assert!(
+        (f[0] - 0.1).abs() < 1e-12 && (f[49] - 50.0).abs() < 1e-9,
+        "{f:?}"
+    );
+    for w in f.windows(2) {
+        assert!(
+            ((w[1] / w[0]).ln() - (500f64).ln() / 49.0).abs() < 1e-9,
+            "log spacing"
+        );
+    }
+    for (j, o) in outputs.iter().enumerate() {
+        let mag = column(&header, &rows, &format!("{o}/wheel.road.mag"));
+        let ph = column(&header, &rows, &format!("{o}/wheel.road.phase_deg"));
+        for (k, fk) in f.iter().enumerate() {
+            let h = quarter_response(*fk)[j];
+            let rel = (mag[k] - h.abs()).abs() / h.abs();
+            assert!(
+                rel < 1e-6,
+                "{o} at {fk} Hz: |H| {} vs {} ({rel:e})",
+                mag[k],
+                h.abs()
+            );
+            let d = angle_diff(ph[k], h.arg_deg());
+            assert!(
+                d.abs() < 1e-5,
+                "{o} at {fk} Hz: phase {} vs {} deg",
+                ph[k],
+                h.arg_deg()
+            );
+            assert!(ph[k] > -180.0 && ph[k] <= 180.0, "phase wrapped: {}", ph[k]);
+        }
+    }
+    // Bode plots.
+    for o in outputs {
+        let name = format!("bode_{}", o.replace('.', "_"));
+        for ext in ["svg", "png"] {
+            let p = out.join("plots").join(format!("{name}.{ext}"));
+            assert!(p.exists(), "{} missing", p.display());
+        }
+    }
+    let html = read(&out.join("report.html"));
+    assert!(!html
+        .replace("http://www.w3.org/2000/svg", "")
+        .contains("http"));
+}
+
+#[test]
+fn freq_rejects_a_bad_range() {
+    let dir = Scratch::new("freq-range");
+    let out = dir.join("out");
+    let o = ridelab(&[
+        "freq",
+        BUMP_HOLE,
+        "--out",
+        out.to_str().unwrap(),
+        "--from",
+        "10",
+        "--to",
+        "1",
+    ]);
+    let line = one_error_line(&o);
+    assert!(
+        line.contains("--from") && line.contains("from < to"),
+        "{line}"
+    );
+    assert!(!out.exists());
+}
+
+// ---- compare and sweep --------------------------------------------------------------------
+
+fn compare_study(baseline: &str) -> String {
+    let scen = toml_str(&scenario_abs(BUMP_HOLE));
+    format!(
+        r#"schema_version = 1
+name = "spring rate"
+baseline = "{baseline}"
+
+[[config]]
+name = "base"
+scenario = {scen}
+
+[[config]]
+name = "soft"
+scenario = {scen}
+set = {{ "vehicle.corner_defaults.spring.stiffness" = 9000.0 }}
+"#
+    )
+}
+
+#[test]
+fn compare_writes_changes_against_the_baseline() {
+    let dir = Scratch::new("compare");
+    let study = dir.write("study.toml", &compare_study("base"));
+    let out = dir.join("out");
+    ok(
+        &ridelab(&[
+            "compare",
+            study.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]),
+        "compare",
+    );
+    let (header, rows) = read_csv(&out.join("comparison.csv"));
+    assert_eq!(header[0], "config");
+    assert_eq!(rows.len(), 2);
+    assert_eq!(rows[0][0], "base");
+    assert_eq!(rows[1][0], "soft");
+    let metrics: Vec<&String> = header[1..]
+        .iter()
+        .filter(|h| !h.ends_with(".change_pct"))
+        .collect();
+    let pct: Vec<&String> = header[1..]
+        .iter()
+        .filter(|h| h.ends_with(".change_pct"))
+        .collect();
+    assert!(metrics.iter().any(|m| *m == "body.heave_acc.rms"));
+    assert!(metrics.iter().any(|m| *m == "body.heave_acc.wk_rms"));
+    assert_eq!(metrics.len(), pct.len());
+    for m in &metrics {
+        assert!(
+            header.contains(&format!("{m}.change_pct")),
+            "{m}.change_pct missing"
+        );
+    }
+    // Metric columns first, then the change columns.
+    assert!(header[1..=metrics.len()]
+        .iter()
+        .all(|h| !h.ends_with(".change_pct")));
+    let cell = |row: usize, name: &str| {
+        let k = header.iter().position(|h| h == name).unwrap();
+        rows[row][k].clone()
+    };
+    for m in &metrics {
+        let base = cell(0, m);
+        let own = cell(0, &format!("{m}.change_pct"));
+        let b: f64 = base.parse().unwrap();
+        if b == 0.0 {
+            assert!(
+                own.is_empty() || own == "0",
+                "{m}: baseline 0, change {own:?}"
+            );
+        } else {
+            assert_eq!(own.parse::<f64>().unwrap(), 0.0, "{m}: baseline row change");
+        }
+    }
+    let m = "body.heave_acc.rms";
+    let b: f64 = cell(0, m).parse().unwrap();
+    let s: f64 = cell(1, m).parse().unwrap();
+    let p: f64 = cell(1, &format!("{m}.change_pct")).parse().unwrap();
+    assert!(s != b, "a softer spring changes {m}");
+    assert!(
+        (p - 100.0 * (s - b) / b).abs() < 1e-9 * p.abs().max(1.0),
+        "{p}"
+    );
+    assert!(out.join("report.html").exists());
+    // The configurations match single runs of the same scenario, to the last digit.
+    // (Compared as text: serde_json's default float parser may be off by one ulp.)
+    let single = dir.join("single");
+    ok(&run_scenario(BUMP_HOLE, &single, &[]), "run");
+    let json_text = read(&single.join("metrics.json"));
+    let literal = format!("\"{m}\": {}", cell(0, m));
+    assert!(
+        json_text.contains(&literal),
+        "compare's base equals a plain run: {literal} not in metrics.json"
+    );
+}
+
+#[test]
+fn compare_rejects_an_unknown_baseline() {
+    let dir = Scratch::new("compare-baseline");
+    let study = dir.write("study.toml", &compare_study("nominal"));
+    let out = dir.join("out");
+    let o = ridelab(&[
+        "compare",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let line = one_error_line(&o);
+    assert!(line.contains("study.toml"), "{line}");
+    assert!(line.contains("baseline"), "{line}");
+    assert!(
+        line.contains("`nominal`") && line.contains("allowed: base, soft"),
+        "{line}"
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn sweep_tabulates_every_run() {
+    let dir = Scratch::new("sweep");
+    let path = "vehicle.corner_defaults.damper.coefficient";
+    let study = dir.write(
+        "sweep.toml",
+        &format!(
+            "schema_version = 1\nname = \"damping\"\nscenario = {}\n\n[[parameter]]\npath = \"{path}\"\nvalues = [600.0, 1200.0, 2400.0]\n",
+            toml_str(&scenario_abs(BUMP_HOLE))
+        ),
+    );
+    let out = dir.join("out");
+    ok(
+        &ridelab(&[
+            "sweep",
+            study.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]),
+        "sweep",
+    );
+    let (header, rows) = read_csv(&out.join("results.csv"));
+    assert_eq!(header[0], "run");
+    assert_eq!(header[1], path);
+    assert!(header[2..].iter().any(|h| h == "body.heave_acc.rms"));
+    assert!(header[2..].iter().any(|h| h == "wheel.travel.rms"));
+    assert_eq!(rows.len(), 3);
+    assert_eq!(column(&header, &rows, "run"), vec![0.0, 1.0, 2.0]);
+    assert_eq!(column(&header, &rows, path), vec![600.0, 1200.0, 2400.0]);
+    let acc = column(&header, &rows, "body.heave_acc.rms");
+    assert!(
+        acc[0] != acc[1] && acc[1] != acc[2] && acc[0] != acc[2],
+        "{acc:?}"
+    );
+    let monotonic = (acc[0] < acc[1] && acc[1] < acc[2]) || (acc[0] > acc[1] && acc[1] > acc[2]);
+    eprintln!("body.heave_acc.rms over damping: {acc:?} (monotonic: {monotonic})");
+    // More damping, less suspension travel.
+    let travel = column(&header, &rows, "wheel.travel.rms");
+    assert!(travel[0] > travel[1] && travel[1] > travel[2], "{travel:?}");
+    assert!(out.join("report.html").exists());
+}
+
+#[test]
+fn sweep_rejects_a_bad_parameter_path() {
+    let dir = Scratch::new("sweep-bad-path");
+    let study = dir.write(
+        "sweep.toml",
+        &format!(
+            "schema_version = 1\nscenario = {}\n\n[[parameter]]\npath = \"vehicle..mass\"\nvalues = [1.0]\n",
+            toml_str(&scenario_abs(BUMP_HOLE))
+        ),
+    );
+    let out = dir.join("out");
+    let o = ridelab(&[
+        "sweep",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let line = one_error_line(&o);
+    assert!(
+        line.contains("sweep.toml")
+            && line.contains("parameter[0].path")
+            && line.contains("allowed"),
+        "{line}"
+    );
+    assert!(!out.exists());
+}
+
+// ---- help ---------------------------------------------------------------------------------
+
+#[test]
+fn every_command_has_help() {
+    let top = ok(&ridelab(&["--help"]), "--help");
+    for cmd in ["run", "linear", "freq", "compare", "sweep"] {
+        assert!(top.contains(cmd), "top-level help lists {cmd}");
+        let o = ridelab(&[cmd, "--help"]);
+        let text = ok(&o, &format!("{cmd} --help"));
+        assert!(text.contains("Usage"), "{cmd} --help: {text}");
+    }
+    ok(&ridelab(&["--version"]), "--version");
+    // No command at all is an error.
+    assert!(!ridelab::<&str>(&[]).status.success());
+}
