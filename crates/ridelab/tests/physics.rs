@@ -1,6 +1,9 @@
 //! Invariants and reductions: topology equivalences, energy balance, static equilibrium,
 //! wheelbase delay, integrator convergence order, event location.
 
+// Sample-by-sample energy bookkeeping reads several channels per index.
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 use common::*;
 use ridelab::sim::Plant;

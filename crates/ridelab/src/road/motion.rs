@@ -29,7 +29,7 @@ impl Motion {
             ));
         }
         for k in 0..t.len() {
-            if !t[k].is_finite() || !(v[k].is_finite() && v[k] > 0.0) {
+            if !(t[k].is_finite() && v[k].is_finite() && v[k] > 0.0) {
                 return Err(Error::invalid(
                     path,
                     format!(
@@ -73,11 +73,11 @@ impl Motion {
     /// Distance of the front axle s(t) = start + ∫₀ᵗ V dτ in m (exact for the
     /// piecewise-linear speed: piecewise quadratic in t).
     pub fn distance(&self, time: f64) -> f64 {
-        self.start + self.from_first_knot(time) - self.from_first_knot(0.0)
+        self.start + self.integral_since_first_knot(time) - self.integral_since_first_knot(0.0)
     }
 
     /// ∫ V dτ from the first knot to `time` (negative before it).
-    fn from_first_knot(&self, time: f64) -> f64 {
+    fn integral_since_first_knot(&self, time: f64) -> f64 {
         let n = self.t.len();
         if time <= self.t[0] {
             self.v[0] * (time - self.t[0])

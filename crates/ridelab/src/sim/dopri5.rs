@@ -1,5 +1,8 @@
 //! Adaptive Dormand–Prince 5(4) with dense output.
 
+// Stage loops are written with indices to mirror the Butcher tableau term by term.
+#![allow(clippy::needless_range_loop)]
+
 use super::dense::Dense;
 use super::stepper::{Attempt, Stepper};
 use super::{Plant, SolverStats};

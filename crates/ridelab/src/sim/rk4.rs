@@ -1,5 +1,8 @@
 //! Classical fourth-order Runge–Kutta with a fixed step.
 
+// Stage loops are written with indices to mirror the Butcher tableau term by term.
+#![allow(clippy::needless_range_loop)]
+
 use super::dense::{Dense, Hermite};
 use super::stepper::{Attempt, Stepper};
 use super::{Plant, SolverStats};

@@ -243,7 +243,7 @@ impl<'a> Runner<'a> {
             if same(t + h, cap) || t + h > cap {
                 h = cap - t;
             }
-            if !(h > 0.0) || h < 1e-14 * t.abs().max(1.0) {
+            if h.is_nan() || h <= 0.0 || h < 1e-14 * t.abs().max(1.0) {
                 return Err(Error::Integrator(format!(
                     "step size underflow (h = {h:e} s) at t = {t} s"
                 )));

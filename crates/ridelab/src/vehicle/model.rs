@@ -539,8 +539,8 @@ impl VehicleModel {
                 gen[j] -= s.y * fs;
             }
         }
-        for j in 0..nq {
-            ev.acc[j] = gen[j] * self.inv_m[j];
+        for ((a, g), im) in ev.acc.iter_mut().zip(&gen).zip(&self.inv_m).take(nq) {
+            *a = g * im;
         }
         if let Some(dx) = dx {
             dx[..nq].copy_from_slice(v);
