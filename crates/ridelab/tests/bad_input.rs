@@ -909,3 +909,8 @@ fn diverging_model_names_the_state() {
         "{text}"
     );
 }
+
+#[test]
+fn half_roll_needs_only_its_own_track() {
+    common::scenario("schema_version = 1\n[vehicle]\ntopology = \"half-roll\"\n[vehicle.body]\nmass = 600.0\nroll_inertia = 900.0\n[vehicle.geometry]\ntrack_front = 1.5\n[vehicle.corner_defaults]\nunsprung_mass = 50.0\ntire = { stiffness = 180000.0 }\nspring = { stiffness = 18000.0 }\n[road]\nspeed = 10.0\n[simulation]\nduration = 1.0\n");
+}

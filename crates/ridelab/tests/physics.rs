@@ -368,3 +368,43 @@ fn random_roads_fade_in_so_runs_start_at_equilibrium() {
     let other = run(&text.replace("seed = 7", "seed = 8"));
     assert_ne!(other.channel("fl.road"), rec.channel("fl.road"));
 }
+
+#[test]
+fn fade_in_zero_keeps_the_raw_profile_and_csv_tracks_read_their_own_columns() {
+    let text = "schema_version = 1\nseed = 7\n[vehicle]\npreset = \"study002-full\"\n[road]\nspeed = 20.0\nprofile = { type = \"iso8608\", class = \"D\", fade_in = 0.0 }\n[simulation]\nduration = 0.5\noutput_rate = 100.0\n";
+    let rec = run(text);
+    assert_ne!(
+        rec.channel("fl.road").expect("road")[0],
+        0.0,
+        "no fade: the road starts at its random height"
+    );
+    assert_eq!(
+        rec.channel("fl.road"),
+        rec.channel("fr.road"),
+        "identical tracks"
+    );
+    // A CSV road under road.profile: the left track reads column 2, the right column 3,
+    // while a random part added to both stays identical on both tracks.
+    let file = std::env::temp_dir().join(format!("ridelab-two-col-{}.csv", std::process::id()));
+    std::fs::write(
+        &file,
+        "# measured\ndistance,left,right\n-30,0,0\n0,0,0\n10,0.01,-0.02\n20,0,0\n",
+    )
+    .expect("write");
+    let rec = run(&format!(
+        "schema_version = 1\nseed = 3\n[vehicle]\npreset = \"study002-half-roll\"\n[road]\nspeed = 10.0\n[[road.profile]]\ntype = \"csv\"\nfile = \"{}\"\n[[road.profile]]\ntype = \"iso8608\"\nclass = \"A\"\n[simulation]\nduration = 2.0\noutput_rate = 10.0\n",
+        file.display()
+    ));
+    let (l, r) = (
+        rec.channel("left.road").expect("l"),
+        rec.channel("right.road").expect("r"),
+    );
+    // At t = 1 s the axle is at s = 10 m: CSV 0.01 left, −0.02 right, same random part.
+    assert!(
+        ((l[10] - r[10]) - 0.03).abs() < 1e-12,
+        "left {} right {}",
+        l[10],
+        r[10]
+    );
+    let _ = std::fs::remove_file(&file);
+}

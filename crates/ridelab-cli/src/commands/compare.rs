@@ -70,6 +70,17 @@ pub fn cmd(file: &Path, out: &Path, force: bool) -> CliResult<()> {
     }
     let mut names = std::collections::BTreeSet::new();
     for (k, c) in spec.config.iter().enumerate() {
+        // `set = { vehicle.body.mass = 1 }` is a TOML dotted key: it would replace the
+        // whole [vehicle] table. Parameter paths must be quoted.
+        if let Some((key, _)) = c.set.iter().find(|(_, v)| v.is_table()) {
+            return Err(CliError::new(
+                &f,
+                ridelab::Error::invalid(
+                    format!("config[{k}].set.{key}"),
+                    "a table here means an unquoted dotted key; write the parameter path in quotes, e.g. set = { \"vehicle.body.mass\" = 350.0 }",
+                ),
+            ));
+        }
         if !names.insert(c.name.clone()) {
             return Err(CliError::new(
                 &f,

@@ -52,7 +52,7 @@ pub fn metrics_json(s: &Scenario, r: &RunResult) -> serde_json::Value {
     json!({
         "ridelab_version": env!("CARGO_PKG_VERSION"),
         "scenario": s.name,
-        "seed": if s.uses_random { json!(s.seed) } else { serde_json::Value::Null },
+        "seed": if s.uses_random || s.seed_given { json!(s.seed) } else { serde_json::Value::Null },
         "metrics": r.metrics,
         "run": {
             "wall_time_s": r.wall_time_s,

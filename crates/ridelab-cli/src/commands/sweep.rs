@@ -134,7 +134,7 @@ pub fn cmd(file: &Path, out: &Path, force: bool) -> CliResult<()> {
             scenario: scen.clone(),
             overrides: r
                 .iter()
-                .map(|(k, v)| (axes[*k].0.clone(), toml::Value::Float(*v)))
+                .map(|(k, v)| (axes[*k].0.clone(), value_like(&base_tree, &axes[*k].0, *v)))
                 .collect(),
         })
         .collect();
@@ -241,6 +241,17 @@ pub fn cmd(file: &Path, out: &Path, force: bool) -> CliResult<()> {
     eprintln!("{}", timing_line(&results, wall));
     eprintln!("wrote {}", dir.display());
     Ok(())
+}
+
+/// The value to set: an integer where the base scenario has an integer and the value is
+/// whole (e.g. a seed), a float otherwise.
+fn value_like(base: &toml::Value, p: &str, v: f64) -> toml::Value {
+    match path::get(base, p) {
+        Ok(Some(toml::Value::Integer(_))) if v.fract() == 0.0 && v.abs() < 9.0e15 => {
+            toml::Value::Integer(v as i64)
+        }
+        _ => toml::Value::Float(v),
+    }
 }
 
 /// The last key of a path, for legends.

@@ -95,7 +95,12 @@ pub fn vehicle(spec: &VehicleSpec, corners: &[(String, CornerSpec)]) -> Result<V
     let (tf, tr) = if topology.has_roll() {
         let t = g.track;
         let tf = g.track_front.or(t);
-        let tr = g.track_rear.or(t);
+        // The half car in roll is one axle: its track is the front one.
+        let tr = if topology == Topology::HalfRoll {
+            tf
+        } else {
+            g.track_rear.or(t)
+        };
         (
             positive_opt(
                 "vehicle.geometry.track_front",
@@ -274,6 +279,7 @@ pub fn read_csv_road(file: &Path, path: &str) -> Result<(Vec<f64>, Vec<f64>, Vec
     let text = std::fs::read_to_string(file)
         .map_err(|e| Error::invalid(path, format!("cannot read `{}`: {e}", file.display())))?;
     let (mut s, mut l, mut r) = (Vec::new(), Vec::new(), Vec::new());
+    let mut header_seen = false;
     for (k, line) in text.lines().enumerate() {
         let line = line.trim();
         if line.is_empty() || line.starts_with('#') {
@@ -291,7 +297,11 @@ pub fn read_csv_road(file: &Path, path: &str) -> Result<(Vec<f64>, Vec<f64>, Vec
             Ok(n) => {
                 return Err(Error::invalid(path, format!("`{}` line {}: expected 2 or 3 columns (distance m, left height m[, right height m]), got {}", file.display(), k + 1, n.len())))
             }
-            Err(_) if s.is_empty() && k == 0 => continue, // header
+            // A header: the first line that is not a comment, before any data.
+            Err(_) if s.is_empty() && !header_seen => {
+                header_seen = true;
+                continue;
+            }
             Err(_) => {
                 return Err(Error::invalid(path, format!("`{}` line {}: not a number", file.display(), k + 1)))
             }
@@ -411,11 +421,15 @@ fn profile(
                 Iso8608Profile::generate(&set, range.0, range.1, rng)
                     .map_err(|e| within(path, e))?,
             );
-            Box::new(FadeIn {
-                inner,
-                from: start,
-                length: fade,
-            })
+            if fade > 0.0 {
+                Box::new(FadeIn {
+                    inner,
+                    from: start,
+                    length: fade,
+                })
+            } else {
+                inner
+            }
         }
         ProfileSpec::Csv { file, column } => {
             let fp = format!("{path}.file");
@@ -485,9 +499,24 @@ pub fn road(
     };
     let (left, right) = match (&spec.profile, &spec.left, &spec.right) {
         (Some(p), None, None) => {
+            // Identical tracks: the right track's random parts replay the left track's
+            // stream (same phases); a CSV part still reads each track's own column.
+            let replay = rng.clone();
             let l = track(p, spec.start, "road.profile", "left", base_dir, range, rng)?;
+            let has_csv = p.iter().any(|x| matches!(x, ProfileSpec::Csv { .. }));
             let r = if independent {
                 track(p, spec.start, "road.profile", "right", base_dir, range, rng)?
+            } else if has_csv {
+                let mut replay = replay;
+                track(
+                    p,
+                    spec.start,
+                    "road.profile",
+                    "right",
+                    base_dir,
+                    range,
+                    &mut replay,
+                )?
             } else {
                 l.clone()
             };

@@ -32,10 +32,11 @@ pub struct Scenario {
     pub spec: ScenarioSpec,
     pub model: VehicleModel,
     pub settings: RunSettings,
-    /// Seed actually used (the scenario's, or 0 when it has none), and whether the road
-    /// draws random numbers at all.
+    /// Seed actually used (the scenario's, or 0 when it has none), whether the file gives
+    /// one, and whether the road draws random numbers at all.
     pub seed: u64,
     pub uses_random: bool,
+    pub seed_given: bool,
     /// Directory that relative file names (CSV roads) resolve against.
     pub base_dir: PathBuf,
 }
@@ -318,6 +319,7 @@ impl Scenario {
             .name
             .clone()
             .unwrap_or_else(|| default_name.to_string());
+        let seed_given = spec.seed.is_some();
         Ok(Self {
             name,
             tree: as_run,
@@ -326,6 +328,7 @@ impl Scenario {
             settings,
             seed,
             uses_random,
+            seed_given,
             base_dir: base_dir.to_path_buf(),
         })
     }

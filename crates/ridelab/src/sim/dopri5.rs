@@ -70,7 +70,7 @@ impl Default for Dopri5Settings {
 
 /// Dormand–Prince 5(4), FSAL, with the error estimate taken over every state (including
 /// internal element states such as hysteresis variables), Hairer's step-size controller
-/// with PI stabilisation (β = 0.04, safety 0.9, growth in [0.1, 10]) and Hairer's initial
+/// with PI stabilisation (β = 0.04, safety 0.9, step ratio in [0.2, 10]) and Hairer's initial
 /// step heuristic at every segment start.
 pub struct Dopri5 {
     set: Dopri5Settings,
