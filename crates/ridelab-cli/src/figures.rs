@@ -48,10 +48,19 @@ pub fn overlay(
     if series.is_empty() {
         return None;
     }
-    let y = if channels.len() == 1 {
-        unit_label.unwrap_or_default()
-    } else {
-        title.to_string()
+    let units: std::collections::BTreeSet<&str> = runs
+        .iter()
+        .flat_map(|(_, rec)| {
+            rec.channels
+                .iter()
+                .filter(|c| channels.contains(&c.name))
+                .map(|c| c.unit.as_str())
+        })
+        .collect();
+    let y = match (channels.len(), units.len()) {
+        (1, _) => unit_label.unwrap_or_default(),
+        (_, 1) => format!("{title} [{}]", units.iter().next().copied().unwrap_or("")),
+        _ => title.to_string(),
     };
     let mut spec = PlotSpec::new(title, "time [s]", y);
     spec.series = series;

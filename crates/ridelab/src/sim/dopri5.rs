@@ -48,9 +48,11 @@ const D6: f64 = -1453857185.0 / 822651844.0;
 const D7: f64 = 69997945.0 / 29380423.0;
 
 /// Tolerances and limits of [`Dopri5`]. Defaults: rtol 1e-6, atol 1e-9 (m, rad, m/s …:
-/// every state shares one absolute tolerance, so keep states in SI), max_step 0.01 s.
-/// Tighten rtol/atol for reference solutions; max_step bounds the step on long smooth
-/// stretches so that short road features between breakpoints are not stepped over.
+/// every state shares one absolute tolerance, so keep states in SI), max_step 0.1 s.
+/// Tighten rtol/atol for reference solutions. Every road feature with an edge is a
+/// breakpoint the Runner lands on, so max_step is only a safety cap on long smooth
+/// stretches; lower it if a model has fast dynamics that the road does not excite at
+/// first (the error estimate cannot see what has not started yet).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Dopri5Settings {
     pub rtol: f64,
@@ -63,7 +65,7 @@ impl Default for Dopri5Settings {
         Self {
             rtol: 1e-6,
             atol: 1e-9,
-            max_step: 0.01,
+            max_step: 0.1,
         }
     }
 }

@@ -51,17 +51,36 @@ pub struct Eval {
 }
 
 #[derive(Debug, Clone, Copy)]
+/// Where an output channel's value comes from: a slot of the flat table that
+/// `outputs_explicit` fills once per call (q, q̇, q̈, then N_CQ quantities per corner), or
+/// an element state read straight from x. Gathering from a table keeps the per-channel
+/// cost at one load however many channels a model has.
 enum Out {
-    Q(usize),
-    V(usize),
-    A(usize),
-    Corner(usize, Cq),
-    DamperState(usize, usize),
+    Flat(usize),
+    State(usize),
 }
 
+const N_CQ: usize = 16;
+const FLAT: usize = 3 * MAX_Q + MAX_CORNERS * N_CQ;
+const _: () = assert!(Cq::Bar as usize + 1 == N_CQ, "one slot per corner quantity");
+
+fn flat_q(j: usize) -> usize {
+    j
+}
+fn flat_v(j: usize) -> usize {
+    MAX_Q + j
+}
+fn flat_a(j: usize) -> usize {
+    2 * MAX_Q + j
+}
+fn flat_corner(i: usize, q: Cq) -> usize {
+    3 * MAX_Q + i * N_CQ + q as usize
+}
+
+/// Per-corner output quantities, in their slot order within a corner's block.
 #[derive(Debug, Clone, Copy)]
 enum Cq {
-    Road,
+    Road = 0,
     RoadRate,
     Wheel,
     WheelVel,
@@ -259,26 +278,26 @@ impl VehicleModel {
         // Body (and seat) motion: displacement, velocity, acceleration.
         for (j, (n, u, d)) in q.iter().enumerate().take(self.lay.wheel0) {
             ch.push(Channel::new(n.clone(), u, d.clone()));
-            outs.push(Out::Q(j));
+            outs.push(Out::Flat(flat_q(j)));
             ch.push(Channel::new(
                 format!("{n}_vel"),
                 rate_unit(u),
                 format!("rate of {n}"),
             ));
-            outs.push(Out::V(j));
+            outs.push(Out::Flat(flat_v(j)));
             ch.push(Channel::new(
                 format!("{n}_acc"),
                 acc_unit(u),
                 format!("acceleration of {n}"),
             ));
-            outs.push(Out::A(j));
+            outs.push(Out::Flat(flat_a(j)));
         }
         let _ = nq;
         for (i, c) in self.vehicle.corners.iter().enumerate() {
             let id = &c.id;
             let mut add = |name: &str, unit: &str, desc: String, q: Cq| {
                 ch.push(Channel::new(format!("{id}.{name}"), unit, desc));
-                outs.push(Out::Corner(i, q));
+                outs.push(Out::Flat(flat_corner(i, q)));
             };
             add("road", "m", "road height under the tyre".into(), Cq::Road);
             add(
@@ -402,7 +421,7 @@ impl VehicleModel {
                         "",
                         format!("{} damper internal state {s}", d.model_name()),
                     ));
-                    outs.push(Out::DamperState(i, k));
+                    outs.push(Out::State(self.lay.elem[i].0 + k));
                 }
             }
         }
@@ -588,43 +607,43 @@ impl VehicleModel {
         self.evaluate(x, u, road, loads, &mut ev, None);
         let lay = &self.lay;
         let nq = lay.nq;
-        for (k, o) in self.outs.iter().enumerate() {
-            y[k] = match *o {
-                Out::Q(j) => x[j],
-                Out::V(j) => x[nq + j],
-                Out::A(j) => ev.acc[j],
-                Out::DamperState(i, s) => x[lay.elem[i].0 + s],
-                Out::Corner(i, cq) => {
-                    let e = &ev.corner[i];
-                    let c = &self.vehicle.corners[i];
-                    match cq {
-                        Cq::Road => e.road,
-                        Cq::RoadRate => e.road_rate,
-                        Cq::Wheel => e.wheel,
-                        Cq::WheelVel => e.wheel_vel,
-                        Cq::Body => e.body,
-                        Cq::BodyVel => e.body_vel,
-                        Cq::BodyAcc => {
-                            let mut a = ev.acc[0];
-                            if let Some(j) = lay.pitch {
-                                a += c.x * ev.acc[j];
-                            }
-                            if let Some(j) = lay.roll {
-                                a += c.y * ev.acc[j];
-                            }
-                            a
-                        }
-                        Cq::Travel => e.travel,
-                        Cq::TravelVel => e.travel_vel,
-                        Cq::Spring => e.spring,
-                        Cq::Damper => e.damper,
-                        Cq::Tire => e.tire,
-                        Cq::Command => e.command,
-                        Cq::ActuatorForce => e.actuator,
-                        Cq::ActuatorPower => e.actuator * e.travel_vel,
-                        Cq::Bar => e.bar,
-                    }
-                }
+        let mut f = [0.0; FLAT];
+        f[..nq].copy_from_slice(&x[..nq]);
+        f[MAX_Q..MAX_Q + nq].copy_from_slice(&x[nq..2 * nq]);
+        f[2 * MAX_Q..2 * MAX_Q + nq].copy_from_slice(&ev.acc[..nq]);
+        for (i, c) in self.vehicle.corners.iter().enumerate() {
+            let e = &ev.corner[i];
+            let mut body_acc = ev.acc[0];
+            if let Some(j) = lay.pitch {
+                body_acc += c.x * ev.acc[j];
+            }
+            if let Some(j) = lay.roll {
+                body_acc += c.y * ev.acc[j];
+            }
+            let base = flat_corner(i, Cq::Road);
+            f[base..base + N_CQ].copy_from_slice(&[
+                e.road,
+                e.road_rate,
+                e.wheel,
+                e.wheel_vel,
+                e.body,
+                e.body_vel,
+                body_acc,
+                e.travel,
+                e.travel_vel,
+                e.spring,
+                e.damper,
+                e.tire,
+                e.command,
+                e.actuator,
+                e.actuator * e.travel_vel,
+                e.bar,
+            ]);
+        }
+        for (yk, o) in y.iter_mut().zip(&self.outs) {
+            *yk = match *o {
+                Out::Flat(j) => f[j],
+                Out::State(j) => x[j],
             };
         }
     }
