@@ -164,16 +164,6 @@ pub fn iso8601(secs: u64) -> String {
     )
 }
 
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn iso8601_known_instants() {
-        assert_eq!(super::iso8601(0), "1970-01-01T00:00:00Z");
-        assert_eq!(super::iso8601(951_782_400), "2000-02-29T00:00:00Z");
-        assert_eq!(super::iso8601(1_797_177_468), "2026-12-13T15:57:48Z");
-    }
-}
-
 pub fn cmd(
     file: &Path,
     out: &Path,
@@ -251,4 +241,14 @@ pub fn cmd(
     eprintln!("{}", summary_line(&s.name, &r));
     eprintln!("wrote {}", dir.display());
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn iso8601_known_instants() {
+        assert_eq!(super::iso8601(0), "1970-01-01T00:00:00Z");
+        assert_eq!(super::iso8601(951_782_400), "2000-02-29T00:00:00Z");
+        assert_eq!(super::iso8601(1_797_177_468), "2026-12-13T15:57:48Z");
+    }
 }
