@@ -63,6 +63,14 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// Force loops of a damper model under a sinusoidal stroke at several command levels.
+    Characterize {
+        damper: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long)]
+        force: bool,
+    },
     /// Vary parameters (in parallel) and tabulate the metrics of every run.
     Sweep {
         sweep: PathBuf,
@@ -120,6 +128,9 @@ fn main() -> ExitCode {
             .and_then(|s| commands::freq::cmd(&scenario, &out, force, from, to, points, &s)),
         Command::Compare { study, out, force } => commands::compare::cmd(&study, &out, force),
         Command::Sweep { sweep, out, force } => commands::sweep::cmd(&sweep, &out, force),
+        Command::Characterize { damper, out, force } => {
+            commands::characterize::cmd(&damper, &out, force)
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,5 +1,6 @@
 //! One module per subcommand.
 
+pub mod characterize;
 pub mod compare;
 pub mod freq;
 pub mod linear;

@@ -7,11 +7,21 @@
 //! it exerts ON THE BODY (N, up positive); the wheel receives the opposite force.
 
 pub mod actuator;
+pub mod affine;
+pub mod coil;
 pub mod damper;
+pub mod mr_bingham;
+pub mod mr_bouc_wen;
+pub mod mr_spencer;
 pub mod spring;
 
 pub use actuator::Actuator;
+pub use affine::Affine;
+pub use coil::Coil;
 pub use damper::{BilinearDamper, LinearDamper};
+pub use mr_bingham::BinghamMr;
+pub use mr_bouc_wen::BoucWenMr;
+pub use mr_spencer::SpencerMr;
 pub use spring::LinearSpring;
 
 /// The unit of a command an element accepts.
@@ -60,6 +70,10 @@ pub trait DamperElement: Send + Sync + std::fmt::Debug {
     fn state_names(&self) -> Vec<String> {
         Vec::new()
     }
+    /// SI units of the internal states, in state order.
+    fn state_units(&self) -> Vec<&'static str> {
+        vec![""; self.n_states()]
+    }
     /// Initial internal states.
     fn initial_states(&self) -> Vec<f64> {
         vec![0.0; self.n_states()]
@@ -75,5 +89,25 @@ pub trait DamperElement: Send + Sync + std::fmt::Debug {
     /// Whether the force law switches at Δ̇ = 0 (then the Runner locates the switch).
     fn switches_at_zero_velocity(&self) -> bool {
         false
+    }
+    /// The force as written in the model's source equation (N), for characterisation:
+    /// the force the damper resists with, including static offsets such as an
+    /// accumulator preload. Default: the opposite of the force on the body.
+    fn source_force(&self, input: &ElementInput, states: &[f64]) -> f64 {
+        -self.force(input, states)
+    }
+    /// Index (within this element's states) of the coil state — the filtered command,
+    /// recorded as `<c>.current` — if the element has coil dynamics.
+    fn coil_state(&self) -> Option<usize> {
+        None
+    }
+    /// Internal states at rest with the coil already at `command` (characterisation
+    /// starts every command level this way).
+    fn initial_states_at(&self, command: f64) -> Vec<f64> {
+        let mut x = self.initial_states();
+        if let Some(k) = self.coil_state() {
+            x[k] = command;
+        }
+        x
     }
 }

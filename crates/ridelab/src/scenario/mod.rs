@@ -7,6 +7,7 @@
 //! path) → range checks (each names its key) → models.
 
 pub mod build;
+pub mod damper_presets;
 pub mod path;
 pub mod presets;
 pub mod schema;
@@ -80,6 +81,52 @@ pub fn expand_preset(tree: &mut Value) -> Result<()> {
         path::merge(&mut base, v);
     }
     path::set(tree, "vehicle", base)
+}
+
+/// Merges the damper preset named by `preset` in a damper table under that table (its
+/// own keys win). `at` is the table's key path, for errors.
+pub fn expand_damper_table(v: &mut Value, at: &str) -> Result<()> {
+    let Some(p) = v.get("preset") else {
+        return Ok(());
+    };
+    let name = p
+        .as_str()
+        .ok_or_else(|| Error::invalid(format!("{at}.preset"), "must be a string"))?
+        .to_string();
+    let text = damper_presets::preset(&name).ok_or_else(|| {
+        Error::invalid(
+            format!("{at}.preset"),
+            format!(
+                "unknown damper preset `{name}`; allowed: {}",
+                damper_presets::NAMES.join(", ")
+            ),
+        )
+    })?;
+    let mut base = parse_text(text)?;
+    path::merge(&mut base, v);
+    *v = base;
+    Ok(())
+}
+
+/// Expands damper presets in `vehicle.corner_defaults.damper` and every
+/// `vehicle.corners.<id>.damper`.
+fn expand_damper_presets(tree: &mut Value) -> Result<()> {
+    let Some(Value::Table(vehicle)) = tree.get_mut("vehicle") else {
+        return Ok(());
+    };
+    if let Some(Value::Table(d)) = vehicle.get_mut("corner_defaults") {
+        if let Some(t) = d.get_mut("damper") {
+            expand_damper_table(t, "vehicle.corner_defaults.damper")?;
+        }
+    }
+    if let Some(Value::Table(cs)) = vehicle.get_mut("corners") {
+        for (id, c) in cs.iter_mut() {
+            if let Some(t) = c.get_mut("damper") {
+                expand_damper_table(t, &format!("vehicle.corners.{id}.damper"))?;
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Sets `path = value` in the tree (a sweep or comparison override).
@@ -226,6 +273,7 @@ impl Scenario {
         for (k, v) in overrides {
             apply_override(&mut tree, k, v.clone())?;
         }
+        expand_damper_presets(&mut tree)?;
         match path::get(&tree, "schema_version")? {
             None => {
                 return Err(Error::invalid(

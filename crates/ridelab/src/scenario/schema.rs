@@ -140,8 +140,83 @@ pub struct SpringSpec {
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum DamperSpec {
-    Linear { coefficient: f64 },
-    Bilinear { bump: f64, rebound: f64 },
+    Linear {
+        coefficient: f64,
+    },
+    Bilinear {
+        bump: f64,
+        rebound: f64,
+    },
+    /// Spencer et al. 1997 modified Bouc-Wen (element/mr_spencer.rs).
+    MrSpencer {
+        #[serde(default)]
+        preset: Option<String>,
+        #[serde(default)]
+        source: Option<String>,
+        /// "A" (current) or "V" (voltage).
+        command_unit: String,
+        command_min: f64,
+        command_max: f64,
+        /// First-order command lag rate η (s⁻¹).
+        eta: f64,
+        c0: AffineSpec,
+        c1: AffineSpec,
+        alpha: AffineSpec,
+        k0: f64,
+        k1: f64,
+        x0: f64,
+        gamma: f64,
+        beta: f64,
+        a: f64,
+        n: f64,
+    },
+    /// Bouc-Wen with current-dependent c, k, α (element/mr_bouc_wen.rs).
+    MrBoucWen {
+        #[serde(default)]
+        preset: Option<String>,
+        #[serde(default)]
+        source: Option<String>,
+        /// "A" (current) or "V" (voltage).
+        command_unit: String,
+        command_min: f64,
+        command_max: f64,
+        /// First-order command lag rate η (s⁻¹).
+        eta: f64,
+        c: AffineSpec,
+        k: AffineSpec,
+        alpha: AffineSpec,
+        gamma: f64,
+        beta: f64,
+        delta: f64,
+        n: f64,
+    },
+    /// Smoothed Bingham model (element/mr_bingham.rs).
+    MrBingham {
+        #[serde(default)]
+        preset: Option<String>,
+        #[serde(default)]
+        source: Option<String>,
+        /// "A" (current) or "V" (voltage).
+        command_unit: String,
+        command_min: f64,
+        command_max: f64,
+        /// First-order command lag rate η (s⁻¹).
+        eta: f64,
+        fc: AffineSpec,
+        c0: AffineSpec,
+        #[serde(default)]
+        f0: f64,
+        v_smooth: f64,
+    },
+}
+
+/// p(u) = a + b·u; `b` defaults to 0 (a constant).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct AffineSpec {
+    pub a: f64,
+    #[serde(default)]
+    pub b: f64,
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize)]

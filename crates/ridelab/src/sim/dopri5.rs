@@ -72,13 +72,15 @@ impl Default for Dopri5Settings {
 
 /// Dormand–Prince 5(4), FSAL, with the error estimate taken over every state (including
 /// internal element states such as hysteresis variables), Hairer's step-size controller
-/// with PI stabilisation (β = 0.04, safety 0.9, step ratio in [0.2, 10]) and Hairer's initial
+/// with PI stabilisation (β = 0.04, safety 0.9, step ratio in [0.2, 10], no growth right after a rejection) and Hairer's initial
 /// step heuristic at every segment start.
 pub struct Dopri5 {
     set: Dopri5Settings,
     n: usize,
     h_next: f64,
     fac_old: f64,
+    /// The previous attempt was rejected: the next accepted step may not grow (Hairer).
+    rejected: bool,
     fresh: bool,
     t0: f64,
     h: f64,
@@ -97,6 +99,7 @@ impl Dopri5 {
             n: n_states,
             h_next: 0.0,
             fac_old: 1e-4,
+            rejected: false,
             fresh: true,
             t0: 0.0,
             h: 0.0,
@@ -241,7 +244,11 @@ impl Stepper for Dopri5 {
         let err = (err / n.max(1) as f64).sqrt();
         let fac11 = err.powf(0.2);
         if err <= 1.0 {
-            let fac = (fac11 / self.fac_old.powf(0.04) / 0.9).clamp(0.1, 5.0);
+            let mut fac = (fac11 / self.fac_old.powf(0.04) / 0.9).clamp(0.1, 5.0);
+            if self.rejected {
+                fac = fac.max(1.0);
+                self.rejected = false;
+            }
             self.h_next = h / fac;
             self.fac_old = err.max(1e-4);
             self.t0 = t;
@@ -267,6 +274,7 @@ impl Stepper for Dopri5 {
                 10.0
             };
             self.h_next = h / shrink.max(1.0);
+            self.rejected = true;
             Attempt { accepted: false }
         }
     }

@@ -415,10 +415,20 @@ impl VehicleModel {
             }
             if let Some(d) = &c.damper {
                 let (_, n) = self.lay.elem[i];
+                let units = d.state_units();
+                if let Some(k) = d.coil_state() {
+                    let unit = d.command_unit().map_or("", |u| u.symbol());
+                    ch.push(Channel::new(
+                        format!("{id}.current"),
+                        unit,
+                        "damper coil state (filtered command the damper parameters depend on)",
+                    ));
+                    outs.push(Out::State(self.lay.elem[i].0 + k));
+                }
                 for (k, s) in d.state_names().into_iter().enumerate().take(n) {
                     ch.push(Channel::new(
                         format!("{id}.damper.{s}"),
-                        "",
+                        units.get(k).copied().unwrap_or(""),
                         format!("{} damper internal state {s}", d.model_name()),
                     ));
                     outs.push(Out::State(self.lay.elem[i].0 + k));

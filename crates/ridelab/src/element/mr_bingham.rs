@@ -1,0 +1,54 @@
+//! Bingham (Coulomb plus viscous) MR damper model, smoothed.
+
+use super::{Affine, Coil, CommandUnit, DamperElement, ElementInput};
+
+/// Stanway et al.'s Bingham model F = f_c(i) sgn(ẋ) + c₀(i) ẋ + f₀, with the sign function
+/// smoothed as tanh(ẋ / v_s) (v_s > 0, m/s) so that the force is continuous and the
+/// wheel cannot chatter at zero velocity: below |ẋ| ≈ v_s the yield force ramps in.
+/// Tuning: v_s = 0.01 m/s keeps the loop shape of a Bingham plastic at piston speeds of
+/// 0.1 m/s and more; smaller values sharpen the corner at the cost of smaller steps.
+/// x = travel Δ (m); states: the coil current i. The force on the body is −(F − f₀): the
+/// accumulator offset f₀ is static (carried like the spring preload).
+#[derive(Debug, Clone, PartialEq)]
+pub struct BinghamMr {
+    pub fc: Affine,
+    pub c0: Affine,
+    pub f0: f64,
+    pub v_smooth: f64,
+    pub coil: Coil,
+}
+
+impl DamperElement for BinghamMr {
+    fn model_name(&self) -> &'static str {
+        "mr-bingham"
+    }
+    fn n_states(&self) -> usize {
+        1
+    }
+    fn state_names(&self) -> Vec<String> {
+        vec!["i".into()]
+    }
+    fn state_units(&self) -> Vec<&'static str> {
+        vec![self.coil.unit.symbol()]
+    }
+    fn initial_states(&self) -> Vec<f64> {
+        vec![self.coil.min]
+    }
+    fn command_unit(&self) -> Option<CommandUnit> {
+        Some(self.coil.unit)
+    }
+    fn coil_state(&self) -> Option<usize> {
+        Some(0)
+    }
+    fn force(&self, inp: &ElementInput, s: &[f64]) -> f64 {
+        -(self.source_force(inp, s) - self.f0)
+    }
+    fn source_force(&self, inp: &ElementInput, s: &[f64]) -> f64 {
+        let i = s[0];
+        let v = inp.travel_vel;
+        self.fc.at(i) * (v / self.v_smooth).tanh() + self.c0.at(i) * v + self.f0
+    }
+    fn state_rates(&self, inp: &ElementInput, s: &[f64], r: &mut [f64]) {
+        r[0] = self.coil.rate(s[0], inp.command);
+    }
+}
