@@ -71,6 +71,11 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// Mamdani fuzzy inference systems: evaluate, or write the control surface.
+    Fis {
+        #[command(subcommand)]
+        command: FisCommand,
+    },
     /// Vary parameters (in parallel) and tabulate the metrics of every run.
     Sweep {
         sweep: PathBuf,
@@ -78,6 +83,28 @@ enum Command {
         out: PathBuf,
         #[arg(long)]
         force: bool,
+    },
+}
+
+#[derive(Subcommand)]
+enum FisCommand {
+    /// Evaluate the FIS at one point; prints {"<output>": value, ...} as JSON.
+    Eval {
+        fis: PathBuf,
+        /// An input value, repeatable: --input deflection=0.01 --input velocity=0.2
+        #[arg(long = "input", value_name = "NAME=VALUE")]
+        input: Vec<String>,
+    },
+    /// Write surface.csv (an N x N grid over both input universes) and surface plots.
+    Surface {
+        fis: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long)]
+        force: bool,
+        /// Grid points per input.
+        #[arg(long, default_value_t = 21)]
+        points: usize,
     },
 }
 
@@ -131,6 +158,15 @@ fn main() -> ExitCode {
         Command::Characterize { damper, out, force } => {
             commands::characterize::cmd(&damper, &out, force)
         }
+        Command::Fis { command } => match command {
+            FisCommand::Eval { fis, input } => commands::fis::eval(&fis, &input),
+            FisCommand::Surface {
+                fis,
+                out,
+                force,
+                points,
+            } => commands::fis::surface(&fis, &out, force, points),
+        },
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

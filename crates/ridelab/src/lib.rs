@@ -6,6 +6,7 @@ pub mod analysis;
 pub mod control;
 pub mod element;
 pub mod error;
+pub mod fuzzy;
 pub mod metrics;
 pub mod road;
 pub mod scenario;

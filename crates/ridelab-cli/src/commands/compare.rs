@@ -24,6 +24,16 @@ pub struct CompareSpec {
     pub config: Vec<ConfigSpec>,
     #[serde(default)]
     pub plots: Option<PlotsSpec>,
+    /// The report's headline table: these metrics, in this order, with their change
+    /// against the baseline (default: body r.m.s. and Wk metrics).
+    #[serde(default)]
+    pub table: Option<TableSpec>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TableSpec {
+    pub metrics: Vec<String>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -70,17 +80,6 @@ pub fn cmd(file: &Path, out: &Path, force: bool) -> CliResult<()> {
     }
     let mut names = std::collections::BTreeSet::new();
     for (k, c) in spec.config.iter().enumerate() {
-        // `set = { vehicle.body.mass = 1 }` is a TOML dotted key: it would replace the
-        // whole [vehicle] table. Parameter paths must be quoted.
-        if let Some((key, _)) = c.set.iter().find(|(_, v)| v.is_table()) {
-            return Err(CliError::new(
-                &f,
-                ridelab::Error::invalid(
-                    format!("config[{k}].set.{key}"),
-                    "a table here means an unquoted dotted key; write the parameter path in quotes, e.g. set = { \"vehicle.body.mass\" = 350.0 }",
-                ),
-            ));
-        }
         if !names.insert(c.name.clone()) {
             return Err(CliError::new(
                 &f,
@@ -164,32 +163,50 @@ pub fn cmd(file: &Path, out: &Path, force: bool) -> CliResult<()> {
             ("generated".into(), crate::commands::run::timestamp()),
         ]),
     ];
-    // Headline table: r.m.s. of the body motion channels that exist, with change vs baseline.
-    let headline: Vec<&String> = metrics
-        .iter()
-        .filter(|m| {
-            m.ends_with(".rms") && (m.starts_with("body.") || m.starts_with("seat."))
-                || m.ends_with(".wk_rms")
-        })
-        .collect();
-    blocks.push(Block::Heading(
-        "Body motion (r.m.s.), change against the baseline".into(),
-    ));
-    blocks.push(Block::Table {
-        headers: std::iter::once("config".to_string())
-            .chain(headline.iter().map(|m| m.to_string()))
-            .collect(),
-        rows: rows
+    // Headline table: the study's chosen metrics, or the body r.m.s. and Wk metrics.
+    let headline: Vec<&String> = match &spec.table {
+        Some(t) => {
+            if let Some((k, m)) = t
+                .metrics
+                .iter()
+                .enumerate()
+                .find(|(_, m)| !metrics.contains(m))
+            {
+                return Err(CliError::new(
+                    &f,
+                    ridelab::Error::invalid(
+                        format!("table.metrics[{k}]"),
+                        format!("no run has metric `{m}` (metrics.json of a run lists the names)"),
+                    ),
+                ));
+            }
+            t.metrics.iter().collect()
+        }
+        None => metrics
             .iter()
-            .map(|(n, vals, pct)| {
-                std::iter::once(n.clone())
-                    .chain(headline.iter().map(|m| {
-                        let k = metrics.iter().position(|x| x == *m).unwrap_or(0);
-                        match (vals[k], pct[k]) {
-                            (Some(v), Some(p)) => format!("{v:.5} ({p:+.1} %)"),
-                            (Some(v), None) => format!("{v:.5}"),
-                            _ => String::new(),
-                        }
+            .filter(|m| {
+                m.ends_with(".rms") && (m.starts_with("body.") || m.starts_with("seat."))
+                    || m.ends_with(".wk_rms")
+            })
+            .collect(),
+    };
+    blocks.push(Block::Heading(
+        "Metrics, change against the baseline".into(),
+    ));
+    // One row per metric, one column per configuration (value and change in %).
+    blocks.push(Block::Table {
+        headers: std::iter::once("metric".to_string())
+            .chain(rows.iter().map(|(n, _, _)| n.clone()))
+            .collect(),
+        rows: headline
+            .iter()
+            .map(|m| {
+                let k = metrics.iter().position(|x| x == *m).unwrap_or(0);
+                std::iter::once(m.to_string())
+                    .chain(rows.iter().map(|(_, vals, pct)| match (vals[k], pct[k]) {
+                        (Some(v), Some(p)) if p != 0.0 => format!("{v:.5} ({p:+.1} %)"),
+                        (Some(v), _) => format!("{v:.5}"),
+                        _ => String::new(),
                     }))
                     .collect()
             })

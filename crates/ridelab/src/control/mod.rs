@@ -1,11 +1,19 @@
 //! Sampled controllers behind one trait. The Runner calls `update` every `sample_time`
 //! seconds and holds the commands (zero-order hold) while the plant is integrated.
 
+pub mod corner_signals;
+pub mod force_laws;
+pub mod fuzzy_law;
 pub mod open_loop;
 pub mod passive;
+pub mod semi_active;
 
+pub use corner_signals::{CornerChannels, CornerSignals};
+pub use force_laws::ForceLaw;
+pub use fuzzy_law::{FuzzyLaw, Signal};
 pub use open_loop::OpenLoopTable;
 pub use passive::Passive;
+pub use semi_active::{CommandLaw, Constant, DesiredForce, SemiActive};
 
 use crate::error::Result;
 use crate::sim::Channel;

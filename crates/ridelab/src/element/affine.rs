@@ -16,4 +16,11 @@ impl Affine {
     pub fn at(&self, u: f64) -> f64 {
         self.a + self.b * u
     }
+    /// Both coefficients times `s`.
+    pub fn scaled(self, s: f64) -> Self {
+        Self {
+            a: self.a * s,
+            b: self.b * s,
+        }
+    }
 }

@@ -96,6 +96,10 @@ pub trait DamperElement: Send + Sync + std::fmt::Debug {
     fn source_force(&self, input: &ElementInput, states: &[f64]) -> f64 {
         -self.force(input, states)
     }
+    /// The command range [min, max] the element's driver accepts, if it takes a command.
+    fn command_range(&self) -> Option<(f64, f64)> {
+        None
+    }
     /// Index (within this element's states) of the coil state — the filtered command,
     /// recorded as `<c>.current` — if the element has coil dynamics.
     fn coil_state(&self) -> Option<usize> {

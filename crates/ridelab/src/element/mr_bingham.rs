@@ -37,6 +37,9 @@ impl DamperElement for BinghamMr {
     fn command_unit(&self) -> Option<CommandUnit> {
         Some(self.coil.unit)
     }
+    fn command_range(&self) -> Option<(f64, f64)> {
+        Some((self.coil.min, self.coil.max))
+    }
     fn coil_state(&self) -> Option<usize> {
         Some(0)
     }

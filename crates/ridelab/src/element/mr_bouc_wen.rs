@@ -47,6 +47,9 @@ impl DamperElement for BoucWenMr {
     fn command_unit(&self) -> Option<CommandUnit> {
         Some(self.coil.unit)
     }
+    fn command_range(&self) -> Option<(f64, f64)> {
+        Some((self.coil.min, self.coil.max))
+    }
     fn coil_state(&self) -> Option<usize> {
         Some(I)
     }

@@ -77,6 +77,9 @@ impl DamperElement for SpencerMr {
     fn command_unit(&self) -> Option<CommandUnit> {
         Some(self.coil.unit)
     }
+    fn command_range(&self) -> Option<(f64, f64)> {
+        Some((self.coil.min, self.coil.max))
+    }
     fn coil_state(&self) -> Option<usize> {
         Some(U)
     }

@@ -26,13 +26,17 @@ pub const WEIGHTED_CHANNELS: [&str; 2] = ["body.heave_acc", "seat.heave_acc"];
 ///   channel (for `<c>.tire_force` these are of the dynamic part, as recorded);
 /// - `wk_rms` (m/s², ISO 2631-1 Wk, the analog filter applied exactly to the
 ///   linearly interpolated samples, including its start-up transient) and `vdv`
-///   (m/s^1.75) for `body.heave_acc` and `seat.heave_acc`;
+///   (m/s^1.75) for `body.heave_acc`, `seat.heave_acc` and every corner's `<c>.body_acc`
+///   (the vertical acceleration of the body above that wheel);
 /// - `<c>.tire_force.rel_rms` = r.m.s. dynamic tyre force / static load, and
 ///   `<c>.lift_off_fraction` = fraction of samples whose contact force
 ///   (static + dynamic) is ≤ 0: zero contact with lift-off enabled, or a tyre that
 ///   would have to pull on the road without it.
 ///
-/// `static_loads` pairs corner ids with static tyre loads (N).
+/// - `corner_mean.<stat>`: the mean over the corners of `<c>.<stat>` (models with more
+///   than one corner), e.g. `corner_mean.body_vel.rms`.
+///
+/// `static_loads` pairs corner ids with static tyre loads (N), in corner order.
 pub fn summarize(rec: &Recording, static_loads: &[(String, f64)]) -> Result<BTreeMap<String, f64>> {
     let mut m = BTreeMap::new();
     if rec.t.len() < 2 {
@@ -50,7 +54,7 @@ pub fn summarize(rec: &Recording, static_loads: &[(String, f64)]) -> Result<BTre
         if r > 0.0 {
             m.insert(format!("{}.crest", ch.name), p / r);
         }
-        if WEIGHTED_CHANNELS.contains(&ch.name.as_str()) {
+        if WEIGHTED_CHANNELS.contains(&ch.name.as_str()) || ch.name.ends_with(".body_acc") {
             let w = weight_signal(Weighting::Wk, x, dt)?;
             m.insert(
                 format!("{}.wk_rms", ch.name),
@@ -67,6 +71,27 @@ pub fn summarize(rec: &Recording, static_loads: &[(String, f64)]) -> Result<BTre
                 format!("{id}.lift_off_fraction"),
                 off as f64 / f.len() as f64,
             );
+        }
+    }
+    // Averages over the corners (models with more than one): `corner_mean.<stat>` is the
+    // mean of `<c>.<stat>` over every corner that has it — present only if all do.
+    if static_loads.len() > 1 {
+        let first = &static_loads[0].0;
+        let rests: Vec<String> = m
+            .keys()
+            .filter_map(|k| k.strip_prefix(&format!("{first}.")).map(str::to_string))
+            .collect();
+        for rest in rests {
+            let vals: Vec<f64> = static_loads
+                .iter()
+                .filter_map(|(id, _)| m.get(&format!("{id}.{rest}")).copied())
+                .collect();
+            if vals.len() == static_loads.len() {
+                m.insert(
+                    format!("corner_mean.{rest}"),
+                    vals.iter().sum::<f64>() / vals.len() as f64,
+                );
+            }
         }
     }
     if let Some((k, v)) = m.iter().find(|(_, v)| !v.is_finite()) {

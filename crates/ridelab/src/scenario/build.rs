@@ -1,12 +1,16 @@
 //! From a validated schema to models: every range check here names its key path.
 
 use super::schema::*;
-use crate::control::{Controller, OpenLoopTable, Passive};
+use crate::control::{
+    CommandLaw, Constant, Controller, DesiredForce, ForceLaw, FuzzyLaw, OpenLoopTable, Passive,
+    SemiActive, Signal,
+};
 use crate::element::{
     Actuator, Affine, BilinearDamper, BinghamMr, BoucWenMr, Coil, CommandUnit, DamperElement,
     LinearDamper, LinearSpring, SpencerMr,
 };
 use crate::error::{require_finite, require_non_negative, require_positive, Error, Result};
+use crate::fuzzy::Fis;
 use crate::road::fade::FadeIn;
 use crate::road::iso8608::{Iso8608Profile, Iso8608Settings, RoadClass};
 use crate::road::{
@@ -300,6 +304,15 @@ fn affine(path: &str, a: &AffineSpec, c: &Coil, strict: bool) -> Result<Affine> 
     Ok(p)
 }
 
+/// `force_scale` (default 1, must be > 0): multiplies every force coefficient of an MR
+/// damper model, sizing a published damper to another vehicle; the force scales exactly
+/// by it, the hysteresis shape is unchanged.
+fn scale(path: &str, s: Option<f64>) -> Result<f64> {
+    s.map_or(Ok(1.0), |v| {
+        require_positive(&format!("{path}.force_scale"), v)
+    })
+}
+
 /// Builds a damper element from its table; `path` names the table in errors.
 pub fn damper(d: &DamperSpec, path: &str) -> Result<Arc<dyn DamperElement>> {
     let nn = |k: &str, v: f64| require_non_negative(&format!("{path}.{k}"), v);
@@ -326,6 +339,7 @@ pub fn damper(d: &DamperSpec, path: &str) -> Result<Arc<dyn DamperElement>> {
             command_min,
             command_max,
             eta,
+            force_scale,
             c0,
             c1,
             alpha,
@@ -339,12 +353,13 @@ pub fn damper(d: &DamperSpec, path: &str) -> Result<Arc<dyn DamperElement>> {
             ..
         } => {
             let c = coil(path, command_unit, *command_min, *command_max, *eta)?;
+            let s = scale(path, *force_scale)?;
             Arc::new(SpencerMr {
-                c0: affine(&format!("{path}.c0"), c0, &c, false)?,
-                c1: affine(&format!("{path}.c1"), c1, &c, true)?,
-                alpha: affine(&format!("{path}.alpha"), alpha, &c, false)?,
-                k0: nn("k0", *k0)?,
-                k1: nn("k1", *k1)?,
+                c0: affine(&format!("{path}.c0"), c0, &c, false)?.scaled(s),
+                c1: affine(&format!("{path}.c1"), c1, &c, true)?.scaled(s),
+                alpha: affine(&format!("{path}.alpha"), alpha, &c, false)?.scaled(s),
+                k0: s * nn("k0", *k0)?,
+                k1: s * nn("k1", *k1)?,
                 x0: require_finite(&format!("{path}.x0"), *x0)?,
                 gamma: require_finite(&format!("{path}.gamma"), *gamma)?,
                 beta: require_finite(&format!("{path}.beta"), *beta)?,
@@ -358,6 +373,7 @@ pub fn damper(d: &DamperSpec, path: &str) -> Result<Arc<dyn DamperElement>> {
             command_min,
             command_max,
             eta,
+            force_scale,
             c: cc,
             k,
             alpha,
@@ -368,10 +384,11 @@ pub fn damper(d: &DamperSpec, path: &str) -> Result<Arc<dyn DamperElement>> {
             ..
         } => {
             let c = coil(path, command_unit, *command_min, *command_max, *eta)?;
+            let s = scale(path, *force_scale)?;
             Arc::new(BoucWenMr {
-                c: affine(&format!("{path}.c"), cc, &c, false)?,
-                k: affine(&format!("{path}.k"), k, &c, false)?,
-                alpha: affine(&format!("{path}.alpha"), alpha, &c, false)?,
+                c: affine(&format!("{path}.c"), cc, &c, false)?.scaled(s),
+                k: affine(&format!("{path}.k"), k, &c, false)?.scaled(s),
+                alpha: affine(&format!("{path}.alpha"), alpha, &c, false)?.scaled(s),
                 gamma: require_finite(&format!("{path}.gamma"), *gamma)?,
                 beta: require_finite(&format!("{path}.beta"), *beta)?,
                 delta: require_finite(&format!("{path}.delta"), *delta)?,
@@ -384,6 +401,7 @@ pub fn damper(d: &DamperSpec, path: &str) -> Result<Arc<dyn DamperElement>> {
             command_min,
             command_max,
             eta,
+            force_scale,
             fc,
             c0,
             f0,
@@ -391,10 +409,11 @@ pub fn damper(d: &DamperSpec, path: &str) -> Result<Arc<dyn DamperElement>> {
             ..
         } => {
             let c = coil(path, command_unit, *command_min, *command_max, *eta)?;
+            let s = scale(path, *force_scale)?;
             Arc::new(BinghamMr {
-                fc: affine(&format!("{path}.fc"), fc, &c, false)?,
-                c0: affine(&format!("{path}.c0"), c0, &c, false)?,
-                f0: require_finite(&format!("{path}.f0"), *f0)?,
+                fc: affine(&format!("{path}.fc"), fc, &c, false)?.scaled(s),
+                c0: affine(&format!("{path}.c0"), c0, &c, false)?.scaled(s),
+                f0: s * require_finite(&format!("{path}.f0"), *f0)?,
                 v_smooth: require_positive(&format!("{path}.v_smooth"), *v_smooth)?,
                 coil: c,
             })
@@ -773,14 +792,232 @@ pub fn settings(spec: &SimulationSpec) -> Result<RunSettings> {
     Ok(s)
 }
 
+/// Commanded dampers of a vehicle: (corner id, command index, v_min, v_max).
+fn commanded_dampers(
+    vehicle: &Vehicle,
+    command_index: &[Option<usize>],
+    by: &str,
+) -> Result<Vec<(String, usize, f64, f64)>> {
+    let mut out = Vec::new();
+    for (c, ci) in vehicle.corners.iter().zip(command_index) {
+        if let Some(k) = ci {
+            let range = c.damper.as_ref().and_then(|d| d.command_range()).ok_or_else(|| {
+                Error::invalid("control.type", format!("the {by} controller drives commanded dampers (MR), but corner `{}` has an actuator", c.id))
+            })?;
+            out.push((c.id.clone(), *k, range.0, range.1));
+        }
+    }
+    if out.is_empty() {
+        return Err(Error::invalid("control.type", format!("the {by} controller needs commanded dampers (e.g. type = \"mr-spencer\"); this vehicle has none")));
+    }
+    Ok(out)
+}
+
 /// A fresh controller for one run (controllers carry state).
 pub fn controller(
     spec: &ControlSpec,
     vehicle: &Vehicle,
     command_index: &[Option<usize>],
+    base_dir: &Path,
 ) -> Result<Box<dyn Controller>> {
     Ok(match spec {
         ControlSpec::Passive {} => Box::new(Passive),
+        ControlSpec::Constant {
+            sample_time,
+            command,
+            corners,
+        } => {
+            require_positive("control.sample_time", *sample_time)?;
+            let dampers = commanded_dampers(vehicle, command_index, "constant")?;
+            let mut commands = vec![0.0; dampers.len()];
+            for (id, k, lo, hi) in &dampers {
+                let v = match corners.get(id) {
+                    Some(v) => *v,
+                    None => match command {
+                        toml::Value::String(s) if s == "min" => *lo,
+                        toml::Value::String(s) if s == "max" => *hi,
+                        toml::Value::Float(v) => *v,
+                        toml::Value::Integer(v) => *v as f64,
+                        other => {
+                            return Err(Error::invalid(
+                                "control.command",
+                                format!("must be a number or \"min\" / \"max\", got {other}"),
+                            ))
+                        }
+                    },
+                };
+                if !(v.is_finite() && v >= *lo && v <= *hi) {
+                    return Err(Error::invalid(
+                        if corners.contains_key(id) { format!("control.corners.{id}") } else { "control.command".to_string() },
+                        format!("{v} is outside the damper's command range [{lo}, {hi}] at corner `{id}`"),
+                    ));
+                }
+                commands[*k] = v;
+            }
+            for id in corners.keys() {
+                if !dampers.iter().any(|(d, ..)| d == id) {
+                    return Err(Error::invalid(
+                        format!("control.corners.{id}"),
+                        "not a corner with a commanded damper",
+                    ));
+                }
+            }
+            Box::new(Constant {
+                sample_time: *sample_time,
+                commands,
+            })
+        }
+        ControlSpec::SemiActive {
+            sample_time,
+            law,
+            command,
+        } => {
+            require_positive("control.sample_time", *sample_time)?;
+            let dampers = commanded_dampers(vehicle, command_index, "semi-active")?;
+            let nn = |k: &str, v: f64| require_non_negative(&format!("control.law.{k}"), v);
+            let force_law = match law {
+                LawSpec::Skyhook { c_sky } => Some(ForceLaw::Skyhook {
+                    c_sky: nn("c_sky", *c_sky)?,
+                }),
+                LawSpec::Groundhook { c_gnd } => Some(ForceLaw::Groundhook {
+                    c_gnd: nn("c_gnd", *c_gnd)?,
+                }),
+                LawSpec::Hybrid {
+                    c_sky,
+                    c_gnd,
+                    alpha,
+                } => {
+                    if !(0.0..=1.0).contains(alpha) {
+                        return Err(Error::invalid(
+                            "control.law.alpha",
+                            format!("must be in [0, 1], got {alpha}"),
+                        ));
+                    }
+                    Some(ForceLaw::Hybrid {
+                        c_sky: nn("c_sky", *c_sky)?,
+                        c_gnd: nn("c_gnd", *c_gnd)?,
+                        alpha: *alpha,
+                    })
+                }
+                LawSpec::Add { c_min, c_max } => Some(ForceLaw::Add {
+                    c_min: nn("c_min", *c_min)?,
+                    c_max: nn("c_max", *c_max)?,
+                }),
+                LawSpec::Fuzzy { .. } => None,
+            };
+            let laws: Vec<Box<dyn DesiredForce>> = match (force_law, law) {
+                (Some(l), _) => dampers
+                    .iter()
+                    .map(|_| Box::new(l.clone()) as Box<dyn DesiredForce>)
+                    .collect(),
+                (
+                    None,
+                    LawSpec::Fuzzy {
+                        file,
+                        inputs,
+                        input_gains,
+                        output_gain,
+                    },
+                ) => {
+                    let fis = Fis::from_file(base_dir.join(file)).map_err(|e| match e {
+                        Error::Invalid { path, message } => {
+                            Error::invalid(format!("control.law.file ({file}): {path}"), message)
+                        }
+                        other => other,
+                    })?;
+                    let mut feeds = Vec::new();
+                    for name in fis.input_names() {
+                        let sig = inputs.get(name).ok_or_else(|| {
+                            Error::invalid(format!("control.law.inputs.{name}"), format!("missing: which corner signal feeds FIS input `{name}`; allowed: {}", Signal::NAMES.join(", ")))
+                        })?;
+                        feeds.push(Signal::from_name(sig).ok_or_else(|| {
+                            Error::invalid(
+                                format!("control.law.inputs.{name}"),
+                                format!(
+                                    "unknown signal `{sig}`; allowed: {}",
+                                    Signal::NAMES.join(", ")
+                                ),
+                            )
+                        })?);
+                    }
+                    for k in inputs.keys() {
+                        if !fis.input_names().contains(&k.as_str()) {
+                            return Err(Error::invalid(
+                                format!("control.law.inputs.{k}"),
+                                format!(
+                                    "not an input of the FIS; its inputs: {}",
+                                    fis.input_names().join(", ")
+                                ),
+                            ));
+                        }
+                    }
+                    let mut gains = Vec::new();
+                    for name in fis.input_names() {
+                        let g = input_gains.get(name).copied().unwrap_or(1.0);
+                        gains.push(require_finite(
+                            &format!("control.law.input_gains.{name}"),
+                            g,
+                        )?);
+                    }
+                    for k in input_gains.keys() {
+                        if !fis.input_names().contains(&k.as_str()) {
+                            return Err(Error::invalid(
+                                format!("control.law.input_gains.{k}"),
+                                format!(
+                                    "not an input of the FIS; its inputs: {}",
+                                    fis.input_names().join(", ")
+                                ),
+                            ));
+                        }
+                    }
+                    let og = require_finite("control.law.output_gain", output_gain.unwrap_or(1.0))?;
+                    let law = FuzzyLaw::new(fis, feeds, gains, og, "control.law")?;
+                    dampers
+                        .iter()
+                        .map(|_| Box::new(law.clone()) as Box<dyn DesiredForce>)
+                        .collect()
+                }
+                (None, _) => Vec::new(),
+            };
+            let cmd = match command.as_str() {
+                "clipped-optimal" => CommandLaw::ClippedOptimal,
+                "on-off" => CommandLaw::OnOff,
+                "inverse-model" => CommandLaw::InverseModel(
+                    dampers
+                        .iter()
+                        .filter_map(|(id, ..)| {
+                            vehicle
+                                .corners
+                                .iter()
+                                .find(|c| &c.id == id)
+                                .and_then(|c| c.damper.clone())
+                        })
+                        .collect(),
+                ),
+                other => {
+                    return Err(Error::invalid(
+                        "control.command",
+                        format!(
+                        "unknown law `{other}`; allowed: clipped-optimal, on-off, inverse-model"
+                    ),
+                    ))
+                }
+            };
+            let name = match law {
+                LawSpec::Skyhook { .. } => "skyhook",
+                LawSpec::Groundhook { .. } => "groundhook",
+                LawSpec::Hybrid { .. } => "hybrid",
+                LawSpec::Add { .. } => "add",
+                LawSpec::Fuzzy { .. } => "fuzzy",
+            };
+            Box::new(SemiActive::new(
+                format!("{name} + {command}"),
+                *sample_time,
+                laws,
+                cmd,
+                dampers,
+            ))
+        }
         ControlSpec::OpenLoop {
             sample_time,
             commands,

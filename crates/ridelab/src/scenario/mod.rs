@@ -129,8 +129,19 @@ fn expand_damper_presets(tree: &mut Value) -> Result<()> {
     Ok(())
 }
 
-/// Sets `path = value` in the tree (a sweep or comparison override).
+/// Sets `path = value` in the tree (a sweep or comparison override). A table value
+/// merges into the table already at that path, by the rules of [`path::merge`] (so a
+/// different `type` replaces it whole); any other value replaces what is there.
 pub fn apply_override(tree: &mut Value, key: &str, value: Value) -> Result<()> {
+    if value.is_table() {
+        if let Some(existing) = path::get(tree, key)? {
+            if existing.is_table() {
+                let mut merged = existing.clone();
+                path::merge(&mut merged, &value);
+                return path::set(tree, key, merged);
+            }
+        }
+    }
     path::set(tree, key, value)
 }
 
@@ -362,7 +373,12 @@ impl Scenario {
         let loads = build::loads(&spec.loads)?;
         let model = VehicleModel::new(vehicle, road, loads)?;
         // Check the controller once now, so that bad input fails before any run.
-        build::controller(&spec.control, &model.vehicle, model.command_index())?;
+        build::controller(
+            &spec.control,
+            &model.vehicle,
+            model.command_index(),
+            base_dir,
+        )?;
         let name = spec
             .name
             .clone()
@@ -387,6 +403,7 @@ impl Scenario {
             &self.spec.control,
             &self.model.vehicle,
             self.model.command_index(),
+            &self.base_dir,
         )
     }
 

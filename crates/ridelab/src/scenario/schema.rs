@@ -159,6 +159,9 @@ pub enum DamperSpec {
         command_max: f64,
         /// First-order command lag rate η (s⁻¹).
         eta: f64,
+        /// Multiplies every force coefficient (sizes the damper; default 1).
+        #[serde(default)]
+        force_scale: Option<f64>,
         c0: AffineSpec,
         c1: AffineSpec,
         alpha: AffineSpec,
@@ -182,6 +185,9 @@ pub enum DamperSpec {
         command_max: f64,
         /// First-order command lag rate η (s⁻¹).
         eta: f64,
+        /// Multiplies every force coefficient (sizes the damper; default 1).
+        #[serde(default)]
+        force_scale: Option<f64>,
         c: AffineSpec,
         k: AffineSpec,
         alpha: AffineSpec,
@@ -202,6 +208,9 @@ pub enum DamperSpec {
         command_max: f64,
         /// First-order command lag rate η (s⁻¹).
         eta: f64,
+        /// Multiplies every force coefficient (sizes the damper; default 1).
+        #[serde(default)]
+        force_scale: Option<f64>,
         fc: AffineSpec,
         c0: AffineSpec,
         #[serde(default)]
@@ -371,6 +380,54 @@ pub enum ControlSpec {
         sample_time: f64,
         /// Command tables by corner id.
         commands: BTreeMap<String, TableSpec>,
+    },
+    /// A fixed command for every commanded damper ("passive-off" / "passive-on"):
+    /// `command` for all, or `"min"`/`"max"` of each damper's range; `corners` overrides.
+    Constant {
+        sample_time: f64,
+        command: toml::Value,
+        #[serde(default)]
+        corners: BTreeMap<String, f64>,
+    },
+    /// Semi-active: a desired-force law and a force-to-command law.
+    SemiActive {
+        sample_time: f64,
+        law: LawSpec,
+        /// "clipped-optimal", "on-off" or "inverse-model".
+        command: String,
+    },
+}
+
+/// Desired-force laws (control/force_laws.rs, control/fuzzy_law.rs).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum LawSpec {
+    Skyhook {
+        c_sky: f64,
+    },
+    Groundhook {
+        c_gnd: f64,
+    },
+    Hybrid {
+        c_sky: f64,
+        c_gnd: f64,
+        alpha: f64,
+    },
+    Add {
+        c_min: f64,
+        c_max: f64,
+    },
+    /// A Mamdani FIS file (relative to the scenario) and which corner signal feeds each
+    /// of its inputs, by input name.
+    Fuzzy {
+        file: String,
+        inputs: BTreeMap<String, String>,
+        /// Input scaling gains by FIS input name (the FIS sees gain × signal); default 1.
+        #[serde(default)]
+        input_gains: BTreeMap<String, f64>,
+        /// Output gain: f_d = output_gain × FIS output (default 1).
+        #[serde(default)]
+        output_gain: Option<f64>,
     },
 }
 

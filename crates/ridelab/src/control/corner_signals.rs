@@ -1,0 +1,73 @@
+//! The per-corner measurements semi-active laws use, resolved by channel name.
+
+use crate::error::{Error, Result};
+use crate::sim::Channel;
+
+/// Channel indices of one corner's measurements.
+#[derive(Debug, Clone)]
+pub struct CornerChannels {
+    pub id: String,
+    travel: usize,
+    travel_vel: usize,
+    body_vel: usize,
+    wheel_vel: usize,
+    body_acc: usize,
+    damper_force: usize,
+    /// Internal damper states `<c>.damper.<s>`, in element order (for inverse models).
+    pub damper_states: Vec<usize>,
+}
+
+/// What a semi-active law sees at one corner, SI units. `damper_force` has the sign of a
+/// passive damper's c·Δ̇ (it is the negative of the recorded `<c>.damper_force`, which is
+/// the force on the body), so a dissipative damper has `damper_force · travel_vel ≥ 0`.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct CornerSignals {
+    pub travel: f64,
+    pub travel_vel: f64,
+    pub body_vel: f64,
+    pub wheel_vel: f64,
+    pub body_acc: f64,
+    pub damper_force: f64,
+}
+
+fn find(channels: &[Channel], name: &str, by: &str) -> Result<usize> {
+    channels.iter().position(|c| c.name == name).ok_or_else(|| {
+        Error::invalid(
+            "control",
+            format!("the {by} controller needs channel `{name}`, which this vehicle does not have (does the corner have a damper?)"),
+        )
+    })
+}
+
+impl CornerChannels {
+    /// Resolves the channels of corner `id`; `by` names the controller in errors.
+    pub fn bind(channels: &[Channel], id: &str, by: &str) -> Result<Self> {
+        let prefix = format!("{id}.damper.");
+        Ok(Self {
+            id: id.to_string(),
+            travel: find(channels, &format!("{id}.travel"), by)?,
+            travel_vel: find(channels, &format!("{id}.travel_vel"), by)?,
+            body_vel: find(channels, &format!("{id}.body_vel"), by)?,
+            wheel_vel: find(channels, &format!("{id}.wheel_vel"), by)?,
+            body_acc: find(channels, &format!("{id}.body_acc"), by)?,
+            damper_force: find(channels, &format!("{id}.damper_force"), by)?,
+            damper_states: channels
+                .iter()
+                .enumerate()
+                .filter(|(_, c)| c.name.starts_with(&prefix))
+                .map(|(k, _)| k)
+                .collect(),
+        })
+    }
+
+    pub fn read(&self, y: &[f64]) -> CornerSignals {
+        CornerSignals {
+            travel: y[self.travel],
+            travel_vel: y[self.travel_vel],
+            body_vel: y[self.body_vel],
+            wheel_vel: y[self.wheel_vel],
+            body_acc: y[self.body_acc],
+            damper_force: -y[self.damper_force],
+        }
+    }
+}
