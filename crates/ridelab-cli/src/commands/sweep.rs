@@ -26,6 +26,10 @@ pub struct SweepSpec {
     /// the others at their base values).
     #[serde(default)]
     pub mode: Option<String>,
+    /// Fixed overrides by parameter path, applied to every run before the parameters
+    /// (e.g. the controller whose gains are swept).
+    #[serde(default)]
+    pub set: std::collections::BTreeMap<String, toml::Value>,
     pub parameter: Vec<ParameterSpec>,
     #[serde(default)]
     pub plots: Option<crate::commands::compare::PlotsSpec>,
@@ -64,6 +68,10 @@ pub fn cmd(file: &Path, out: &Path, force: bool) -> CliResult<()> {
     let mut base_tree =
         read_tree(&scen).map_err(|e| CliError::new(scen.display().to_string(), e))?;
     expand_preset(&mut base_tree).map_err(|e| CliError::new(scen.display().to_string(), e))?;
+    for (k, v) in &spec.set {
+        ridelab::scenario::apply_override(&mut base_tree, k, v.clone())
+            .map_err(|e| CliError::new(&f, e))?;
+    }
     // Values per parameter.
     let mut axes: Vec<(String, Vec<f64>, Option<f64>)> = Vec::new();
     for (k, p) in spec.parameter.iter().enumerate() {
@@ -120,24 +128,28 @@ pub fn cmd(file: &Path, out: &Path, force: bool) -> CliResult<()> {
             ))
         }
     }
-    let plans: Vec<RunPlan> = rows
-        .iter()
-        .enumerate()
-        .map(|(i, r)| RunPlan {
-            label: r
-                .iter()
-                .map(|(k, v)| format!("{}={}", axes[*k].0, num(*v)))
-                .collect::<Vec<_>>()
-                .join(", ")
-                .to_string()
-                + &format!(" (run {i})"),
-            scenario: scen.clone(),
-            overrides: r
-                .iter()
-                .map(|(k, v)| (axes[*k].0.clone(), value_like(&base_tree, &axes[*k].0, *v)))
-                .collect(),
-        })
-        .collect();
+    let plans: Vec<RunPlan> =
+        rows.iter()
+            .enumerate()
+            .map(|(i, r)| RunPlan {
+                label: r
+                    .iter()
+                    .map(|(k, v)| format!("{}={}", axes[*k].0, num(*v)))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+                    .to_string()
+                    + &format!(" (run {i})"),
+                scenario: scen.clone(),
+                overrides: spec
+                    .set
+                    .iter()
+                    .map(|(k, v)| (k.clone(), v.clone()))
+                    .chain(r.iter().map(|(k, v)| {
+                        (axes[*k].0.clone(), value_like(&base_tree, &axes[*k].0, *v))
+                    }))
+                    .collect(),
+            })
+            .collect();
     let stage = Staging::new(out, force)?;
     let t0 = Instant::now();
     let results = run_all(&plans)?;
