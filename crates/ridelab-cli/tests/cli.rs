@@ -899,3 +899,99 @@ fn every_command_has_help() {
     // No command at all is an error.
     assert!(!ridelab::<&str>(&[]).status.success());
 }
+
+#[test]
+fn characterize_spencer1997_matches_the_independent_loops() {
+    let dir = Scratch::new("characterize");
+    let out = dir.join("loops");
+    let o = ridelab(&[
+        "characterize",
+        "studies/mr-damper/spencer1997.toml",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    ok(&o, "characterize");
+    let (header, rows) = read_csv(&out.join("loops.csv"));
+    assert_eq!(
+        header,
+        ["command", "t", "displacement", "velocity", "force"]
+    );
+    // 4 command levels x (3 cycles x 800 samples + 1).
+    assert_eq!(rows.len(), 4 * 2401);
+    let (sh, srows) = read_csv(&out.join("summary.csv"));
+    let peak = column(&sh, &srows, "peak_force");
+    let area = column(&sh, &srows, "loop_area");
+    // tests/fixtures/mr/spencer1997.json (SciPy Radau, rtol 1e-11): 0 V and 2.25 V.
+    let fixture: Json =
+        read_json(&root().join("crates/ridelab/tests/fixtures/mr/spencer1997.json"));
+    let runs = fixture["spencer1997"]["runs"].as_array().unwrap();
+    for (k, i) in [(0usize, 0usize), (3, 3)] {
+        let p = runs[i]["last_cycle"]["peak_force"].as_f64().unwrap();
+        let a = runs[i]["last_cycle"]["loop_area"].as_f64().unwrap();
+        assert!((peak[k] - p).abs() < 0.01 * p, "peak {} vs {p}", peak[k]);
+        assert!((area[k] - a).abs() < 0.01 * a, "area {} vs {a}", area[k]);
+    }
+    for p in [
+        "plots/force_displacement.svg",
+        "plots/force_velocity.png",
+        "report.html",
+    ] {
+        assert!(out.join(p).exists(), "{p}");
+    }
+}
+
+#[test]
+fn fis_eval_and_surface_follow_the_contract() {
+    let o = ridelab(&[
+        "fis",
+        "eval",
+        "studies/fullcar-mr-fuzzy/fuzzy.toml",
+        "--input",
+        "deflection=0.01",
+        "--input",
+        "velocity=0.2",
+    ]);
+    let j: Json = serde_json::from_str(&ok(&o, "fis eval")).unwrap();
+    let f = j["force"].as_f64().unwrap();
+    assert!(f > 0.0 && f < 3000.0, "{f}");
+    // Odd controller: the mirrored point gives the opposite force.
+    let o = ridelab(&[
+        "fis",
+        "eval",
+        "studies/fullcar-mr-fuzzy/fuzzy.toml",
+        "--input",
+        "deflection=-0.01",
+        "--input",
+        "velocity=-0.2",
+    ]);
+    let j2: Json = serde_json::from_str(&ok(&o, "fis eval")).unwrap();
+    assert!((j2["force"].as_f64().unwrap() + f).abs() < 1e-9 * 3000.0);
+    let o = ridelab(&[
+        "fis",
+        "eval",
+        "studies/fullcar-mr-fuzzy/fuzzy.toml",
+        "--input",
+        "speed=1",
+    ]);
+    assert!(!o.status.success() && stderr(&o).contains("unknown input `speed`"));
+    let dir = Scratch::new("fis-surface");
+    let out = dir.join("s");
+    ok(
+        &ridelab(&[
+            "fis",
+            "surface",
+            "studies/fullcar-mr-fuzzy/fuzzy.toml",
+            "--out",
+            out.to_str().unwrap(),
+            "--points",
+            "11",
+        ]),
+        "fis surface",
+    );
+    let (h, rows) = read_csv(&out.join("surface.csv"));
+    assert_eq!(h, ["deflection", "velocity", "force"]);
+    assert_eq!(rows.len(), 121);
+    // First input varies slowest.
+    assert_eq!(rows[0][0], rows[10][0]);
+    assert_ne!(rows[0][0], rows[11][0]);
+}

@@ -133,6 +133,12 @@ fn expand_damper_presets(tree: &mut Value) -> Result<()> {
 /// merges into the table already at that path, by the rules of [`path::merge`] (so a
 /// different `type` replaces it whole); any other value replaces what is there.
 pub fn apply_override(tree: &mut Value, key: &str, value: Value) -> Result<()> {
+    let mut value = value;
+    // A damper table naming a preset is complete once expanded: expand it before it
+    // meets the table it replaces (whose `type` it then overrides whole).
+    if key == "damper" || key.ends_with(".damper") {
+        expand_damper_table(&mut value, key)?;
+    }
     if value.is_table() {
         if let Some(existing) = path::get(tree, key)? {
             if existing.is_table() {
@@ -280,6 +286,9 @@ impl Scenario {
         overrides: &[(String, Value)],
         run_index: u64,
     ) -> Result<Self> {
+        // Damper presets first, so that a damper table naming one carries its `type`
+        // when the vehicle preset is merged under it.
+        expand_damper_presets(&mut tree)?;
         expand_preset(&mut tree)?;
         for (k, v) in overrides {
             apply_override(&mut tree, k, v.clone())?;
