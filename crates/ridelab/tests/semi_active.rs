@@ -182,8 +182,8 @@ fn invalid_controllers_are_located() {
         "unknown signal `speed`; allowed: travel, travel_vel, body_vel, wheel_vel, body_acc"
     ));
     // A semi-active controller on a car without MR dampers.
-    let passive = format!("schema_version = 1\n[vehicle]\npreset = \"study002-quarter\"\n[road]\nspeed = 20.0\n[control]\ntype = \"semi-active\"\nsample_time = 0.001\ncommand = \"on-off\"\nlaw = {{ type = \"skyhook\", c_sky = 1.0 }}\n[simulation]\nduration = 1.0\n");
-    assert!(scenario_err(&passive)
+    let passive = "schema_version = 1\n[vehicle]\npreset = \"study002-quarter\"\n[road]\nspeed = 20.0\n[control]\ntype = \"semi-active\"\nsample_time = 0.001\ncommand = \"on-off\"\nlaw = { type = \"skyhook\", c_sky = 1.0 }\n[simulation]\nduration = 1.0\n";
+    assert!(scenario_err(passive)
         .to_string()
         .contains("needs commanded dampers"));
 }
