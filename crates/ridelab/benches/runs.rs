@@ -63,5 +63,66 @@ fn rk4_variant(s: &Scenario) -> Option<Scenario> {
     Scenario::from_tree(t, &s.base_dir, &s.name, &[], 0).ok()
 }
 
-criterion_group!(benches, runs);
+/// MR damper cases: the explicit and the linearly implicit method on the same stiff
+/// problems at the same tolerance (docs/performance.md, "Stiff MR hysteresis").
+fn mr(c: &mut Criterion) {
+    use ridelab::analysis::{characterize, SineTest};
+    use ridelab::scenario::schema::DamperSpec;
+    use ridelab::scenario::{build, deserialize_located, expand_damper_table, parse_text};
+    use ridelab::sim::{Dopri5Settings, Method};
+    let mut v = parse_text("preset = \"spencer1997\"").expect("toml");
+    expand_damper_table(&mut v, "damper").expect("preset");
+    let spec: DamperSpec = deserialize_located(v).expect("damper");
+    let damper = build::damper(&spec, "damper").expect("damper");
+    let test = SineTest {
+        frequency: 2.5,
+        amplitude: 0.015,
+        cycles: 3.0,
+        sample_rate: 2000.0,
+    };
+    let set = Dopri5Settings {
+        rtol: 1e-6,
+        atol: 1e-10,
+        max_step: 0.008,
+    };
+    let mut g = c.benchmark_group("mr");
+    g.sample_size(20);
+    for (name, m) in [
+        ("spencer_loops_dopri5", Method::Dopri5(set)),
+        ("spencer_loops_rosenbrock", Method::Rosenbrock(set)),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                black_box(characterize(damper.as_ref(), &test, &[0.0, 2.25], m).expect("run"))
+            })
+        });
+    }
+    let sedan = load("studies/fullcar-mr-fuzzy/sedan-mr.toml");
+    for (name, integ, stiff) in [
+        ("sedan_study001_dopri5", "dopri5", false),
+        ("sedan_study001_rosenbrock", "rosenbrock", false),
+        ("sedan_spencer_dopri5", "dopri5", true),
+        ("sedan_spencer_rosenbrock", "rosenbrock", true),
+    ] {
+        let mut o = vec![(
+            "simulation.integrator".to_string(),
+            toml::Value::String(integ.into()),
+        )];
+        if stiff {
+            o.push((
+                "vehicle.corner_defaults.damper".into(),
+                parse_text("preset = \"spencer1997\"\nforce_scale = 0.555").expect("toml"),
+            ));
+            o.push(("control.command".into(), toml::Value::Float(1.125)));
+        }
+        let s = match Scenario::from_tree(sedan.tree.clone(), &sedan.base_dir, &sedan.name, &o, 0) {
+            Ok(s) => s,
+            Err(e) => panic!("{e}"),
+        };
+        g.bench_function(name, |b| b.iter(|| black_box(s.run().expect("run"))));
+    }
+    g.finish();
+}
+
+criterion_group!(benches, runs, mr);
 criterion_main!(benches);

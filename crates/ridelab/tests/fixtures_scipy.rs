@@ -43,6 +43,16 @@ fn quarter_car_rk4_matches_scipy() {
 }
 
 #[test]
+fn quarter_car_rosenbrock_matches_scipy() {
+    let s = scenario(&format!(
+        "schema_version = 1\n[vehicle]\npreset = \"study002-quarter\"\n[road]\nspeed = 30.0\nprofile = {}\n[simulation]\nduration = 3.0\noutput_rate = 500.0\nintegrator = \"rosenbrock\"\nrtol = 1e-10\natol = 1e-12\n",
+        bump_hole_a(3.0)
+    ));
+    let rec = s.run().expect("run");
+    compare(&rec, "quarter_bump_hole.csv", 1e-6);
+}
+
+#[test]
 fn full_car_two_tracks_matches_scipy_dop853() {
     let s = scenario(&format!(
         "schema_version = 1\n[vehicle]\npreset = \"study002-full\"\n[road]\nspeed = 30.0\nleft = {}\nright = {}\n[simulation]\nduration = 3.0\noutput_rate = 500.0\nrtol = 1e-10\natol = 1e-12\n",

@@ -25,6 +25,17 @@ const TIGHT: Method = Method::Dopri5(Dopri5Settings {
 
 /// Compares every sample and the last-cycle peak force and loop area.
 fn check(case: &str, d: &dyn DamperElement, sample_tol: f64) {
+    check_with(case, d, sample_tol, TIGHT, 1e-5, 1e-4)
+}
+
+fn check_with(
+    case: &str,
+    d: &dyn DamperElement,
+    sample_tol: f64,
+    method: Method,
+    peak_tol: f64,
+    area_tol: f64,
+) {
     let j: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(fixture(&format!("mr/{case}.json"))).expect("fixture"),
     )
@@ -41,7 +52,7 @@ fn check(case: &str, d: &dyn DamperElement, sample_tol: f64) {
         .iter()
         .map(|r| r["command"].as_f64().expect("cmd"))
         .collect();
-    let loops = characterize(d, &test, &commands, TIGHT).expect("characterize");
+    let loops = characterize(d, &test, &commands, method).expect("characterize");
     for (l, r) in loops.iter().zip(runs) {
         let f: Vec<f64> = r["force"]
             .as_array()
@@ -86,7 +97,7 @@ fn check(case: &str, d: &dyn DamperElement, sample_tol: f64) {
         );
         // Much tighter than the 1 % bar, to catch small model errors.
         assert!(
-            (l.peak_force - p).abs() < 1e-5 * p && (l.loop_area - a).abs() < 1e-4 * a,
+            (l.peak_force - p).abs() < peak_tol * p && (l.loop_area - a).abs() < area_tol * a,
             "{case}: {} {} vs {p} {a}",
             l.peak_force,
             l.loop_area
@@ -100,6 +111,24 @@ fn spencer1997_loops_match_scipy_radau() {
         "spencer1997",
         damper("preset = \"spencer1997\"").as_ref(),
         1e-6,
+    );
+}
+
+/// The linearly implicit ROS34PW2 on the stiff Spencer model, against the same fixture.
+#[test]
+fn spencer1997_loops_by_rosenbrock_match_scipy_radau() {
+    let m = Method::Rosenbrock(Dopri5Settings {
+        rtol: 1e-9,
+        atol: 1e-12,
+        max_step: 1e-3,
+    });
+    check_with(
+        "spencer1997",
+        damper("preset = \"spencer1997\"").as_ref(),
+        1e-5,
+        m,
+        1e-5,
+        1e-4,
     );
 }
 

@@ -267,6 +267,26 @@ fn dopri5_converges_with_order_five_at_fixed_step() {
 }
 
 #[test]
+fn rosenbrock_converges_with_order_three_at_fixed_step() {
+    let hs = [8e-3, 4e-3, 2e-3];
+    let e: Vec<f64> = hs
+        .iter()
+        .map(|h| {
+            end_error(&format!(
+                "integrator = \"rosenbrock\"\nrtol = 1e6\natol = 1e6\nmax_step = {h:e}\n"
+            ))
+        })
+        .collect();
+    for k in 1..e.len() {
+        let order = (e[k - 1] / e[k]).log2();
+        assert!(
+            (order - 3.0).abs() < 0.4,
+            "observed order {order} (errors {e:?})"
+        );
+    }
+}
+
+#[test]
 fn dopri5_error_tracks_tolerance() {
     let e6 = end_error("rtol = 1e-6\natol = 1e-9\n");
     let e9 = end_error("rtol = 1e-9\natol = 1e-12\n");

@@ -48,6 +48,9 @@ struct TestSpec {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct SimSpec {
+    /// "dopri5" (default) or "rosenbrock".
+    #[serde(default)]
+    integrator: Option<String>,
     #[serde(default)]
     rtol: Option<f64>,
     #[serde(default)]
@@ -107,8 +110,20 @@ pub fn cmd(file: &Path, out: &Path, force: bool) -> CliResult<()> {
     }
     let stage = Staging::new(out, force)?;
     let t0 = Instant::now();
-    let loops =
-        characterize(damper.as_ref(), &test, &t.commands, Method::Dopri5(d)).map_err(err)?;
+    let method = match sim
+        .and_then(|s| s.integrator.as_deref())
+        .unwrap_or("dopri5")
+    {
+        "dopri5" => Method::Dopri5(d),
+        "rosenbrock" => Method::Rosenbrock(d),
+        other => {
+            return Err(err(ridelab::Error::invalid(
+                "simulation.integrator",
+                format!("unknown integrator `{other}`; allowed: dopri5, rosenbrock"),
+            )))
+        }
+    };
+    let loops = characterize(damper.as_ref(), &test, &t.commands, method).map_err(err)?;
     let wall = t0.elapsed().as_secs_f64();
     let header: Vec<String> = ["command", "t", "displacement", "velocity", "force"]
         .iter()
@@ -196,8 +211,15 @@ pub fn cmd(file: &Path, out: &Path, force: bool) -> CliResult<()> {
             (
                 "integrator".into(),
                 format!(
-                    "DOPRI5, rtol {:e}, atol {:e}, max step {:e} s",
-                    d.rtol, d.atol, d.max_step
+                    "{}, rtol {:e}, atol {:e}, max step {:e} s",
+                    if matches!(method, Method::Rosenbrock(_)) {
+                        "ROS34PW2"
+                    } else {
+                        "DOPRI5"
+                    },
+                    d.rtol,
+                    d.atol,
+                    d.max_step
                 ),
             ),
             (

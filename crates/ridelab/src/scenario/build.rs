@@ -748,16 +748,21 @@ pub fn loads(spec: &LoadsSpec) -> Result<Loads> {
 /// Simulation settings with documented defaults (docs/scenarios.md).
 pub fn settings(spec: &SimulationSpec) -> Result<RunSettings> {
     let method = match spec.integrator.as_deref().unwrap_or("dopri5") {
-        "dopri5" => {
+        name @ ("dopri5" | "rosenbrock") => {
             if spec.step.is_some() {
-                return Err(Error::invalid("simulation.step", "applies to integrator = \"rk4\" only (dopri5 adapts its step: use rtol, atol, max_step)"));
+                return Err(Error::invalid("simulation.step", format!("applies to integrator = \"rk4\" only ({name} adapts its step: use rtol, atol, max_step)")));
             }
             let d = Dopri5Settings::default();
-            Method::Dopri5(Dopri5Settings {
+            let set = Dopri5Settings {
                 rtol: spec.rtol.unwrap_or(d.rtol),
                 atol: spec.atol.unwrap_or(d.atol),
                 max_step: spec.max_step.unwrap_or(d.max_step),
-            })
+            };
+            if name == "dopri5" {
+                Method::Dopri5(set)
+            } else {
+                Method::Rosenbrock(set)
+            }
         }
         "rk4" => {
             for (k, v) in [
@@ -768,7 +773,7 @@ pub fn settings(spec: &SimulationSpec) -> Result<RunSettings> {
                 if v.is_some() {
                     return Err(Error::invalid(
                         format!("simulation.{k}"),
-                        "applies to integrator = \"dopri5\" only (rk4 takes `step`)",
+                        "applies to integrator = \"dopri5\" or \"rosenbrock\" only (rk4 takes `step`)",
                     ));
                 }
             }
@@ -779,7 +784,7 @@ pub fn settings(spec: &SimulationSpec) -> Result<RunSettings> {
         other => {
             return Err(Error::invalid(
                 "simulation.integrator",
-                format!("unknown integrator `{other}`; allowed: dopri5, rk4"),
+                format!("unknown integrator `{other}`; allowed: dopri5, rosenbrock, rk4"),
             ))
         }
     };

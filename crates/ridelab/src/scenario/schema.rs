@@ -445,7 +445,7 @@ pub struct SimulationSpec {
     /// Output samples per second (Hz). Default 1000.
     #[serde(default)]
     pub output_rate: Option<f64>,
-    /// "dopri5" (default) or "rk4".
+    /// "dopri5" (default), "rosenbrock" (ROS34PW2, for stiff models) or "rk4".
     #[serde(default)]
     pub integrator: Option<String>,
     /// RK4 step (s). Default 1e-4.

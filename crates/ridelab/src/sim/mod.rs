@@ -5,6 +5,7 @@ pub mod dopri5;
 pub mod plant;
 pub mod recording;
 pub mod rk4;
+pub mod rosenbrock;
 pub mod runner;
 pub mod stats;
 pub mod stepper;

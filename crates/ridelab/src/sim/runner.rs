@@ -15,6 +15,8 @@ pub enum Method {
     Rk4 { step: f64 },
     /// Adaptive Dormand–Prince 5(4).
     Dopri5(Dopri5Settings),
+    /// Linearly implicit Rosenbrock-W ROS34PW2 (stiff models), same tolerance settings.
+    Rosenbrock(Dopri5Settings),
 }
 
 /// What to simulate for how long and how to sample it.
@@ -105,6 +107,7 @@ impl<'a> Runner<'a> {
         let stepper: Box<dyn Stepper> = match method {
             Method::Rk4 { step } => Box::new(Rk4::new(step, n)),
             Method::Dopri5(set) => Box::new(Dopri5::new(set, n)),
+            Method::Rosenbrock(set) => Box::new(super::rosenbrock::Ros34pw2::new(set, n)),
         };
         controller.bind(plant.channels(), plant.n_commands())?;
         let sample_time = controller.sample_time();
@@ -396,7 +399,7 @@ pub fn validate_settings(s: &RunSettings) -> Result<()> {
                 ));
             }
         }
-        Method::Dopri5(d) => {
+        Method::Dopri5(d) | Method::Rosenbrock(d) => {
             crate::error::require_positive("simulation.rtol", d.rtol)?;
             crate::error::require_positive("simulation.atol", d.atol)?;
             crate::error::require_positive("simulation.max_step", d.max_step)?;
