@@ -1,8 +1,9 @@
 //! Linearly implicit Rosenbrock-W method ROS34PW2 for stiff problems (MR damper
 //! hysteresis), with a finite-difference Jacobian that may be reused across steps.
 
-// Stage loops are written with indices to mirror the method's tableau term by term.
-#![allow(clippy::needless_range_loop)]
+// Stage loops are written with indices to mirror the method's tableau term by term, and
+// the coefficients keep every digit the paper publishes.
+#![allow(clippy::needless_range_loop, clippy::excessive_precision)]
 
 use super::dense::{Dense, Hermite};
 use super::dopri5::Dopri5Settings;
