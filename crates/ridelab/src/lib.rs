@@ -7,6 +7,7 @@ pub mod control;
 pub mod element;
 pub mod error;
 pub mod fuzzy;
+pub mod linalg;
 pub mod metrics;
 pub mod road;
 pub mod scenario;

@@ -505,7 +505,10 @@ fn unknown_integrator() {
     rejected_at(
         &with("duration = 1.0", "duration = 1.0\nintegrator = \"euler\""),
         "simulation.integrator",
-        &["unknown integrator `euler`", "allowed: dopri5, rk4"],
+        &[
+            "unknown integrator `euler`",
+            "allowed: dopri5, rosenbrock, rk4",
+        ],
     );
 }
 

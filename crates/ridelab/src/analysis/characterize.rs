@@ -121,6 +121,7 @@ pub fn characterize(
         ));
     }
     let n = damper.n_states();
+    let range = damper.command_range();
     let mut out = Vec::new();
     for (k, &c) in commands.iter().enumerate() {
         if !c.is_finite() {
@@ -128,6 +129,21 @@ pub fn characterize(
                 format!("test.commands[{k}]"),
                 "must be a finite number",
             ));
+        }
+        match range {
+            Some((lo, hi)) if c < lo || c > hi => {
+                return Err(Error::invalid(
+                    format!("test.commands[{k}]"),
+                    format!("{c} is outside the damper's command range [{lo}, {hi}]"),
+                ))
+            }
+            None if c != 0.0 => {
+                return Err(Error::invalid(
+                    format!("test.commands[{k}]"),
+                    format!("this damper takes no command; allowed: 0, got {c}"),
+                ))
+            }
+            _ => {}
         }
         let plant = StrokePlant {
             damper,

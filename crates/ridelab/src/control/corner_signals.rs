@@ -71,3 +71,28 @@ impl CornerChannels {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn damper_force_is_read_with_the_sign_of_c_times_velocity() {
+        let names = [
+            "q.travel",
+            "q.travel_vel",
+            "q.body_vel",
+            "q.wheel_vel",
+            "q.body_acc",
+            "q.damper_force",
+        ];
+        let ch: Vec<Channel> = names.iter().map(|n| Channel::new(*n, "", "")).collect();
+        let b = CornerChannels::bind(&ch, "q", "test").expect("bind");
+        // A passive damper c = 1000 N·s/m extending at 0.2 m/s pulls the body down:
+        // the recorded force on the body is −200 N, the law sees +200 N (c·Δ̇).
+        let s = b.read(&[0.01, 0.2, 0.3, 0.1, 0.0, -200.0]);
+        assert_eq!(s.damper_force, 200.0);
+        assert!(s.damper_force * s.travel_vel > 0.0);
+        assert!(CornerChannels::bind(&ch, "x", "test").is_err());
+    }
+}

@@ -108,6 +108,22 @@ pub fn expand_damper_table(v: &mut Value, at: &str) -> Result<()> {
     Ok(())
 }
 
+/// Expands the damper presets of `v` (at path `at`) if it is a damper table, and of every
+/// table named `damper` below it.
+fn expand_nested_dampers(v: &mut Value, at: &str) -> Result<()> {
+    if at == "damper" || at.ends_with(".damper") {
+        return expand_damper_table(v, at);
+    }
+    if let Value::Table(t) = v {
+        for (k, child) in t.iter_mut() {
+            if child.is_table() {
+                expand_nested_dampers(child, &format!("{at}.{k}"))?;
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Expands damper presets in `vehicle.corner_defaults.damper` and every
 /// `vehicle.corners.<id>.damper`.
 fn expand_damper_presets(tree: &mut Value) -> Result<()> {
@@ -134,11 +150,10 @@ fn expand_damper_presets(tree: &mut Value) -> Result<()> {
 /// different `type` replaces it whole); any other value replaces what is there.
 pub fn apply_override(tree: &mut Value, key: &str, value: Value) -> Result<()> {
     let mut value = value;
-    // A damper table naming a preset is complete once expanded: expand it before it
-    // meets the table it replaces (whose `type` it then overrides whole).
-    if key == "damper" || key.ends_with(".damper") {
-        expand_damper_table(&mut value, key)?;
-    }
+    // A damper table naming a preset is complete once expanded: expand it (and any
+    // damper table nested in a table value) before it meets the table it replaces,
+    // whose `type` it then overrides whole.
+    expand_nested_dampers(&mut value, key)?;
     if value.is_table() {
         if let Some(existing) = path::get(tree, key)? {
             if existing.is_table() {

@@ -1,0 +1,113 @@
+//! LQR design for the linear vehicle models: output and state weights turned into the
+//! (Q, R, N) of the Riccati equation, solved with its verification.
+
+use super::linear::{linearize, LinearModel};
+use crate::error::{Error, Result};
+use crate::linalg::{care, CareSolution};
+use crate::vehicle::VehicleModel;
+use nalgebra::DMatrix;
+use std::collections::BTreeMap;
+
+/// Weights of J = ∫ (Σ w_o y_o² + Σ w_s x_s² + ρ Σ u²) dt: outputs by channel name
+/// (e.g. `body.heave_acc` in (m/s²)⁻², `wheel.travel` in m⁻², `wheel.tire_force` in N⁻²),
+/// states by state name, and ρ (N⁻²) on every actuator force. All ≥ 0, ρ > 0 unless an
+/// output weight already makes R positive definite.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct LqrWeights {
+    pub outputs: BTreeMap<String, f64>,
+    pub states: BTreeMap<String, f64>,
+    pub input: f64,
+}
+
+/// An LQR design: the model it was made for and the solved Riccati equation, u = −K x.
+#[derive(Debug, Clone)]
+pub struct LqrDesign {
+    pub states: Vec<String>,
+    /// Command inputs (`<c>.command`, actuator forces in N).
+    pub inputs: Vec<String>,
+    pub a: DMatrix<f64>,
+    pub b: DMatrix<f64>,
+    pub q: DMatrix<f64>,
+    pub r: DMatrix<f64>,
+    pub n: DMatrix<f64>,
+    pub solution: CareSolution,
+}
+
+/// Output weights w on y = C x + D u add Cᵀ w C to Q, Cᵀ w D to N and Dᵀ w D to R
+/// (an acceleration depends on the actuator force directly, hence the cross term).
+/// `path` names the weights' table in errors.
+pub fn design_lqr(model: &VehicleModel, w: &LqrWeights, path: &str) -> Result<LqrDesign> {
+    let lin: LinearModel = linearize(model)?;
+    let cmd: Vec<usize> = lin
+        .inputs
+        .iter()
+        .enumerate()
+        .filter(|(_, n)| n.ends_with(".command"))
+        .map(|(k, _)| k)
+        .collect();
+    if cmd.is_empty() {
+        return Err(Error::invalid(path, "LQR needs actuators (vehicle.corners.<id>.actuator); this vehicle has no commanded force"));
+    }
+    let nx = lin.a.nrows();
+    let nu = cmd.len();
+    let b = DMatrix::from_fn(nx, nu, |i, j| lin.b[(i, cmd[j])]);
+    let mut q = DMatrix::<f64>::zeros(nx, nx);
+    let mut r = DMatrix::<f64>::identity(nu, nu) * w.input;
+    let mut n = DMatrix::<f64>::zeros(nx, nu);
+    if !(w.input.is_finite() && w.input >= 0.0) {
+        return Err(Error::invalid(
+            format!("{path}.input_weight"),
+            format!("must be a finite number >= 0, got {}", w.input),
+        ));
+    }
+    for (name, &wt) in &w.outputs {
+        let at = format!("{path}.outputs.{name}");
+        if !(wt.is_finite() && wt >= 0.0) {
+            return Err(Error::invalid(
+                at,
+                format!("must be a finite number >= 0, got {wt}"),
+            ));
+        }
+        let o = lin.outputs.iter().position(|c| c == name).ok_or_else(|| {
+            Error::invalid(
+                &at,
+                "unknown output channel (see channels.json of a run for the names)",
+            )
+        })?;
+        let c = lin.c.row(o).into_owned();
+        let d = DMatrix::from_fn(1, nu, |_, j| lin.d[(o, cmd[j])]);
+        q += c.transpose() * &c * wt;
+        n += c.transpose() * &d * wt;
+        r += d.transpose() * &d * wt;
+    }
+    for (name, &wt) in &w.states {
+        let at = format!("{path}.states.{name}");
+        if !(wt.is_finite() && wt >= 0.0) {
+            return Err(Error::invalid(
+                at,
+                format!("must be a finite number >= 0, got {wt}"),
+            ));
+        }
+        let s = lin.states.iter().position(|c| c == name).ok_or_else(|| {
+            Error::invalid(
+                &at,
+                format!("unknown state; allowed: {}", lin.states.join(", ")),
+            )
+        })?;
+        q[(s, s)] += wt;
+    }
+    let solution = care(&lin.a, &b, &q, &r, &n).map_err(|e| match e {
+        Error::Linalg(m) => Error::invalid(path, m),
+        other => other,
+    })?;
+    Ok(LqrDesign {
+        states: lin.states.clone(),
+        inputs: cmd.iter().map(|&k| lin.inputs[k].clone()).collect(),
+        a: lin.a.clone(),
+        b,
+        q,
+        r,
+        n,
+        solution,
+    })
+}
