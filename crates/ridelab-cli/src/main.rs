@@ -71,6 +71,11 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// Controller design from a scenario's [design] weights.
+    Design {
+        #[command(subcommand)]
+        command: DesignCommand,
+    },
     /// Mamdani fuzzy inference systems: evaluate, or write the control surface.
     Fis {
         #[command(subcommand)]
@@ -83,6 +88,19 @@ enum Command {
         out: PathBuf,
         #[arg(long)]
         force: bool,
+    },
+}
+
+#[derive(Subcommand)]
+enum DesignCommand {
+    /// LQR gain u = -K x from [design.lqr]: K, P, Q, R, N, closed-loop eigenvalues.
+    Lqr {
+        scenario: PathBuf,
+        /// Print JSON (docs/outputs.md).
+        #[arg(long)]
+        json: bool,
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        set: Vec<String>,
     },
 }
 
@@ -158,6 +176,13 @@ fn main() -> ExitCode {
         Command::Characterize { damper, out, force } => {
             commands::characterize::cmd(&damper, &out, force)
         }
+        Command::Design { command } => match command {
+            DesignCommand::Lqr {
+                scenario,
+                json,
+                set,
+            } => parse_sets(&set).and_then(|s| commands::design::lqr(&scenario, json, &s)),
+        },
         Command::Fis { command } => match command {
             FisCommand::Eval { fis, input } => commands::fis::eval(&fis, &input),
             FisCommand::Surface {

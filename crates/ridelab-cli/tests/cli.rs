@@ -995,3 +995,53 @@ fn fis_eval_and_surface_follow_the_contract() {
     assert_eq!(rows[0][0], rows[10][0]);
     assert_ne!(rows[0][0], rows[11][0]);
 }
+
+#[test]
+fn design_lqr_json_matches_scipy_and_carries_its_verification() {
+    let o = ridelab(&[
+        "design",
+        "lqr",
+        "studies/active-quarter-car/lqr.toml",
+        "--json",
+    ]);
+    let j: Json = serde_json::from_str(&ok(&o, "design lqr")).unwrap();
+    for k in [
+        "states",
+        "inputs",
+        "A",
+        "B",
+        "Q",
+        "R",
+        "N",
+        "K",
+        "P",
+        "closed_loop_eigenvalues",
+    ] {
+        assert!(j.get(k).is_some(), "missing {k}");
+    }
+    let fx = read_json(&root().join("crates/ridelab/tests/fixtures/lqr/quarter_lqr.json"));
+    let flat = |v: &Json| -> Vec<f64> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .flat_map(|r| r.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()))
+            .collect()
+    };
+    for key in ["K", "P"] {
+        let (a, b) = (flat(&j[key]), flat(&fx[key]));
+        let num: f64 = a
+            .iter()
+            .zip(&b)
+            .map(|(x, y)| (x - y).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let den: f64 = b.iter().map(|y| y * y).sum::<f64>().sqrt();
+        assert!(num / den < 1e-8, "{key}: {}", num / den);
+    }
+    assert!(j["riccati_residual"].as_f64().unwrap() < 1e-12);
+    assert!(j["closed_loop_eigenvalues"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|e| e[0].as_f64().unwrap() < 0.0));
+}

@@ -2,6 +2,7 @@
 
 pub mod characterize;
 pub mod compare;
+pub mod design;
 pub mod fis;
 pub mod freq;
 pub mod linear;

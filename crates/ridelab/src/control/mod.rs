@@ -7,6 +7,7 @@ pub mod fuzzy_law;
 pub mod open_loop;
 pub mod passive;
 pub mod semi_active;
+pub mod state_feedback;
 
 pub use corner_signals::{CornerChannels, CornerSignals};
 pub use force_laws::ForceLaw;
@@ -14,6 +15,7 @@ pub use fuzzy_law::{FuzzyLaw, Signal};
 pub use open_loop::OpenLoopTable;
 pub use passive::Passive;
 pub use semi_active::{CommandLaw, Constant, DesiredForce, SemiActive};
+pub use state_feedback::StateFeedback;
 
 use crate::error::Result;
 use crate::sim::Channel;

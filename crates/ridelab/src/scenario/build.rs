@@ -1,6 +1,7 @@
 //! From a validated schema to models: every range check here names its key path.
 
 use super::schema::*;
+use crate::control::StateFeedback;
 use crate::control::{
     CommandLaw, Constant, Controller, DesiredForce, ForceLaw, FuzzyLaw, OpenLoopTable, Passive,
     SemiActive, Signal,
@@ -824,9 +825,23 @@ pub fn controller(
     vehicle: &Vehicle,
     command_index: &[Option<usize>],
     base_dir: &Path,
+    lqr_gain: Option<&nalgebra::DMatrix<f64>>,
 ) -> Result<Box<dyn Controller>> {
     Ok(match spec {
         ControlSpec::Passive {} => Box::new(Passive),
+        ControlSpec::Lqr { sample_time } => {
+            require_positive("control.sample_time", *sample_time)?;
+            let k = lqr_gain.ok_or_else(|| {
+                Error::invalid(
+                    "control.type",
+                    "lqr needs a [design.lqr] table with the weights",
+                )
+            })?;
+            Box::new(StateFeedback {
+                sample_time: *sample_time,
+                k: k.clone(),
+            })
+        }
         ControlSpec::Constant {
             sample_time,
             command,

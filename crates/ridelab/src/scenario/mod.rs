@@ -38,8 +38,20 @@ pub struct Scenario {
     pub seed: u64,
     pub uses_random: bool,
     pub seed_given: bool,
+    /// The LQR gain when the controller is `lqr` (designed once, when the scenario is built).
+    pub lqr_gain: Option<nalgebra::DMatrix<f64>>,
     /// Directory that relative file names (CSV roads) resolve against.
     pub base_dir: PathBuf,
+}
+
+/// The LQR design of a scenario's `[design.lqr]` weights for its model.
+pub fn lqr_design(model: &VehicleModel, w: &schema::LqrSpec) -> Result<crate::analysis::LqrDesign> {
+    let weights = crate::analysis::LqrWeights {
+        outputs: w.outputs.clone(),
+        states: w.states.clone(),
+        input: w.input_weight,
+    };
+    crate::analysis::design_lqr(model, &weights, "design.lqr")
 }
 
 /// Parses TOML text into a tree; syntax errors become `Invalid` at path "(syntax)".
@@ -396,12 +408,26 @@ impl Scenario {
             .map_err(|e| rename_err(e, &renames))?;
         let loads = build::loads(&spec.loads)?;
         let model = VehicleModel::new(vehicle, road, loads)?;
+        let lqr_gain = match (
+            &spec.control,
+            spec.design.as_ref().and_then(|d| d.lqr.as_ref()),
+        ) {
+            (schema::ControlSpec::Lqr { .. }, Some(w)) => Some(lqr_design(&model, w)?.solution.k),
+            (schema::ControlSpec::Lqr { .. }, None) => {
+                return Err(Error::invalid(
+                    "design.lqr",
+                    "missing: control.type = \"lqr\" needs a [design.lqr] table with the weights",
+                ))
+            }
+            _ => None,
+        };
         // Check the controller once now, so that bad input fails before any run.
         build::controller(
             &spec.control,
             &model.vehicle,
             model.command_index(),
             base_dir,
+            lqr_gain.as_ref(),
         )?;
         let name = spec
             .name
@@ -417,6 +443,7 @@ impl Scenario {
             seed,
             uses_random,
             seed_given,
+            lqr_gain,
             base_dir: base_dir.to_path_buf(),
         })
     }
@@ -428,6 +455,7 @@ impl Scenario {
             &self.model.vehicle,
             self.model.command_index(),
             &self.base_dir,
+            self.lqr_gain.as_ref(),
         )
     }
 

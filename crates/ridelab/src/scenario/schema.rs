@@ -25,6 +25,31 @@ pub struct ScenarioSpec {
     #[serde(default)]
     pub control: ControlSpec,
     pub simulation: SimulationSpec,
+    /// Controller design settings (`ridelab design lqr`, `control.type = "lqr"`).
+    #[serde(default)]
+    pub design: Option<DesignSpec>,
+}
+
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct DesignSpec {
+    #[serde(default)]
+    pub lqr: Option<LqrSpec>,
+}
+
+/// LQR weights (analysis/lqr.rs): J = ∫ Σ w_o y_o² + Σ w_s x_s² + ρ Σ u² dt.
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct LqrSpec {
+    /// Output channel → weight (1 / unit²).
+    #[serde(default)]
+    pub outputs: BTreeMap<String, f64>,
+    /// State name → weight.
+    #[serde(default)]
+    pub states: BTreeMap<String, f64>,
+    /// ρ on every actuator force (N⁻²).
+    #[serde(default)]
+    pub input_weight: f64,
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize)]
@@ -388,6 +413,10 @@ pub enum ControlSpec {
         command: toml::Value,
         #[serde(default)]
         corners: BTreeMap<String, f64>,
+    },
+    /// Full-state LQR u = −K x designed from `[design.lqr]` when the scenario is built.
+    Lqr {
+        sample_time: f64,
     },
     /// Semi-active: a desired-force law and a force-to-command law.
     SemiActive {

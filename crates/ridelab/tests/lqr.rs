@@ -1,0 +1,124 @@
+//! LQR design against SciPy's solve_continuous_are (tests/fixtures/lqr/).
+
+mod common;
+use common::*;
+use nalgebra::DMatrix;
+
+fn mat(v: &serde_json::Value) -> DMatrix<f64> {
+    let rows: Vec<Vec<f64>> = v
+        .as_array()
+        .expect("rows")
+        .iter()
+        .map(|r| {
+            r.as_array()
+                .expect("row")
+                .iter()
+                .map(|x| x.as_f64().expect("num"))
+                .collect()
+        })
+        .collect();
+    DMatrix::from_fn(rows.len(), rows[0].len(), |i, j| rows[i][j])
+}
+
+fn rel(a: &DMatrix<f64>, b: &DMatrix<f64>) -> f64 {
+    (a - b).norm() / b.norm()
+}
+
+#[test]
+fn quarter_car_lqr_matches_scipy() {
+    let j: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(fixture("lqr/quarter_lqr.json")).expect("fixture"),
+    )
+    .expect("json");
+    let s = ridelab::scenario::Scenario::from_file(
+        &repo_root().join("studies/active-quarter-car/lqr.toml"),
+        &[],
+    )
+    .expect("scenario");
+    let w = s
+        .spec
+        .design
+        .as_ref()
+        .and_then(|d| d.lqr.as_ref())
+        .expect("weights");
+    let d = ridelab::scenario::lqr_design(&s.model, w).expect("design");
+    assert_eq!(
+        d.states,
+        [
+            "body.heave",
+            "wheel.wheel",
+            "body.heave_vel",
+            "wheel.wheel_vel"
+        ]
+    );
+    for (name, ours) in [
+        ("A", &d.a),
+        ("B", &d.b),
+        ("Q", &d.q),
+        ("R", &d.r),
+        ("N", &d.n),
+    ] {
+        let e = rel(ours, &mat(&j[name]));
+        assert!(e < 1e-9, "{name}: {e:e}");
+    }
+    let (ek, ep) = (
+        rel(&d.solution.k, &mat(&j["K"])),
+        rel(&d.solution.p, &mat(&j["P"])),
+    );
+    assert!(ek < 1e-8 && ep < 1e-8, "K {ek:e}, P {ep:e}");
+    assert!(
+        d.solution.residual < 1e-12,
+        "residual {:e}",
+        d.solution.residual
+    );
+    assert!(d
+        .solution
+        .closed_loop_eigenvalues
+        .iter()
+        .all(|l| l.re < 0.0));
+}
+
+#[test]
+fn lqr_controller_runs_and_beats_passive_on_body_motion() {
+    let active = ridelab::scenario::Scenario::from_file(
+        &repo_root().join("studies/active-quarter-car/lqr.toml"),
+        &[],
+    )
+    .expect("scenario");
+    let rec = active.run().expect("run");
+    let passive = scenario(&format!(
+        "schema_version = 1\n[vehicle]\npreset = \"study002-quarter\"\n[road]\nspeed = 30.0\nprofile = {}\n[simulation]\nduration = 4.0\noutput_rate = 1000.0\n",
+        bump_hole_a(3.0)
+    ))
+    .run()
+    .expect("passive");
+    let rms = |r: &ridelab::sim::Recording, c: &str| {
+        ridelab::metrics::summary::rms(r.channel(c).expect("channel"))
+    };
+    assert!(rms(&rec, "body.heave") < 0.6 * rms(&passive, "body.heave"));
+    assert!(rms(&rec, "body.heave_acc") < rms(&passive, "body.heave_acc"));
+    let f = rec.channel("wheel.actuator_force").expect("force");
+    assert!(f.iter().all(|v| v.abs() <= 10000.0), "saturation respected");
+}
+
+#[test]
+fn bad_lqr_weights_are_located() {
+    let base = std::fs::read_to_string(repo_root().join("studies/active-quarter-car/lqr.toml"))
+        .expect("file");
+    let err = |from: &str, to: &str| scenario_err(&base.replace(from, to)).to_string();
+    assert!(err("\"wheel.travel\" = 1.0e4", "\"wheel.travel\" = -1.0")
+        .contains("design.lqr.outputs.wheel.travel: must be a finite number >= 0"));
+    assert!(err("\"wheel.travel\" = 1.0e4", "\"wheel.speed\" = 1.0")
+        .contains("design.lqr.outputs.wheel.speed: unknown output channel"));
+    // No input weight and no output that depends on the force: R is singular.
+    assert!(err("outputs = { \"body.heave_acc\" = 1.0, \"wheel.travel\" = 1.0e4, \"wheel.tire_force\" = 1.0e-6 }\ninput_weight = 1.0e-6", "outputs = { \"wheel.travel\" = 1.0e4 }\ninput_weight = 0.0").contains("positive definite"));
+    assert!(err("[design.lqr]", "[design.nope]").contains("design"));
+    // An actuator-free car cannot take an LQR.
+    let no_act = base.replace(
+        "[vehicle.corner_defaults]\nactuator = { max_force = 10000.0 }\n",
+        "",
+    );
+    assert!(scenario_err(&no_act)
+        .to_string()
+        .contains("LQR needs actuators"));
+}
