@@ -122,3 +122,77 @@ fn bad_lqr_weights_are_located() {
         .to_string()
         .contains("LQR needs actuators"));
 }
+
+fn pid_run(extra: &str) -> ridelab::sim::Recording {
+    let base = std::fs::read_to_string(repo_root().join("studies/active-quarter-car/pid.toml"))
+        .expect("file");
+    scenario(&base.replace("anti_windup = true", extra))
+        .run()
+        .expect("run")
+}
+
+#[test]
+fn study002_pid_regulates_the_body_and_respects_saturation() {
+    let rec = pid_run("anti_windup = true");
+    let passive = scenario(&format!(
+        "schema_version = 1\n[vehicle]\npreset = \"study002-quarter\"\n[road]\nspeed = 30.0\nprofile = {}\n[simulation]\nduration = 4.0\noutput_rate = 1000.0\n",
+        bump_hole_a(3.0)
+    ))
+    .run()
+    .expect("passive");
+    let rms = |r: &ridelab::sim::Recording, c: &str| {
+        ridelab::metrics::summary::rms(r.channel(c).expect("channel"))
+    };
+    assert!(
+        rms(&rec, "body.heave") < rms(&passive, "body.heave"),
+        "PID lowers the body displacement error"
+    );
+    let f = rec.channel("wheel.actuator_force").expect("force");
+    assert!(f.iter().all(|v| v.abs() <= 10000.0 + 1e-9));
+}
+
+/// Anti-windup: with a small force limit the integrator of the plain PID winds up and
+/// the body overshoots after the disturbance; conditional integration recovers faster.
+#[test]
+fn pid_anti_windup_limits_the_overshoot() {
+    let small = |aw: &str| {
+        let base = std::fs::read_to_string(repo_root().join("studies/active-quarter-car/pid.toml"))
+            .expect("file");
+        let text = base.replace("anti_windup = true", aw).replace(
+            "max_force = 10000.0       # N, the study's saturation",
+            "max_force = 1500.0",
+        );
+        scenario(&text).run().expect("run")
+    };
+    let with = small("anti_windup = true");
+    let without = small("anti_windup = false");
+    let late = |r: &ridelab::sim::Recording| {
+        let z = r.channel("body.heave").expect("heave");
+        ridelab::metrics::summary::rms(&z[1500..])
+    };
+    assert!(
+        late(&with) < late(&without),
+        "after the bump-and-hole: {} (anti-windup) vs {} (none)",
+        late(&with),
+        late(&without)
+    );
+}
+
+#[test]
+fn bad_pid_input_is_located() {
+    let base = std::fs::read_to_string(repo_root().join("studies/active-quarter-car/pid.toml"))
+        .expect("file");
+    assert!(
+        scenario_err(&base.replace("measured = \"body.heave\"", "measured = \"body.height\""))
+            .to_string()
+            .contains("control.measured: unknown channel `body.height`")
+    );
+    assert!(scenario_err(&base.replace("kd = 5332.03", "kd = -1.0"))
+        .to_string()
+        .contains("control.kd: must be a finite number >= 0"));
+    assert!(
+        scenario_err(&base.replace("derivative_filter = 628.3", "derivative_filter = 0.0"))
+            .to_string()
+            .contains("control.derivative_filter")
+    );
+}

@@ -6,6 +6,7 @@ pub mod force_laws;
 pub mod fuzzy_law;
 pub mod open_loop;
 pub mod passive;
+pub mod pid;
 pub mod semi_active;
 pub mod state_feedback;
 
@@ -14,6 +15,7 @@ pub use force_laws::ForceLaw;
 pub use fuzzy_law::{FuzzyLaw, Signal};
 pub use open_loop::OpenLoopTable;
 pub use passive::Passive;
+pub use pid::Pid;
 pub use semi_active::{CommandLaw, Constant, DesiredForce, SemiActive};
 pub use state_feedback::StateFeedback;
 

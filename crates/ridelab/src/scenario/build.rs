@@ -1,11 +1,11 @@
 //! From a validated schema to models: every range check here names its key path.
 
 use super::schema::*;
-use crate::control::StateFeedback;
 use crate::control::{
     CommandLaw, Constant, Controller, DesiredForce, ForceLaw, FuzzyLaw, OpenLoopTable, Passive,
     SemiActive, Signal,
 };
+use crate::control::{Pid, StateFeedback};
 use crate::element::{
     Actuator, Affine, BilinearDamper, BinghamMr, BoucWenMr, Coil, CommandUnit, DamperElement,
     LinearDamper, LinearSpring, SpencerMr,
@@ -829,6 +829,57 @@ pub fn controller(
 ) -> Result<Box<dyn Controller>> {
     Ok(match spec {
         ControlSpec::Passive {} => Box::new(Passive),
+        ControlSpec::Pid {
+            sample_time,
+            kp,
+            ki,
+            kd,
+            derivative_filter,
+            max_force,
+            measured,
+            setpoint,
+            anti_windup,
+        } => {
+            require_positive("control.sample_time", *sample_time)?;
+            for (k, v) in [("kp", kp), ("ki", ki), ("kd", kd)] {
+                require_non_negative(&format!("control.{k}"), *v)?;
+            }
+            let n = match derivative_filter {
+                Some(n) => require_positive("control.derivative_filter", *n)?,
+                None => f64::INFINITY,
+            };
+            let u_max = match max_force {
+                Some(f) => require_positive("control.max_force", *f)?,
+                None => f64::INFINITY,
+            };
+            if command_index.iter().flatten().count() == 0 {
+                return Err(Error::invalid(
+                    "control.type",
+                    "pid needs an actuator (vehicle.corners.<id>.actuator)",
+                ));
+            }
+            if vehicle.corners.iter().any(|c| {
+                c.damper
+                    .as_ref()
+                    .is_some_and(|d| d.command_unit().is_some())
+            }) {
+                return Err(Error::invalid(
+                    "control.type",
+                    "pid drives actuators (force commands), not MR dampers",
+                ));
+            }
+            Box::new(Pid::new(
+                *sample_time,
+                *kp,
+                *ki,
+                *kd,
+                n,
+                u_max,
+                require_finite("control.setpoint", *setpoint)?,
+                measured.clone(),
+                anti_windup.unwrap_or(true),
+            ))
+        }
         ControlSpec::Lqr { sample_time } => {
             require_positive("control.sample_time", *sample_time)?;
             let k = lqr_gain.ok_or_else(|| {

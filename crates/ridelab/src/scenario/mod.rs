@@ -421,14 +421,19 @@ impl Scenario {
             }
             _ => None,
         };
-        // Check the controller once now, so that bad input fails before any run.
-        build::controller(
+        // Build and bind the controller once now, so that bad input (unknown channels,
+        // command counts) fails before any run.
+        let mut probe = build::controller(
             &spec.control,
             &model.vehicle,
             model.command_index(),
             base_dir,
             lqr_gain.as_ref(),
         )?;
+        {
+            use crate::sim::Plant;
+            probe.bind(model.channels(), model.n_commands())?;
+        }
         let name = spec
             .name
             .clone()

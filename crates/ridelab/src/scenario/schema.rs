@@ -414,6 +414,26 @@ pub enum ControlSpec {
         #[serde(default)]
         corners: BTreeMap<String, f64>,
     },
+    /// PID on one measured channel driving every actuator (control/pid.rs).
+    Pid {
+        sample_time: f64,
+        kp: f64,
+        ki: f64,
+        kd: f64,
+        /// Derivative filter bandwidth N (rad/s); omitted = unfiltered.
+        #[serde(default)]
+        derivative_filter: Option<f64>,
+        /// Output limit (N); omitted = the actuators' own saturation only.
+        #[serde(default)]
+        max_force: Option<f64>,
+        /// Channel regulated to `setpoint` (e.g. "body.heave").
+        measured: String,
+        #[serde(default)]
+        setpoint: f64,
+        /// Conditional-integration anti-windup (default true).
+        #[serde(default)]
+        anti_windup: Option<bool>,
+    },
     /// Full-state LQR u = −K x designed from `[design.lqr]` when the scenario is built.
     Lqr {
         sample_time: f64,
