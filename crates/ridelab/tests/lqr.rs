@@ -3,6 +3,7 @@
 mod common;
 use common::*;
 use nalgebra::DMatrix;
+use ridelab::sim::Plant;
 
 fn mat(v: &serde_json::Value) -> DMatrix<f64> {
     let rows: Vec<Vec<f64>> = v
@@ -195,4 +196,34 @@ fn bad_pid_input_is_located() {
             .to_string()
             .contains("control.derivative_filter")
     );
+}
+
+#[test]
+fn actuator_lag_follows_its_first_order_response_and_records_energy() {
+    // 5 Hz force loop: τ = 1/(2π·5) s. A 1000 N step command at t = 0.1 s.
+    let s = scenario("schema_version = 1\n[vehicle]\npreset = \"study002-quarter\"\n[vehicle.corner_defaults]\nactuator = { max_force = 5000.0, bandwidth = 5.0 }\n[road]\nspeed = 20.0\n[control]\ntype = \"open-loop\"\nsample_time = 0.001\ncommands = { wheel = { t = [0.0999, 0.1], value = [0.0, 1000.0] } }\n[simulation]\nduration = 0.5\noutput_rate = 1000.0\nrtol = 1e-10\natol = 1e-12\n");
+    assert!(s
+        .model
+        .state_names()
+        .iter()
+        .any(|n| n == "wheel.actuator.force"));
+    let rec = s.run().expect("run");
+    let f = rec.channel("wheel.actuator_force").expect("force");
+    let tau = 1.0 / (2.0 * std::f64::consts::PI * 5.0);
+    for k in [150usize, 200, 300, 450] {
+        let t = rec.t[k];
+        let want = 1000.0 * (1.0 - (-(t - 0.1) / tau).exp());
+        assert!(
+            (f[k] - want).abs() < 1e-6 * 1000.0,
+            "t = {t}: {} vs {want}",
+            f[k]
+        );
+    }
+    assert!(f[50] == 0.0);
+    // The energy metric integrates the recorded power.
+    let loads: Vec<(String, f64)> = vec![("wheel".into(), s.model.static_tire_loads()[0])];
+    let m = ridelab::metrics::summary::summarize(&rec, &loads).expect("metrics");
+    let p = rec.channel("wheel.actuator_power").expect("power");
+    let e: f64 = p.windows(2).map(|w| 0.5 * (w[0] + w[1]) * 0.001).sum();
+    assert!((m["wheel.actuator_power.energy"] - e).abs() < 1e-12 && e != 0.0);
 }

@@ -1,15 +1,29 @@
 //! Ideal force actuator.
 
-/// Ideal force actuator between body and wheel: F_body = clamp(u, −F_max, F_max) (N),
-/// the wheel receives −F_body. Mechanical power delivered P = F_body·Δ̇ (W).
+/// Force actuator between body and wheel: F_body = clamp(u, −F_max, F_max) (N) when
+/// ideal, or the first-order lag τ Ḟ = clamp(u, −F_max, F_max) − F of bandwidth
+/// 1/(2πτ) Hz (a hydraulic or electromagnetic actuator's force loop), its force F a
+/// state; the wheel receives −F_body. Mechanical power delivered P = F_body·Δ̇ (W).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Actuator {
     /// Saturation |F| ≤ max_force in N (∞ for none).
     pub max_force: f64,
+    /// Lag time constant τ in s (`None`: ideal).
+    pub time_constant: Option<f64>,
 }
 
 impl Actuator {
+    /// The commanded force after saturation.
     pub fn force(&self, command: f64) -> f64 {
         command.clamp(-self.max_force, self.max_force)
+    }
+    /// Number of states (1 with a lag).
+    pub fn n_states(&self) -> usize {
+        usize::from(self.time_constant.is_some())
+    }
+    /// Ḟ of the lagged actuator.
+    pub fn force_rate(&self, force: f64, command: f64) -> f64 {
+        self.time_constant
+            .map_or(0.0, |tau| (self.force(command) - force) / tau)
     }
 }

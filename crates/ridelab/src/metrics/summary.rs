@@ -54,6 +54,12 @@ pub fn summarize(rec: &Recording, static_loads: &[(String, f64)]) -> Result<BTre
         if r > 0.0 {
             m.insert(format!("{}.crest", ch.name), p / r);
         }
+        if ch.name.ends_with(".actuator_power") {
+            // Net mechanical energy delivered (J, trapezoidal) and the mean power (W).
+            let e: f64 = x.windows(2).map(|w| 0.5 * (w[0] + w[1]) * dt).sum();
+            m.insert(format!("{}.energy", ch.name), e);
+            m.insert(format!("{}.mean", ch.name), e / rec.duration);
+        }
         if WEIGHTED_CHANNELS.contains(&ch.name.as_str()) || ch.name.ends_with(".body_acc") {
             let w = weight_signal(Weighting::Wk, x, dt)?;
             m.insert(

@@ -172,6 +172,14 @@ pub fn vehicle(spec: &VehicleSpec, corners: &[(String, CornerSpec)]) -> Result<V
                         Some(f) => require_positive(&format!("{p}.actuator.max_force"), f)?,
                         None => f64::INFINITY,
                     },
+                    time_constant: match a.bandwidth {
+                        Some(bw) => Some(
+                            1.0 / (2.0
+                                * std::f64::consts::PI
+                                * require_positive(&format!("{p}.actuator.bandwidth"), bw)?),
+                        ),
+                        None => None,
+                    },
                 }),
                 None => None,
             },

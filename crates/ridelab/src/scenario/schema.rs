@@ -259,6 +259,9 @@ pub struct ActuatorSpec {
     /// Saturation (N); omitted = unlimited.
     #[serde(default)]
     pub max_force: Option<f64>,
+    /// Force-loop bandwidth (Hz) of a first-order lag; omitted = ideal.
+    #[serde(default)]
+    pub bandwidth: Option<f64>,
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize)]

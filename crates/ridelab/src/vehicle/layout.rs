@@ -14,6 +14,8 @@ pub struct Layout {
     pub wheel0: usize,
     /// Offset of each corner's damper states in x, and their count.
     pub elem: Vec<(usize, usize)>,
+    /// Offset of each corner's lagged-actuator force state, if any.
+    pub act: Vec<Option<usize>>,
     pub nx: usize,
 }
 
@@ -44,6 +46,16 @@ impl Layout {
                 (off - n, n)
             })
             .collect();
+        let act = v
+            .corners
+            .iter()
+            .map(|c| {
+                c.actuator.filter(|a| a.n_states() > 0).map(|_| {
+                    off += 1;
+                    off - 1
+                })
+            })
+            .collect();
         Self {
             nq,
             pitch,
@@ -51,6 +63,7 @@ impl Layout {
             seat,
             wheel0,
             elem,
+            act,
             nx: off,
         }
     }

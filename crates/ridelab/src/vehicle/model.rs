@@ -265,13 +265,18 @@ impl VehicleModel {
         self.state_names = q.iter().map(|(n, _, _)| n.clone()).collect();
         self.state_names
             .extend(q.iter().map(|(n, _, _)| format!("{n}_vel")));
-        for (i, c) in self.vehicle.corners.iter().enumerate() {
+        // Element states in layout order: every damper's, then every lagged actuator's.
+        for c in &self.vehicle.corners {
             if let Some(d) = &c.damper {
                 for s in d.state_names() {
                     self.state_names.push(format!("{}.damper.{s}", c.id));
                 }
             }
-            let _ = i;
+        }
+        for (i, c) in self.vehicle.corners.iter().enumerate() {
+            if self.lay.act[i].is_some() {
+                self.state_names.push(format!("{}.actuator.force", c.id));
+            }
         }
         let mut ch = Vec::new();
         let mut outs = Vec::new();
@@ -524,7 +529,11 @@ impl VehicleModel {
                 .damper
                 .as_ref()
                 .map_or(0.0, |d| d.force(&input, &x[off..off + n]));
-            e.actuator = c.actuator.map_or(0.0, |a| a.force(e.command));
+            e.actuator = match (c.actuator, lay.act[i]) {
+                (Some(_), Some(k)) => x[k],
+                (Some(a), None) => a.force(e.command),
+                (None, _) => 0.0,
+            };
             e.bar = 0.0;
             let dyn_tire = c.tire.stiffness * (e.road - e.wheel)
                 + c.tire.damping * (e.road_rate - e.wheel_vel);
@@ -575,6 +584,9 @@ impl VehicleModel {
             dx[..nq].copy_from_slice(v);
             dx[nq..2 * nq].copy_from_slice(&ev.acc[..nq]);
             for (i, c) in self.vehicle.corners.iter().enumerate().take(nc) {
+                if let (Some(a), Some(k)) = (c.actuator, lay.act[i]) {
+                    dx[k] = a.force_rate(x[k], ev.corner[i].command);
+                }
                 if let Some(d) = &c.damper {
                     let (off, n) = lay.elem[i];
                     if n > 0 {
