@@ -3,7 +3,7 @@
 // Stage loops are written with indices to mirror the Butcher tableau term by term.
 #![allow(clippy::needless_range_loop)]
 
-use super::dense::{Dense, Hermite};
+use super::dense::{Dense, StepEnds};
 use super::stepper::{Attempt, Stepper};
 use super::{Plant, SolverStats};
 
@@ -15,12 +15,7 @@ use super::{Plant, SolverStats};
 pub struct Rk4 {
     step: f64,
     n: usize,
-    t0: f64,
-    t1: f64,
-    x0: Vec<f64>,
-    f0: Vec<f64>,
-    x1: Vec<f64>,
-    f1: Vec<f64>,
+    ends: StepEnds,
     k2: Vec<f64>,
     k3: Vec<f64>,
     k4: Vec<f64>,
@@ -34,12 +29,7 @@ impl Rk4 {
         Self {
             step,
             n: n_states,
-            t0: 0.0,
-            t1: 0.0,
-            x0: z.clone(),
-            f0: z.clone(),
-            x1: z.clone(),
-            f1: z.clone(),
+            ends: StepEnds::new(n_states),
             k2: z.clone(),
             k3: z.clone(),
             k4: z.clone(),
@@ -50,9 +40,9 @@ impl Rk4 {
 
 impl Stepper for Rk4 {
     fn start(&mut self, plant: &dyn Plant, t: f64, x: &[f64], u: &[f64], stats: &mut SolverStats) {
-        self.t0 = t;
-        self.x0.copy_from_slice(x);
-        plant.rhs(t, x, u, &mut self.f0);
+        self.ends.t0 = t;
+        self.ends.x0.copy_from_slice(x);
+        plant.rhs(t, x, u, &mut self.ends.f0);
         stats.rhs_evals += 1;
     }
 
@@ -81,7 +71,7 @@ impl Stepper for Rk4 {
     ) -> Attempt {
         let n = self.n;
         for i in 0..n {
-            self.tmp[i] = x[i] + 0.5 * h * self.f0[i];
+            self.tmp[i] = x[i] + 0.5 * h * self.ends.f0[i];
         }
         plant.rhs(t + 0.5 * h, &self.tmp, u, &mut self.k2);
         for i in 0..n {
@@ -93,53 +83,30 @@ impl Stepper for Rk4 {
         }
         plant.rhs(t + h, &self.tmp, u, &mut self.k4);
         for i in 0..n {
-            self.x1[i] =
-                x[i] + h / 6.0 * (self.f0[i] + 2.0 * self.k2[i] + 2.0 * self.k3[i] + self.k4[i]);
+            self.ends.x1[i] = x[i]
+                + h / 6.0 * (self.ends.f0[i] + 2.0 * self.k2[i] + 2.0 * self.k3[i] + self.k4[i]);
         }
-        self.t0 = t;
-        self.t1 = t + h;
-        self.x0.copy_from_slice(x);
-        plant.rhs(self.t1, &self.x1, u, &mut self.f1);
+        self.ends.t0 = t;
+        self.ends.t1 = t + h;
+        self.ends.x0.copy_from_slice(x);
+        plant.rhs(self.ends.t1, &self.ends.x1, u, &mut self.ends.f1);
         stats.rhs_evals += 4;
         Attempt { accepted: true }
     }
 
     fn x1(&self) -> &[f64] {
-        &self.x1
+        &self.ends.x1
     }
 
     fn dense(&self) -> &dyn Dense {
-        self
+        &self.ends
     }
 
     fn commit(&mut self) {
-        std::mem::swap(&mut self.f0, &mut self.f1);
-        std::mem::swap(&mut self.x0, &mut self.x1);
-        self.x1.copy_from_slice(&self.x0);
-        self.t0 = self.t1;
+        self.ends.advance();
     }
 
     fn adaptive(&self) -> bool {
         false
-    }
-}
-
-impl Dense for Rk4 {
-    fn t0(&self) -> f64 {
-        self.t0
-    }
-    fn t1(&self) -> f64 {
-        self.t1
-    }
-    fn eval(&self, t: f64, out: &mut [f64]) {
-        Hermite {
-            t0: self.t0,
-            t1: self.t1,
-            x0: &self.x0,
-            x1: &self.x1,
-            f0: &self.f0,
-            f1: &self.f1,
-        }
-        .eval(t, out)
     }
 }

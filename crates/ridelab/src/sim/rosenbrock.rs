@@ -5,7 +5,7 @@
 // the coefficients keep every digit the paper publishes.
 #![allow(clippy::needless_range_loop, clippy::excessive_precision)]
 
-use super::dense::{Dense, Hermite};
+use super::dense::{Dense, StepEnds};
 use super::dopri5::Dopri5Settings;
 use super::stepper::{Attempt, Stepper};
 use super::{Plant, SolverStats};
@@ -61,17 +61,12 @@ const JACOBIAN_AGE: u32 = 20;
 pub struct Ros34pw2 {
     set: Dopri5Settings,
     n: usize,
+    ends: StepEnds,
     h_next: f64,
     rejected: bool,
     age: u32,
     jac: DMatrix<f64>,
     ft: Vec<f64>,
-    t0: f64,
-    t1: f64,
-    x0: Vec<f64>,
-    x1: Vec<f64>,
-    f0: Vec<f64>,
-    f1: Vec<f64>,
     k: [Vec<f64>; 4],
     tmp: Vec<f64>,
     ftmp: Vec<f64>,
@@ -83,17 +78,12 @@ impl Ros34pw2 {
         Self {
             set,
             n,
+            ends: StepEnds::new(n),
             h_next: 0.0,
             rejected: false,
             age: u32::MAX,
             jac: DMatrix::zeros(n, n),
             ft: z.clone(),
-            t0: 0.0,
-            t1: 0.0,
-            x0: z.clone(),
-            x1: z.clone(),
-            f0: z.clone(),
-            f1: z.clone(),
             k: std::array::from_fn(|_| z.clone()),
             tmp: z.clone(),
             ftmp: z,
@@ -116,14 +106,14 @@ impl Ros34pw2 {
             self.tmp[j] = x[j] + d;
             plant.rhs(t, &self.tmp, u, &mut self.ftmp);
             for i in 0..n {
-                self.jac[(i, j)] = (self.ftmp[i] - self.f0[i]) / d;
+                self.jac[(i, j)] = (self.ftmp[i] - self.ends.f0[i]) / d;
             }
             self.tmp[j] = x[j];
         }
         let dt = 1e-8 * t.abs().max(1e-3);
         plant.rhs(t + dt, x, u, &mut self.ftmp);
         for i in 0..n {
-            self.ft[i] = (self.ftmp[i] - self.f0[i]) / dt;
+            self.ft[i] = (self.ftmp[i] - self.ends.f0[i]) / dt;
         }
         stats.rhs_evals += n as u64 + 1;
         self.age = 0;
@@ -132,9 +122,9 @@ impl Ros34pw2 {
 
 impl Stepper for Ros34pw2 {
     fn start(&mut self, plant: &dyn Plant, t: f64, x: &[f64], u: &[f64], stats: &mut SolverStats) {
-        self.t0 = t;
-        self.x0.copy_from_slice(x);
-        plant.rhs(t, x, u, &mut self.f0);
+        self.ends.t0 = t;
+        self.ends.x0.copy_from_slice(x);
+        plant.rhs(t, x, u, &mut self.ends.f0);
         stats.rhs_evals += 1;
         // A new segment (new command, breakpoint) changes f slightly; the W-method keeps
         // its order with the old Jacobian, which ages out or is refreshed on a rejection.
@@ -156,7 +146,7 @@ impl Stepper for Ros34pw2 {
             for i in 0..self.n {
                 let sk = self.set.atol + self.set.rtol * x[i].abs();
                 d0 += (x[i] / sk).powi(2);
-                d1 += (self.f0[i] / sk).powi(2);
+                d1 += (self.ends.f0[i] / sk).powi(2);
             }
             let h = if d0 < 1e-10 || d1 < 1e-10 {
                 1e-5
@@ -205,7 +195,7 @@ impl Stepper for Ros34pw2 {
                 }
             }
             if s == 0 {
-                self.ftmp.copy_from_slice(&self.f0);
+                self.ftmp.copy_from_slice(&self.ends.f0);
             } else {
                 plant.rhs(t + c * h, &self.tmp, u, &mut self.ftmp);
                 stats.rhs_evals += 1;
@@ -241,7 +231,7 @@ impl Stepper for Ros34pw2 {
                     y += B[s] * self.k[s][i];
                     e += (B[s] - B_HAT[s]) * self.k[s][i];
                 }
-                self.x1[i] = y;
+                self.ends.x1[i] = y;
                 let sk = self.set.atol + self.set.rtol * x[i].abs().max(y.abs());
                 err += (e / sk).powi(2);
             }
@@ -254,10 +244,10 @@ impl Stepper for Ros34pw2 {
                 self.rejected = false;
             }
             self.h_next = h / fac;
-            self.t0 = t;
-            self.t1 = t + h;
-            self.x0.copy_from_slice(x);
-            plant.rhs(self.t1, &self.x1, u, &mut self.f1);
+            self.ends.t0 = t;
+            self.ends.t1 = t + h;
+            self.ends.x0.copy_from_slice(x);
+            plant.rhs(self.ends.t1, &self.ends.x1, u, &mut self.ends.f1);
             stats.rhs_evals += 1;
             self.age = self.age.saturating_add(1);
             Attempt { accepted: true }
@@ -275,40 +265,18 @@ impl Stepper for Ros34pw2 {
     }
 
     fn x1(&self) -> &[f64] {
-        &self.x1
+        &self.ends.x1
     }
 
     fn dense(&self) -> &dyn Dense {
-        self
+        &self.ends
     }
 
     fn commit(&mut self) {
-        std::mem::swap(&mut self.f0, &mut self.f1);
-        self.x0.copy_from_slice(&self.x1);
-        self.t0 = self.t1;
+        self.ends.advance();
     }
 
     fn adaptive(&self) -> bool {
         true
-    }
-}
-
-impl Dense for Ros34pw2 {
-    fn t0(&self) -> f64 {
-        self.t0
-    }
-    fn t1(&self) -> f64 {
-        self.t1
-    }
-    fn eval(&self, t: f64, out: &mut [f64]) {
-        Hermite {
-            t0: self.t0,
-            t1: self.t1,
-            x0: &self.x0,
-            x1: &self.x1,
-            f0: &self.f0,
-            f1: &self.f1,
-        }
-        .eval(t, out)
     }
 }

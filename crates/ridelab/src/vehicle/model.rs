@@ -603,6 +603,20 @@ impl VehicleModel {
         }
     }
 
+    /// `evaluate` with the road and loads at time t (what integration sees).
+    fn evaluate_at(&self, t: f64, x: &[f64], u: &[f64], ev: &mut Eval, dx: Option<&mut [f64]>) {
+        let mut road = [(0.0, 0.0); MAX_CORNERS];
+        self.road_inputs(t, &mut road);
+        self.evaluate(
+            x,
+            u,
+            &road[..self.vehicle.corners.len()],
+            self.load_inputs(t),
+            ev,
+            dx,
+        );
+    }
+
     /// ẋ for explicit inputs (used by linearisation): `road` per corner (height, rate).
     pub fn rhs_explicit(
         &self,
@@ -694,17 +708,8 @@ impl Plant for VehicleModel {
         x
     }
     fn rhs(&self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
-        let mut road = [(0.0, 0.0); MAX_CORNERS];
-        self.road_inputs(t, &mut road);
         let mut ev = Eval::default();
-        self.evaluate(
-            x,
-            u,
-            &road[..self.vehicle.corners.len()],
-            self.load_inputs(t),
-            &mut ev,
-            Some(dx),
-        );
+        self.evaluate_at(t, x, u, &mut ev, Some(dx));
     }
     fn channels(&self) -> &[Channel] {
         &self.channels
@@ -740,17 +745,8 @@ impl Plant for VehicleModel {
         self.events.len()
     }
     fn events(&self, t: f64, x: &[f64], u: &[f64], g: &mut [f64]) {
-        let mut road = [(0.0, 0.0); MAX_CORNERS];
-        self.road_inputs(t, &mut road);
         let mut ev = Eval::default();
-        self.evaluate(
-            x,
-            u,
-            &road[..self.vehicle.corners.len()],
-            self.load_inputs(t),
-            &mut ev,
-            None,
-        );
+        self.evaluate_at(t, x, u, &mut ev, None);
         for (k, &(i, lift)) in self.events.iter().enumerate() {
             g[k] = if lift {
                 ev.corner[i].contact_unclipped
