@@ -166,6 +166,16 @@ pub fn vehicle(spec: &VehicleSpec, corners: &[(String, CornerSpec)]) -> Result<V
                 None => None,
             },
             damper,
+            mcpherson: match &cs.mcpherson {
+                Some(m) => Some(crate::vehicle::McPherson::new(
+                    require_finite(&format!("{p}.mcpherson.alpha_deg"), m.alpha_deg)?.to_radians(),
+                    m.l12,
+                    m.l23,
+                    m.l24,
+                    &format!("{p}.mcpherson"),
+                )?),
+                None => None,
+            },
             actuator: match &cs.actuator {
                 Some(a) => Some(Actuator {
                     max_force: match a.max_force {

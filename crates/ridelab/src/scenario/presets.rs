@@ -29,7 +29,7 @@ const SEAT: &str =
     "\n[seat]\nmass = 80.0\nstiffness = 40000.0\ndamping = 1000.0\nx = 0.3\ny = 0.375\n";
 
 /// Names of every preset, for error messages.
-pub const NAMES: [&str; 9] = [
+pub const NAMES: [&str; 11] = [
     "study002-quarter",
     "study002-half-pitch",
     "study002-half-roll",
@@ -39,6 +39,8 @@ pub const NAMES: [&str; 9] = [
     "study002-half-roll-as-printed",
     "study002-full-as-printed",
     "ctms-bus-quarter",
+    "hong1999-mcpherson-quarter",
+    "hong1999-linear-equivalent",
 ];
 
 /// The preset's `[vehicle]` table as TOML text.
@@ -72,6 +74,36 @@ unsprung_mass = 320.0
 tire = { stiffness = 500000.0, damping = 15020.0, lift_off = false }
 spring = { stiffness = 80000.0 }
 damper = { type = "linear", coefficient = 350.0 }
+"#
+        .to_string(),
+        // Hong, Jeon & Sohn (MED'99) planar McPherson quarter car, as restated in
+        // shared/reference §3.4: m_s 453 kg, m_u 71 kg, strut spring 17 658 N/m and damper
+        // 1950 N·s/m, tyre 183 887 N/m, α = 75°, L12 = 0.66 m, L23 = L24 = 0.35 m.
+        "hong1999-mcpherson-quarter" => r#"topology = "quarter"
+source = "Hong, Jeon and Sohn, MED'99 planar McPherson quarter car (shared/reference section 3.4)"
+[body]
+mass = 453.0
+[corner_defaults]
+unsprung_mass = 71.0
+tire = { stiffness = 183887.0, damping = 0.0, lift_off = false }
+spring = { stiffness = 17658.0 }
+damper = { type = "linear", coefficient = 1950.0 }
+mcpherson = { alpha_deg = 75.0, l12 = 0.66, l23 = 0.35, l24 = 0.35 }
+"#
+        .to_string(),
+        // The linear quarter car with the McPherson model's equivalent wheel rate and
+        // damping at static equilibrium (docs/models.md §13): k_w = (k s'² − F_s0 s'')/L24²
+        // = 19 422.45 N/m (the static strut force's geometric stiffness adds 3 057 N/m to
+        // k·(s'/L24)²), c_w = c s'²/L24² = 1807.24 N·s/m.
+        "hong1999-linear-equivalent" => r#"topology = "quarter"
+source = "linear quarter car with the equivalent wheel rate of hong1999-mcpherson-quarter at static equilibrium"
+[body]
+mass = 453.0
+[corner_defaults]
+unsprung_mass = 71.0
+tire = { stiffness = 183887.0, damping = 0.0, lift_off = false }
+spring = { stiffness = 19422.45 }
+damper = { type = "linear", coefficient = 1807.24 }
 "#
         .to_string(),
         _ => return None,

@@ -119,6 +119,9 @@ pub struct CornerPartial {
     pub damper: Option<DamperSpec>,
     #[serde(default)]
     pub actuator: Option<ActuatorSpec>,
+    /// McPherson strut geometry (quarter car only).
+    #[serde(default)]
+    pub mcpherson: Option<McPhersonSpec>,
 }
 
 #[derive(Debug, Clone, Default, Deserialize, Serialize)]
@@ -144,6 +147,9 @@ pub struct CornerSpec {
     pub damper: Option<DamperSpec>,
     #[serde(default)]
     pub actuator: Option<ActuatorSpec>,
+    /// McPherson strut geometry (quarter car only).
+    #[serde(default)]
+    pub mcpherson: Option<McPhersonSpec>,
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize)]
@@ -154,6 +160,18 @@ pub struct TireSpec {
     pub damping: f64,
     #[serde(default)]
     pub lift_off: bool,
+}
+
+/// Planar McPherson geometry (vehicle/mcpherson.rs), m and degrees.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct McPhersonSpec {
+    /// Angle of the body link P2→P1 from the horizontal (degrees).
+    pub alpha_deg: f64,
+    /// Body link, arm to strut joint, arm to wheel point (m).
+    pub l12: f64,
+    pub l23: f64,
+    pub l24: f64,
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize)]

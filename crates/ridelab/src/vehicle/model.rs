@@ -9,7 +9,7 @@
 
 use super::layout::Layout;
 use super::statics::static_tire_loads;
-use super::{Loads, Vehicle};
+use super::{Loads, McPherson, Vehicle};
 use crate::element::{CommandUnit, ElementInput};
 use crate::error::{Error, Result};
 use crate::road::{Road, Side};
@@ -39,6 +39,12 @@ pub struct CornerEval {
     /// Contact force before clipping, W + F_dyn (N); its zero is the lift-off event.
     pub contact_unclipped: f64,
     pub command: f64,
+    /// McPherson corners: camber change (rad), strut length (m), track change (m) and
+    /// the strut force (N, pushing body and arm apart).
+    pub camber: f64,
+    pub strut_length: f64,
+    pub track_change: f64,
+    pub strut_force: f64,
 }
 
 /// All quantities at one instant.
@@ -60,9 +66,12 @@ enum Out {
     State(usize),
 }
 
-const N_CQ: usize = 16;
+const N_CQ: usize = 20;
 const FLAT: usize = 3 * MAX_Q + MAX_CORNERS * N_CQ;
-const _: () = assert!(Cq::Bar as usize + 1 == N_CQ, "one slot per corner quantity");
+const _: () = assert!(
+    Cq::StrutForce as usize + 1 == N_CQ,
+    "one slot per corner quantity"
+);
 
 fn flat_q(j: usize) -> usize {
     j
@@ -96,6 +105,10 @@ enum Cq {
     ActuatorForce,
     ActuatorPower,
     Bar,
+    Camber,
+    StrutLength,
+    TrackChange,
+    StrutForce,
 }
 
 /// A vehicle on a road with external loads: the Plant that the Runner integrates.
@@ -118,6 +131,8 @@ pub struct VehicleModel {
     events: Vec<(usize, bool)>,
     /// 1/mass or 1/inertia per generalised coordinate.
     inv_m: [f64; MAX_Q],
+    /// McPherson quarter car: geometry, static strut force F_s0 (N) and length s0 (m).
+    mcp: Option<(McPherson, f64, f64)>,
 }
 
 impl VehicleModel {
@@ -134,7 +149,36 @@ impl VehicleModel {
             ));
         }
         let lay = Layout::new(&vehicle);
-        let static_loads = static_tire_loads(&vehicle, &lay)?;
+        let mcp = match vehicle.corners.iter().position(|c| c.mcpherson.is_some()) {
+            None => None,
+            Some(i) => {
+                let c = &vehicle.corners[i];
+                let at = format!("vehicle.corners.{}.mcpherson", c.id);
+                if vehicle.topology != super::Topology::Quarter {
+                    return Err(Error::invalid(at, "McPherson kinematics are available on the quarter car (topology = \"quarter\")"));
+                }
+                if c.actuator.is_some() {
+                    return Err(Error::invalid(
+                        at,
+                        "a McPherson corner takes no actuator yet",
+                    ));
+                }
+                let g = c.mcpherson.unwrap_or(McPherson {
+                    alpha: 0.0,
+                    l12: 1.0,
+                    l23: 1.0,
+                    l24: 1.0,
+                });
+                // Equilibrium at θ = 0: F_s0 s'(0) = −m_s g L24 (the strut carries the body).
+                let fs0 = -vehicle.body.mass * vehicle.gravity * g.l24 / g.ds(0.0);
+                Some((g, fs0, g.s(0.0)))
+            }
+        };
+        let static_loads = if mcp.is_some() {
+            vec![(vehicle.body.mass + vehicle.corners[0].unsprung_mass) * vehicle.gravity]
+        } else {
+            static_tire_loads(&vehicle, &lay)?
+        };
         for (c, w) in vehicle.corners.iter().zip(&static_loads) {
             if c.tire.lift_off && *w <= 0.0 {
                 return Err(Error::invalid(
@@ -200,6 +244,7 @@ impl VehicleModel {
             outs: Vec::new(),
             events: Vec::new(),
             inv_m,
+            mcp,
         };
         m.build_names();
         Ok(m)
@@ -248,11 +293,19 @@ impl VehicleModel {
             ));
         }
         for c in &self.vehicle.corners {
-            v.push((
-                format!("{}.wheel", c.id),
-                "m",
-                format!("{} unsprung mass displacement, up positive", c.id),
-            ));
+            if self.mcp.is_some() {
+                v.push((
+                    format!("{}.arm_angle", c.id),
+                    "rad",
+                    format!("{} control-arm angle from static equilibrium", c.id),
+                ));
+            } else {
+                v.push((
+                    format!("{}.wheel", c.id),
+                    "m",
+                    format!("{} unsprung mass displacement, up positive", c.id),
+                ));
+            }
         }
         v
     }
@@ -405,6 +458,32 @@ impl VehicleModel {
                     Cq::ActuatorPower,
                 );
             }
+            if self.mcp.is_some() {
+                add(
+                    "camber",
+                    "rad",
+                    "camber change, the knuckle turning with the strut".into(),
+                    Cq::Camber,
+                );
+                add(
+                    "strut_length",
+                    "m",
+                    "McPherson strut length".into(),
+                    Cq::StrutLength,
+                );
+                add(
+                    "track_change",
+                    "m",
+                    "lateral movement of the wheel point".into(),
+                    Cq::TrackChange,
+                );
+                add(
+                    "strut_force",
+                    "N",
+                    "strut force pushing body and arm apart (static part included)".into(),
+                    Cq::StrutForce,
+                );
+            }
             if self
                 .vehicle
                 .anti_roll_bars
@@ -490,6 +569,10 @@ impl VehicleModel {
         ev: &mut Eval,
         dx: Option<&mut [f64]>,
     ) {
+        if let Some((g, fs0, s0)) = &self.mcp {
+            self.evaluate_mcpherson(g, *fs0, *s0, x, u, road, loads, ev, dx);
+            return;
+        }
         let lay = &self.lay;
         let nq = lay.nq;
         let (q, v) = (&x[..nq], &x[nq..2 * nq]);
@@ -603,6 +686,103 @@ impl VehicleModel {
         }
     }
 
+    /// The planar McPherson quarter car (vehicle/mcpherson.rs), q = (z, θ): Lagrange's
+    /// equations with T = ½ m_s ż² + ½ m_u |Ṗ4|², the wheel point on the arm
+    /// (z_u = z + L24 sin θ, lateral L24 cos θ), gravity, the strut force F_s along the
+    /// strut (virtual work F_s δs, s = s(θ)) and the tyre's vertical contact force:
+    /// (m_s + m_u) z̈ + m_u L24 (cos θ θ̈ − sin θ θ̇²) = −(m_s + m_u) g + F_c + F_z(t),
+    /// m_u L24 cos θ z̈ + m_u L24² θ̈ = −m_u g L24 cos θ + F_s s'(θ) + F_c L24 cos θ,
+    /// F_s = F_s0 − k (s − s0) + damper(s − s0, ṡ), F_c = W + k_t (z_r − z_u) + c_t (ż_r − ż_u).
+    /// Displacements are from static equilibrium (θ = 0, where F_s0 s'(0) = −m_s g L24).
+    #[allow(clippy::too_many_arguments)]
+    fn evaluate_mcpherson(
+        &self,
+        g: &McPherson,
+        fs0: f64,
+        s0: f64,
+        x: &[f64],
+        u: &[f64],
+        road: &[(f64, f64)],
+        loads: [f64; 3],
+        ev: &mut Eval,
+        dx: Option<&mut [f64]>,
+    ) {
+        let c = &self.vehicle.corners[0];
+        let (ms, mu, grav) = (
+            self.vehicle.body.mass,
+            c.unsprung_mass,
+            self.vehicle.gravity,
+        );
+        let (z, th, zd, thd) = (x[0], x[1], x[2], x[3]);
+        let (sn, cs) = th.sin_cos();
+        let l = g.l24;
+        let e = &mut ev.corner[0];
+        e.body = z;
+        e.body_vel = zd;
+        e.wheel = z + l * sn;
+        e.wheel_vel = zd + l * cs * thd;
+        e.travel = e.body - e.wheel;
+        e.travel_vel = e.body_vel - e.wheel_vel;
+        e.road = road[0].0;
+        e.road_rate = road[0].1;
+        e.command = self.cmd[0].map_or(0.0, |k| u[k]);
+        let s = g.s(th);
+        let ds = g.ds(th);
+        let sd = ds * thd;
+        let (off, n) = self.lay.elem[0];
+        let input = ElementInput {
+            travel: s - s0,
+            travel_vel: sd,
+            command: e.command,
+        };
+        e.spring = c.spring.map_or(0.0, |sp| sp.force(s - s0));
+        e.damper = c
+            .damper
+            .as_ref()
+            .map_or(0.0, |d| d.force(&input, &x[off..off + n]));
+        e.actuator = 0.0;
+        e.bar = 0.0;
+        e.strut_force = fs0 + e.spring + e.damper;
+        e.strut_length = s;
+        e.camber = g.camber(th);
+        e.track_change = g.track_change(th);
+        let w = self.static_loads[0];
+        let dyn_tire =
+            c.tire.stiffness * (e.road - e.wheel) + c.tire.damping * (e.road_rate - e.wheel_vel);
+        e.contact_unclipped = w + dyn_tire;
+        let contact = if c.tire.lift_off {
+            e.contact_unclipped.max(0.0)
+        } else {
+            e.contact_unclipped
+        };
+        e.tire = contact - w;
+        let qz = -(ms + mu) * grav + contact + loads[0];
+        let qt = -mu * grav * l * cs + e.strut_force * ds + contact * l * cs;
+        let (m11, m12, m22) = (ms + mu, mu * l * cs, mu * l * l);
+        let r1 = qz + mu * l * sn * thd * thd;
+        let det = m11 * m22 - m12 * m12;
+        ev.acc[0] = (r1 * m22 - m12 * qt) / det;
+        ev.acc[1] = (m11 * qt - m12 * r1) / det;
+        ev.seat_force = 0.0;
+        if let Some(dx) = dx {
+            dx[0] = zd;
+            dx[1] = thd;
+            dx[2] = ev.acc[0];
+            dx[3] = ev.acc[1];
+            if let Some(d) = &c.damper {
+                if n > 0 {
+                    d.state_rates(&input, &x[off..off + n], &mut dx[off..off + n]);
+                }
+            }
+        }
+    }
+
+    /// McPherson geometry, static strut force (N) and strut length (m), if this is a
+    /// McPherson quarter car.
+    pub fn mcpherson(&self) -> Option<(McPherson, f64, f64)> {
+        self.mcp
+    }
+
     /// `evaluate` with the road and loads at time t (what integration sees).
     fn evaluate_at(&self, t: f64, x: &[f64], u: &[f64], ev: &mut Eval, dx: Option<&mut [f64]>) {
         let mut road = [(0.0, 0.0); MAX_CORNERS];
@@ -674,6 +854,10 @@ impl VehicleModel {
                 e.actuator,
                 e.actuator * e.travel_vel,
                 e.bar,
+                e.camber,
+                e.strut_length,
+                e.track_change,
+                e.strut_force,
             ]);
         }
         for (yk, o) in y.iter_mut().zip(&self.outs) {

@@ -106,6 +106,9 @@ pub struct Corner {
     pub spring: Option<LinearSpring>,
     pub damper: Option<Arc<dyn DamperElement>>,
     pub actuator: Option<Actuator>,
+    /// McPherson kinematics (quarter car only): the spring and damper act along the
+    /// strut and the wheel moves on the control arm (vehicle/mcpherson.rs).
+    pub mcpherson: Option<super::mcpherson::McPherson>,
 }
 
 impl Corner {
