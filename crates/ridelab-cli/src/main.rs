@@ -71,6 +71,11 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// Train a controller on simulation.
+    Train {
+        #[command(subcommand)]
+        command: TrainCommand,
+    },
     /// Controller design from a scenario's [design] weights.
     Design {
         #[command(subcommand)]
@@ -84,6 +89,18 @@ enum Command {
     /// Vary parameters (in parallel) and tabulate the metrics of every run.
     Sweep {
         sweep: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long)]
+        force: bool,
+    },
+}
+
+#[derive(Subcommand)]
+enum TrainCommand {
+    /// An MLP controller by an evolution strategy; writes weights.json, training.csv.
+    Nn {
+        spec: PathBuf,
         #[arg(long)]
         out: PathBuf,
         #[arg(long)]
@@ -176,6 +193,9 @@ fn main() -> ExitCode {
         Command::Characterize { damper, out, force } => {
             commands::characterize::cmd(&damper, &out, force)
         }
+        Command::Train { command } => match command {
+            TrainCommand::Nn { spec, out, force } => commands::train::nn(&spec, &out, force),
+        },
         Command::Design { command } => match command {
             DesignCommand::Lqr {
                 scenario,

@@ -1045,3 +1045,53 @@ fn design_lqr_json_matches_scipy_and_carries_its_verification() {
         .iter()
         .all(|e| e[0].as_f64().unwrap() < 0.0));
 }
+
+#[test]
+fn train_nn_writes_weights_that_never_get_worse() {
+    let dir = Scratch::new("train-nn");
+    let spec =
+        std::fs::read_to_string(root().join("studies/active-quarter-car/nn-train.toml")).unwrap();
+    // A short version: one case, a 1 s run, three iterations.
+    let mut short = String::new();
+    let mut skip = false;
+    for line in spec.lines() {
+        if line.starts_with("[[case]]") && short.contains("[[case]]") {
+            skip = true;
+        }
+        if line.starts_with("[network]") {
+            skip = false;
+        }
+        if !skip {
+            short.push_str(line);
+            short.push('\n');
+        }
+    }
+    let short = short
+        .replace(
+            "scenario = \"pid.toml\"",
+            &format!(
+                "scenario = \"{}\"\nset = {{ \"simulation.duration\" = 1.0 }}",
+                root().join("studies/active-quarter-car/pid.toml").display()
+            ),
+        )
+        .replace("iterations = 60", "iterations = 3")
+        .replace("population = 8", "population = 2");
+    let file = dir.write("train.toml", &short);
+    let out = dir.join("nn");
+    ok(
+        &ridelab(&[
+            "train",
+            "nn",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]),
+        "train nn",
+    );
+    let (h, rows) = read_csv(&out.join("training.csv"));
+    let best = column(&h, &rows, "best_objective");
+    assert_eq!(best.len(), 4);
+    assert!(best.windows(2).all(|w| w[1] <= w[0]));
+    let w = read_json(&out.join("weights.json"));
+    assert_eq!(w["layers"].as_array().unwrap().len(), 2);
+}

@@ -227,3 +227,90 @@ fn actuator_lag_follows_its_first_order_response_and_records_energy() {
     let e: f64 = p.windows(2).map(|w| 0.5 * (w[0] + w[1]) * 0.001).sum();
     assert!((m["wheel.actuator_power.energy"] - e).abs() < 1e-12 && e != 0.0);
 }
+
+fn active_case(file: &str, road: &str) -> ridelab::sim::Recording {
+    let dir = repo_root().join("studies/active-quarter-car");
+    let tree = ridelab::scenario::read_tree(&dir.join(file)).expect("file");
+    let mut set: Vec<(String, toml::Value)> = Vec::new();
+    match road {
+        "sine" => set.push((
+            "road.profile".into(),
+            ridelab::scenario::parse_text(
+                "type = \"sine\"\nstart = 3.0\namplitude = 0.05\nwavelength = 20.0",
+            )
+            .expect("toml"),
+        )),
+        "random" => {
+            set.push((
+                "road.profile".into(),
+                ridelab::scenario::parse_text(
+                    "type = \"iso8608\"\nclass = \"D\"\nn_min = 0.011\nn_max = 2.83",
+                )
+                .expect("toml"),
+            ));
+            set.push(("seed".into(), toml::Value::Integer(2026)));
+            set.push(("simulation.duration".into(), toml::Value::Float(10.0)));
+        }
+        _ => {}
+    }
+    ridelab::scenario::Scenario::from_tree(tree, &dir, file, &set, 0)
+        .expect("scenario")
+        .run()
+        .expect("run")
+}
+
+/// Issue 5's claim: the trained network beats the study's PID on r.m.s. body
+/// displacement on all three roads, stays stable and within the actuator's limit.
+#[test]
+fn trained_nn_beats_the_study_pid_on_every_road() {
+    for road in ["bump-hole", "sine", "random"] {
+        let nn = active_case("nn.toml", road);
+        let pid = active_case("pid.toml", road);
+        let rms = |r: &ridelab::sim::Recording| {
+            ridelab::metrics::summary::rms(r.channel("body.heave").expect("z"))
+        };
+        assert!(
+            rms(&nn) < rms(&pid),
+            "{road}: NN {} vs PID {}",
+            rms(&nn),
+            rms(&pid)
+        );
+        assert!(nn
+            .channel("wheel.actuator_force")
+            .expect("f")
+            .iter()
+            .all(|f| f.abs() <= 10000.0));
+    }
+}
+
+#[test]
+fn bad_nn_weights_are_located() {
+    let dir = std::env::temp_dir().join(format!("ridelab-nn-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let good =
+        std::fs::read_to_string(repo_root().join("studies/active-quarter-car/nn-weights.json"))
+            .expect("weights");
+    let scen = |weights: &str| {
+        std::fs::write(dir.join("w.json"), weights).expect("write");
+        format!(
+            "schema_version = 1\n[vehicle]\npreset = \"study002-quarter\"\n[vehicle.corner_defaults]\nactuator = {{ max_force = 10000.0 }}\n[road]\nspeed = 30.0\n[control]\ntype = \"nn\"\nsample_time = 0.001\nweights = \"{}\"\n[simulation]\nduration = 1.0\n",
+            dir.join("w.json").display()
+        )
+    };
+    assert!(
+        scenario_err(&scen(&good.replacen("\"tanh\"", "\"relu\"", 1)))
+            .to_string()
+            .contains("unknown `relu`; allowed: tanh, linear")
+    );
+    assert!(scenario_err(&scen(&good.replacen(
+        "\"body.heave_vel\"",
+        "\"body.speed\"",
+        1
+    )))
+    .to_string()
+    .contains("the network reads channel `body.speed`"));
+    assert!(scenario_err(&scen("{}"))
+        .to_string()
+        .contains("control.weights"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

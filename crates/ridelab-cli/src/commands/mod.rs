@@ -8,3 +8,4 @@ pub mod freq;
 pub mod linear;
 pub mod run;
 pub mod sweep;
+pub mod train;

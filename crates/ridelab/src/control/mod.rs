@@ -4,6 +4,7 @@
 pub mod corner_signals;
 pub mod force_laws;
 pub mod fuzzy_law;
+pub mod nn;
 pub mod open_loop;
 pub mod passive;
 pub mod pid;
@@ -13,6 +14,7 @@ pub mod state_feedback;
 pub use corner_signals::{CornerChannels, CornerSignals};
 pub use force_laws::ForceLaw;
 pub use fuzzy_law::{FuzzyLaw, Signal};
+pub use nn::{MlpSpec, NnController};
 pub use open_loop::OpenLoopTable;
 pub use passive::Passive;
 pub use pid::Pid;

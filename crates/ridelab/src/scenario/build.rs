@@ -898,6 +898,29 @@ pub fn controller(
                 anti_windup.unwrap_or(true),
             ))
         }
+        ControlSpec::Nn {
+            sample_time,
+            weights,
+            max_force,
+        } => {
+            require_positive("control.sample_time", *sample_time)?;
+            let file = base_dir.join(weights);
+            let text = std::fs::read_to_string(&file).map_err(|e| {
+                Error::invalid(
+                    "control.weights",
+                    format!("cannot read `{}`: {e}", file.display()),
+                )
+            })?;
+            let spec: crate::control::MlpSpec = serde_json::from_str(&text).map_err(|e| {
+                Error::invalid("control.weights", format!("`{}`: {e}", file.display()))
+            })?;
+            spec.validate(&format!("control.weights ({})", file.display()))?;
+            let u_max = match max_force {
+                Some(f) => require_positive("control.max_force", *f)?,
+                None => f64::INFINITY,
+            };
+            Box::new(crate::control::NnController::new(*sample_time, spec, u_max))
+        }
         ControlSpec::Lqr { sample_time } => {
             require_positive("control.sample_time", *sample_time)?;
             let k = lqr_gain.ok_or_else(|| {

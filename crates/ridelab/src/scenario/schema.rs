@@ -455,6 +455,15 @@ pub enum ControlSpec {
         #[serde(default)]
         anti_windup: Option<bool>,
     },
+    /// A multilayer perceptron (control/nn.rs) from a weights file (`ridelab train nn`).
+    Nn {
+        sample_time: f64,
+        /// Weights JSON, relative to the scenario file.
+        weights: String,
+        /// Output limit (N); omitted = the actuators' own.
+        #[serde(default)]
+        max_force: Option<f64>,
+    },
     /// Full-state LQR u = −K x designed from `[design.lqr]` when the scenario is built.
     Lqr {
         sample_time: f64,
