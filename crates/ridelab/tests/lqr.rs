@@ -314,3 +314,61 @@ fn bad_nn_weights_are_located() {
         .contains("control.weights"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn zero_order_hold_discretisation_is_exact_for_a_scalar_system() {
+    let (ad, bd) = ridelab::control::mpc::c2d(
+        &DMatrix::from_element(1, 1, -2.0),
+        &DMatrix::from_element(1, 1, 1.0),
+        0.1,
+    );
+    let e = (-0.2f64).exp();
+    assert!((ad[(0, 0)] - e).abs() < 1e-14);
+    assert!((bd[(0, 0)] - (1.0 - e) / 2.0).abs() < 1e-14);
+}
+
+/// MPC on the quarter car (short run): the actuator limit is hard, the travel slack is
+/// reported and non-negative, every QP is solved, and the prediction model reproduces
+/// the discrete dynamics.
+#[test]
+fn mpc_respects_its_limits_and_reports_its_slack() {
+    let base = std::fs::read_to_string(repo_root().join("studies/active-quarter-car/mpc.toml"))
+        .expect("file");
+    let text = base
+        .replace("duration = 4.0", "duration = 0.6")
+        .replace("horizon = 20", "horizon = 10")
+        .replace("max_force = 10000.0     # N, hard", "max_force = 3000.0")
+        .replace("travel_max = 0.10       # m, soft", "travel_max = 0.05");
+    let s = scenario(&text);
+    let (rec, report) = s.run_with_report().expect("run");
+    let f = rec.channel("wheel.actuator_force").expect("force");
+    assert!(f.iter().all(|v| v.abs() <= 3000.0 + 1e-9), "hard limit");
+    assert!(
+        f.iter().any(|v| v.abs() > 2999.0),
+        "the limit is reached on this road"
+    );
+    let get = |k: &str| {
+        report
+            .iter()
+            .find(|(n, _)| n == k)
+            .map(|(_, v)| *v)
+            .unwrap_or(f64::NAN)
+    };
+    assert_eq!(get("failures"), 0.0);
+    assert!(get("solves") >= 120.0);
+    assert!(get("max_travel_slack_m") >= 0.0);
+    assert!(get("mean_solve_time_s") > 0.0);
+    // Φ x0 + Γ U against stepping x⁺ = A_d x + B_d u.
+    let m = s.mpc.clone().expect("model");
+    let mpc = ridelab::control::Mpc::new(m.clone()).expect("mpc");
+    let x0 = [0.01, -0.002, 0.1, 0.3];
+    let u: Vec<f64> = (0..10).map(|k| 100.0 * k as f64).collect();
+    let pred = mpc.predict(&x0, &u);
+    let mut x = nalgebra::DVector::from_column_slice(&x0);
+    for k in 0..10 {
+        x = &m.ad * &x + &m.bd * u[k];
+        for i in 0..4 {
+            assert!((pred[4 * k + i] - x[i]).abs() < 1e-9 * (1.0 + x[i].abs()));
+        }
+    }
+}

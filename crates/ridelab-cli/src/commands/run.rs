@@ -14,6 +14,8 @@ use std::time::Instant;
 /// A finished run with its timing.
 pub struct RunResult {
     pub recording: Recording,
+    /// What the controller reported about the run (e.g. MPC solve times and slack).
+    pub controller: Vec<(String, f64)>,
     pub metrics: BTreeMap<String, f64>,
     pub wall_time_s: f64,
 }
@@ -27,7 +29,7 @@ impl RunResult {
 /// Runs a loaded scenario and computes its metrics; errors name the scenario file.
 pub fn execute(s: &Scenario, file: &str) -> CliResult<RunResult> {
     let start = Instant::now();
-    let recording = s.run().map_err(|e| CliError::new(file, e))?;
+    let (recording, controller) = s.run_with_report().map_err(|e| CliError::new(file, e))?;
     let wall_time_s = start.elapsed().as_secs_f64();
     let loads: Vec<(String, f64)> = s
         .model
@@ -41,6 +43,7 @@ pub fn execute(s: &Scenario, file: &str) -> CliResult<RunResult> {
         .map_err(|e| CliError::new(file, e))?;
     Ok(RunResult {
         recording,
+        controller,
         metrics,
         wall_time_s,
     })
@@ -54,6 +57,7 @@ pub fn metrics_json(s: &Scenario, r: &RunResult) -> serde_json::Value {
         "scenario": s.name,
         "seed": if s.uses_random || s.seed_given { json!(s.seed) } else { serde_json::Value::Null },
         "metrics": r.metrics,
+        "controller": r.controller.iter().map(|(k, v)| (k.clone(), json!(v))).collect::<serde_json::Map<String, serde_json::Value>>(),
         "run": {
             "wall_time_s": r.wall_time_s,
             "real_time_factor": r.real_time_factor(),

@@ -4,6 +4,7 @@
 pub mod corner_signals;
 pub mod force_laws;
 pub mod fuzzy_law;
+pub mod mpc;
 pub mod nn;
 pub mod open_loop;
 pub mod passive;
@@ -14,6 +15,7 @@ pub mod state_feedback;
 pub use corner_signals::{CornerChannels, CornerSignals};
 pub use force_laws::ForceLaw;
 pub use fuzzy_law::{FuzzyLaw, Signal};
+pub use mpc::{Mpc, MpcModel};
 pub use nn::{MlpSpec, NnController};
 pub use open_loop::OpenLoopTable;
 pub use passive::Passive;
@@ -44,4 +46,9 @@ pub trait Controller: Send {
     fn bind(&mut self, channels: &[Channel], n_commands: usize) -> Result<()>;
     /// Computes the commands to hold until the next sample.
     fn update(&mut self, m: &Measurement, commands: &mut [f64]) -> Result<()>;
+    /// What the controller reports about its run (name, value), e.g. an MPC's solve times
+    /// and constraint slack; written to metrics.json under `controller`.
+    fn report(&self) -> Vec<(String, f64)> {
+        Vec::new()
+    }
 }

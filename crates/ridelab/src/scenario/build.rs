@@ -844,6 +844,7 @@ pub fn controller(
     command_index: &[Option<usize>],
     base_dir: &Path,
     lqr_gain: Option<&nalgebra::DMatrix<f64>>,
+    mpc: Option<&crate::control::MpcModel>,
 ) -> Result<Box<dyn Controller>> {
     Ok(match spec {
         ControlSpec::Passive {} => Box::new(Passive),
@@ -920,6 +921,15 @@ pub fn controller(
                 None => f64::INFINITY,
             };
             Box::new(crate::control::NnController::new(*sample_time, spec, u_max))
+        }
+        ControlSpec::Mpc { .. } => {
+            let m = mpc.ok_or_else(|| {
+                Error::invalid(
+                    "control.type",
+                    "mpc needs a [design.lqr] table with the weights",
+                )
+            })?;
+            Box::new(crate::control::Mpc::new(m.clone())?)
         }
         ControlSpec::Lqr { sample_time } => {
             require_positive("control.sample_time", *sample_time)?;

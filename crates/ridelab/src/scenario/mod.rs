@@ -40,6 +40,8 @@ pub struct Scenario {
     pub seed_given: bool,
     /// The LQR gain when the controller is `lqr` (designed once, when the scenario is built).
     pub lqr_gain: Option<nalgebra::DMatrix<f64>>,
+    /// The MPC prediction model when the controller is `mpc`.
+    pub mpc: Option<crate::control::MpcModel>,
     /// Directory that relative file names (CSV roads) resolve against.
     pub base_dir: PathBuf,
 }
@@ -52,6 +54,55 @@ pub fn lqr_design(model: &VehicleModel, w: &schema::LqrSpec) -> Result<crate::an
         input: w.input_weight,
     };
     crate::analysis::design_lqr(model, &weights, "design.lqr")
+}
+
+/// The MPC prediction model: the `[design.lqr]` design discretised by zero-order hold at
+/// the sample time, the LQR's P as terminal cost, the travel row of the linearised model.
+#[allow(clippy::too_many_arguments)]
+pub fn mpc_model(
+    model: &VehicleModel,
+    w: &schema::LqrSpec,
+    sample_time: f64,
+    horizon: i64,
+    travel_max: f64,
+    slack_weight: f64,
+    max_force: f64,
+) -> Result<crate::control::MpcModel> {
+    crate::error::require_positive("control.sample_time", sample_time)?;
+    crate::error::require_positive("control.travel_max", travel_max)?;
+    crate::error::require_positive("control.slack_weight", slack_weight)?;
+    crate::error::require_positive("control.max_force", max_force)?;
+    if horizon < 1 {
+        return Err(Error::invalid(
+            "control.horizon",
+            format!("must be a whole number >= 1 (samples), got {horizon}"),
+        ));
+    }
+    let d = lqr_design(model, w)?;
+    let lin = crate::analysis::linearize(model)?;
+    let rows: Vec<usize> = lin
+        .outputs
+        .iter()
+        .enumerate()
+        .filter(|(_, n)| n.ends_with(".travel"))
+        .map(|(k, _)| k)
+        .collect();
+    let c = nalgebra::DMatrix::from_fn(rows.len(), lin.a.nrows(), |i, j| lin.c[(rows[i], j)]);
+    let (ad, bd) = crate::control::mpc::c2d(&d.a, &d.b, sample_time);
+    Ok(crate::control::MpcModel {
+        ad,
+        bd,
+        q: d.q,
+        r: d.r,
+        n: d.n,
+        p: d.solution.p,
+        travel_rows: c,
+        travel_max,
+        slack_weight,
+        u_max: max_force,
+        horizon: horizon as usize,
+        sample_time,
+    })
 }
 
 /// Parses TOML text into a tree; syntax errors become `Invalid` at path "(syntax)".
@@ -408,6 +459,34 @@ impl Scenario {
             .map_err(|e| rename_err(e, &renames))?;
         let loads = build::loads(&spec.loads)?;
         let model = VehicleModel::new(vehicle, road, loads)?;
+        let mpc = match (
+            &spec.control,
+            spec.design.as_ref().and_then(|d| d.lqr.as_ref()),
+        ) {
+            (
+                schema::ControlSpec::Mpc {
+                    sample_time,
+                    horizon,
+                    travel_max,
+                    slack_weight,
+                    max_force,
+                },
+                Some(w),
+            ) => Some(mpc_model(
+                &model,
+                w,
+                *sample_time,
+                *horizon,
+                *travel_max,
+                *slack_weight,
+                *max_force,
+            )?),
+            (schema::ControlSpec::Mpc { .. }, None) => return Err(Error::invalid(
+                "design.lqr",
+                "missing: control.type = \"mpc\" takes its stage weights from a [design.lqr] table",
+            )),
+            _ => None,
+        };
         let lqr_gain = match (
             &spec.control,
             spec.design.as_ref().and_then(|d| d.lqr.as_ref()),
@@ -429,6 +508,7 @@ impl Scenario {
             model.command_index(),
             base_dir,
             lqr_gain.as_ref(),
+            mpc.as_ref(),
         )?;
         {
             use crate::sim::Plant;
@@ -449,6 +529,7 @@ impl Scenario {
             uses_random,
             seed_given,
             lqr_gain,
+            mpc,
             base_dir: base_dir.to_path_buf(),
         })
     }
@@ -461,13 +542,20 @@ impl Scenario {
             self.model.command_index(),
             &self.base_dir,
             self.lqr_gain.as_ref(),
+            self.mpc.as_ref(),
         )
     }
 
     /// Runs the scenario once.
     pub fn run(&self) -> Result<Recording> {
+        self.run_with_report().map(|(r, _)| r)
+    }
+
+    /// Runs the scenario once and returns what the controller reports about its run.
+    pub fn run_with_report(&self) -> Result<(Recording, Vec<(String, f64)>)> {
         let mut c = self.controller()?;
-        Runner::run(&self.model, c.as_mut(), &self.settings)
+        let rec = Runner::run(&self.model, c.as_mut(), &self.settings)?;
+        Ok((rec, c.report()))
     }
 
     /// The scenario as run, as TOML text.

@@ -464,6 +464,18 @@ pub enum ControlSpec {
         #[serde(default)]
         max_force: Option<f64>,
     },
+    /// MPC (control/mpc.rs) with the `[design.lqr]` weights as stage cost.
+    Mpc {
+        sample_time: f64,
+        /// Prediction horizon in samples.
+        horizon: i64,
+        /// Soft limit on |travel| of the (single) corner (m).
+        travel_max: f64,
+        /// Weight on the squared travel slack (1/m²).
+        slack_weight: f64,
+        /// Hard actuator limit (N).
+        max_force: f64,
+    },
     /// Full-state LQR u = −K x designed from `[design.lqr]` when the scenario is built.
     Lqr {
         sample_time: f64,
