@@ -372,3 +372,71 @@ fn mpc_respects_its_limits_and_reports_its_slack() {
         }
     }
 }
+
+/// LQG with a good filter is close to the full-state LQR it is built on, stays stable with
+/// noisy measurements, and its estimate tracks the true state.
+#[test]
+fn lqg_approaches_the_lqr_and_tracks_the_state() {
+    let lqg = ridelab::scenario::Scenario::from_file(
+        &repo_root().join("studies/active-quarter-car/lqg.toml"),
+        &[],
+    )
+    .expect("lqg");
+    let (rec, report) = lqg.run_with_report().expect("run");
+    let lqr = ridelab::scenario::Scenario::from_file(
+        &repo_root().join("studies/active-quarter-car/lqr.toml"),
+        &[],
+    )
+    .expect("lqr")
+    .run()
+    .expect("run");
+    let rms = |r: &ridelab::sim::Recording, c: &str| {
+        ridelab::metrics::summary::rms(r.channel(c).expect("channel"))
+    };
+    for c in ["body.heave", "body.heave_acc", "wheel.travel"] {
+        let (a, b) = (rms(&rec, c), rms(&lqr, c));
+        assert!((a - b).abs() < 0.1 * b, "{c}: LQG {a} vs LQR {b}");
+    }
+    let err = report
+        .iter()
+        .find(|(k, _)| k == "max_estimation_error")
+        .map(|(_, v)| *v)
+        .expect("reported");
+    assert!(err.is_finite() && err < 1.0, "estimation error {err}");
+    // Deterministic: the measurement noise is seeded.
+    let again = lqg.run().expect("again");
+    assert_eq!(
+        again.channel("wheel.actuator_force"),
+        rec.channel("wheel.actuator_force")
+    );
+}
+
+#[test]
+fn bad_lqg_input_is_located() {
+    let base = std::fs::read_to_string(repo_root().join("studies/active-quarter-car/lqg.toml"))
+        .expect("file");
+    assert!(
+        scenario_err(&base.replace("\"wheel.travel\" = 0.001", "\"wheel.speed\" = 0.001"))
+            .to_string()
+            .contains("design.lqg.measured.wheel.speed: unknown measured channel")
+    );
+    assert!(
+        scenario_err(&base.replace("road_noise = 1.0e-3", "road_noise = 0.0"))
+            .to_string()
+            .contains("design.lqg.road_noise")
+    );
+    assert!(
+        scenario_err(&base.replace("\"body.heave_acc\" = 0.05", "\"body.heave_acc\" = -1.0"))
+            .to_string()
+            .contains("design.lqg.measured.body.heave_acc: must be a finite number > 0")
+    );
+    let no_filter = base
+        .replace("[design.lqg]", "[ignored]")
+        .replace("measured = {", "# measured = {")
+        .replace("road_noise = 1.0e-3", "")
+        .replace("seed = 11", "");
+    assert!(
+        scenario_err(&no_filter).to_string().contains("ignored")
+            || scenario_err(&no_filter).to_string().contains("design.lqg")
+    );
+}

@@ -4,6 +4,7 @@
 pub mod corner_signals;
 pub mod force_laws;
 pub mod fuzzy_law;
+pub mod lqg;
 pub mod mpc;
 pub mod nn;
 pub mod open_loop;
@@ -15,6 +16,7 @@ pub mod state_feedback;
 pub use corner_signals::{CornerChannels, CornerSignals};
 pub use force_laws::ForceLaw;
 pub use fuzzy_law::{FuzzyLaw, Signal};
+pub use lqg::Lqg;
 pub use mpc::{Mpc, MpcModel};
 pub use nn::{MlpSpec, NnController};
 pub use open_loop::OpenLoopTable;

@@ -845,6 +845,7 @@ pub fn controller(
     base_dir: &Path,
     lqr_gain: Option<&nalgebra::DMatrix<f64>>,
     mpc: Option<&crate::control::MpcModel>,
+    lqg: Option<&crate::control::Lqg>,
 ) -> Result<Box<dyn Controller>> {
     Ok(match spec {
         ControlSpec::Passive {} => Box::new(Passive),
@@ -921,6 +922,12 @@ pub fn controller(
                 None => f64::INFINITY,
             };
             Box::new(crate::control::NnController::new(*sample_time, spec, u_max))
+        }
+        ControlSpec::Lqg { .. } => {
+            let c = lqg.ok_or_else(|| {
+                Error::invalid("control.type", "lqg needs [design.lqr] and [design.lqg]")
+            })?;
+            Box::new(c.clone())
         }
         ControlSpec::Mpc { .. } => {
             let m = mpc.ok_or_else(|| {

@@ -42,6 +42,8 @@ pub struct Scenario {
     pub lqr_gain: Option<nalgebra::DMatrix<f64>>,
     /// The MPC prediction model when the controller is `mpc`.
     pub mpc: Option<crate::control::MpcModel>,
+    /// The LQG controller (gain and discretised estimator) when the controller is `lqg`.
+    pub lqg: Option<crate::control::Lqg>,
     /// Directory that relative file names (CSV roads) resolve against.
     pub base_dir: PathBuf,
 }
@@ -103,6 +105,112 @@ pub fn mpc_model(
         horizon: horizon as usize,
         sample_time,
     })
+}
+
+/// LQG: the LQR gain and a steady-state Kalman filter. The road height enters as white
+/// noise of intensity `road_noise` through the road columns of the linear model; each
+/// measured channel y = C x + D u carries white noise of standard deviation σ at the
+/// sample time, i.e. intensity σ² T_s. The filter Riccati equation is the dual CARE
+/// (Aᵀ, Cᵀ, G W Gᵀ, V), L = P Cᵀ V⁻¹, and the estimator is discretised by zero-order hold.
+pub fn lqg_controller(
+    model: &VehicleModel,
+    w: &schema::LqrSpec,
+    g: &schema::LqgSpec,
+    sample_time: f64,
+) -> Result<crate::control::Lqg> {
+    use nalgebra::DMatrix;
+    crate::error::require_positive("control.sample_time", sample_time)?;
+    crate::error::require_positive("design.lqg.road_noise", g.road_noise)?;
+    if g.measured.is_empty() {
+        return Err(Error::invalid(
+            "design.lqg.measured",
+            "needs at least one measured channel",
+        ));
+    }
+    let d = lqr_design(model, w)?;
+    let lin = crate::analysis::linearize(model)?;
+    let nx = lin.a.nrows();
+    let cmd: Vec<usize> = lin
+        .inputs
+        .iter()
+        .enumerate()
+        .filter(|(_, n)| n.ends_with(".command"))
+        .map(|(k, _)| k)
+        .collect();
+    let road: Vec<usize> = lin
+        .inputs
+        .iter()
+        .enumerate()
+        .filter(|(_, n)| n.ends_with(".road"))
+        .map(|(k, _)| k)
+        .collect();
+    let mut rows = Vec::new();
+    let mut names = Vec::new();
+    let mut stds = Vec::new();
+    for (name, &sd) in &g.measured {
+        let at = format!("design.lqg.measured.{name}");
+        crate::error::require_positive(&at, sd)?;
+        let r = lin.outputs.iter().position(|o| o == name).ok_or_else(|| {
+            Error::invalid(
+                &at,
+                "unknown measured channel (see channels.json of a run for the names)",
+            )
+        })?;
+        rows.push(r);
+        names.push(name.clone());
+        stds.push(sd);
+    }
+    let ny = rows.len();
+    let nu = cmd.len();
+    let c = DMatrix::from_fn(ny, nx, |i, j| lin.c[(rows[i], j)]);
+    let dm = DMatrix::from_fn(ny, nu, |i, j| lin.d[(rows[i], cmd[j])]);
+    let gmat = DMatrix::from_fn(nx, road.len(), |i, j| lin.b[(i, road[j])]);
+    let qf = &gmat * gmat.transpose() * g.road_noise;
+    let v = DMatrix::from_diagonal(&nalgebra::DVector::from_iterator(
+        ny,
+        stds.iter().map(|s| s * s * sample_time),
+    ));
+    let filt = crate::linalg::care(
+        &lin.a.transpose(),
+        &c.transpose(),
+        &qf,
+        &v,
+        &DMatrix::zeros(nx, ny),
+    )
+    .map_err(|e| match e {
+        Error::Linalg(m) => Error::invalid("design.lqg", format!("Kalman filter: {m}")),
+        other => other,
+    })?;
+    let vinv = v
+        .clone()
+        .try_inverse()
+        .ok_or_else(|| Error::invalid("design.lqg.measured", "singular noise covariance"))?;
+    let l = &filt.p * c.transpose() * vinv;
+    let ae = &lin.a - &l * &c;
+    let mut be = DMatrix::zeros(nx, nu + ny);
+    be.view_mut((0, 0), (nx, nu)).copy_from(&(&d.b - &l * &dm));
+    be.view_mut((0, nu), (nx, ny)).copy_from(&l);
+    let (f, gd) = crate::control::mpc::c2d(&ae, &be, sample_time);
+    let seed = match g.seed {
+        Some(s) if s >= 0 => s as u64,
+        Some(s) => {
+            return Err(Error::invalid(
+                "design.lqg.seed",
+                format!("must be a non-negative integer, got {s}"),
+            ))
+        }
+        None => 0,
+    };
+    Ok(crate::control::Lqg::new(
+        sample_time,
+        d.solution.k,
+        f,
+        gd,
+        dm,
+        names,
+        stds,
+        seed,
+    ))
 }
 
 /// Parses TOML text into a tree; syntax errors become `Invalid` at path "(syntax)".
@@ -487,6 +595,15 @@ impl Scenario {
             )),
             _ => None,
         };
+        let lqg = match (&spec.control, spec.design.as_ref()) {
+            (schema::ControlSpec::Lqg { sample_time }, Some(schema::DesignSpec { lqr: Some(w), lqg: Some(g) })) => {
+                Some(lqg_controller(&model, w, g, *sample_time)?)
+            }
+            (schema::ControlSpec::Lqg { .. }, _) => {
+                return Err(Error::invalid("design.lqg", "missing: control.type = \"lqg\" needs [design.lqr] (weights) and [design.lqg] (measurements and noise)"))
+            }
+            _ => None,
+        };
         let lqr_gain = match (
             &spec.control,
             spec.design.as_ref().and_then(|d| d.lqr.as_ref()),
@@ -509,6 +626,7 @@ impl Scenario {
             base_dir,
             lqr_gain.as_ref(),
             mpc.as_ref(),
+            lqg.as_ref(),
         )?;
         {
             use crate::sim::Plant;
@@ -530,6 +648,7 @@ impl Scenario {
             seed_given,
             lqr_gain,
             mpc,
+            lqg,
             base_dir: base_dir.to_path_buf(),
         })
     }
@@ -543,6 +662,7 @@ impl Scenario {
             &self.base_dir,
             self.lqr_gain.as_ref(),
             self.mpc.as_ref(),
+            self.lqg.as_ref(),
         )
     }
 

@@ -35,6 +35,19 @@ pub struct ScenarioSpec {
 pub struct DesignSpec {
     #[serde(default)]
     pub lqr: Option<LqrSpec>,
+    #[serde(default)]
+    pub lqg: Option<LqgSpec>,
+}
+
+/// Kalman filter of the LQG (control/lqg.rs): measured channels with their noise standard
+/// deviations (channel units), and the intensity of the road-height disturbance (m²·s).
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct LqgSpec {
+    pub measured: BTreeMap<String, f64>,
+    pub road_noise: f64,
+    #[serde(default)]
+    pub seed: Option<i64>,
 }
 
 /// LQR weights (analysis/lqr.rs): J = ∫ Σ w_o y_o² + Σ w_s x_s² + ρ Σ u² dt.
@@ -463,6 +476,10 @@ pub enum ControlSpec {
         /// Output limit (N); omitted = the actuators' own.
         #[serde(default)]
         max_force: Option<f64>,
+    },
+    /// LQG: the `[design.lqr]` gain on a Kalman estimate from `[design.lqg]`.
+    Lqg {
+        sample_time: f64,
     },
     /// MPC (control/mpc.rs) with the `[design.lqr]` weights as stage cost.
     Mpc {

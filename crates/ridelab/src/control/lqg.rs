@@ -1,0 +1,143 @@
+//! LQG: the LQR gain on a steady-state Kalman estimate from noisy measured channels.
+
+use super::{Controller, Measurement};
+use crate::error::{Error, Result};
+use crate::sim::Channel;
+use nalgebra::{DMatrix, DVector};
+use rand_chacha::ChaCha8Rng;
+use rand_core::{Rng, SeedableRng};
+
+/// u = −K x̂ with the estimator x̂̇ = A x̂ + B u + L (y − C x̂ − D u), integrated over each
+/// sample by its exact zero-order-hold discretisation (u and y held), y the measured
+/// channels plus Gaussian noise of the stated standard deviations (seeded ChaCha8, one
+/// stream per run). L = P Cᵀ V⁻¹ from the filter Riccati equation (the dual CARE).
+#[derive(Debug, Clone)]
+pub struct Lqg {
+    pub sample_time: f64,
+    pub k: DMatrix<f64>,
+    /// Discretised estimator: x̂⁺ = F x̂ + G [u; y].
+    pub f: DMatrix<f64>,
+    pub g: DMatrix<f64>,
+    /// Feedthrough of the commands into the measured channels (y = C x + D u).
+    pub d: DMatrix<f64>,
+    pub measured: Vec<String>,
+    pub noise_std: Vec<f64>,
+    pub seed: u64,
+    index: Vec<usize>,
+    xhat: DVector<f64>,
+    rng: ChaCha8Rng,
+    u: Vec<f64>,
+    /// Largest |x − x̂| seen (per state norm), reported.
+    pub max_error: f64,
+}
+
+impl Lqg {
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        sample_time: f64,
+        k: DMatrix<f64>,
+        f: DMatrix<f64>,
+        g: DMatrix<f64>,
+        d: DMatrix<f64>,
+        measured: Vec<String>,
+        noise_std: Vec<f64>,
+        seed: u64,
+    ) -> Self {
+        let n = f.nrows();
+        let nu = k.nrows();
+        Self {
+            sample_time,
+            k,
+            f,
+            g,
+            d,
+            measured,
+            noise_std,
+            seed,
+            index: Vec::new(),
+            xhat: DVector::zeros(n),
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            u: vec![0.0; nu],
+            max_error: 0.0,
+        }
+    }
+
+    fn normal(&mut self) -> f64 {
+        let u = |r: &mut ChaCha8Rng| ((r.next_u64() >> 11) as f64 + 0.5) / (1u64 << 53) as f64;
+        let (a, b) = (u(&mut self.rng), u(&mut self.rng));
+        (-2.0 * a.ln()).sqrt() * (2.0 * std::f64::consts::PI * b).cos()
+    }
+}
+
+impl Controller for Lqg {
+    fn name(&self) -> &str {
+        "lqg"
+    }
+    fn sample_time(&self) -> Option<f64> {
+        Some(self.sample_time)
+    }
+    fn bind(&mut self, channels: &[Channel], n_commands: usize) -> Result<()> {
+        if self.k.nrows() != n_commands {
+            return Err(Error::invalid(
+                "control",
+                format!(
+                    "the gain has {} rows for {n_commands} commands",
+                    self.k.nrows()
+                ),
+            ));
+        }
+        self.index = self
+            .measured
+            .iter()
+            .map(|m| {
+                channels.iter().position(|c| &c.name == m).ok_or_else(|| {
+                    Error::invalid(
+                        format!("design.lqg.measured.{m}"),
+                        "unknown measured channel (see channels.json of a run for the names)",
+                    )
+                })
+            })
+            .collect::<Result<_>>()?;
+        self.xhat.fill(0.0);
+        self.rng = ChaCha8Rng::seed_from_u64(self.seed);
+        self.u.iter_mut().for_each(|v| *v = 0.0);
+        self.max_error = 0.0;
+        Ok(())
+    }
+    fn update(&mut self, m: &Measurement, commands: &mut [f64]) -> Result<()> {
+        // Measurement at this sample, then the held command's control from the estimate;
+        // the estimate then advances over the sample with u and y held.
+        let ny = self.index.len();
+        let mut uy = DVector::zeros(self.u.len() + ny);
+        for k in 0..ny {
+            let noise = self.noise_std[k] * self.normal();
+            uy[self.u.len() + k] = m.channels[self.index[k]] + noise;
+        }
+        let err = self
+            .xhat
+            .iter()
+            .zip(m.state)
+            .map(|(a, b)| (a - b).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        self.max_error = self.max_error.max(err);
+        let u = -(&self.k * &self.xhat);
+        // The channels were measured under the previous command; the estimator's model
+        // holds the new one over the coming sample: shift y by D (u_new − u_old).
+        let du = DVector::from_iterator(self.u.len(), (0..self.u.len()).map(|i| u[i] - self.u[i]));
+        let shift = &self.d * du;
+        for k in 0..ny {
+            uy[self.u.len() + k] += shift[k];
+        }
+        for (i, c) in commands.iter_mut().enumerate() {
+            *c = u[i];
+            self.u[i] = u[i];
+            uy[i] = u[i];
+        }
+        self.xhat = &self.f * &self.xhat + &self.g * uy;
+        Ok(())
+    }
+    fn report(&self) -> Vec<(String, f64)> {
+        vec![("max_estimation_error".into(), self.max_error)]
+    }
+}
