@@ -71,6 +71,11 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// Tune a controller's gains on simulation.
+    Tune {
+        #[command(subcommand)]
+        command: TuneCommand,
+    },
     /// Train a controller on simulation.
     Train {
         #[command(subcommand)]
@@ -89,6 +94,18 @@ enum Command {
     /// Vary parameters (in parallel) and tabulate the metrics of every run.
     Sweep {
         sweep: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long)]
+        force: bool,
+    },
+}
+
+#[derive(Subcommand)]
+enum TuneCommand {
+    /// PID gains by Nelder–Mead on simulation; writes pid.json, tuning.csv.
+    Pid {
+        spec: PathBuf,
         #[arg(long)]
         out: PathBuf,
         #[arg(long)]
@@ -193,6 +210,9 @@ fn main() -> ExitCode {
         Command::Characterize { damper, out, force } => {
             commands::characterize::cmd(&damper, &out, force)
         }
+        Command::Tune { command } => match command {
+            TuneCommand::Pid { spec, out, force } => commands::train::pid(&spec, &out, force),
+        },
         Command::Train { command } => match command {
             TrainCommand::Nn { spec, out, force } => commands::train::nn(&spec, &out, force),
         },

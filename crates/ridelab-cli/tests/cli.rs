@@ -1095,3 +1095,39 @@ fn train_nn_writes_weights_that_never_get_worse() {
     let w = read_json(&out.join("weights.json"));
     assert_eq!(w["layers"].as_array().unwrap().len(), 2);
 }
+
+#[test]
+fn tune_pid_improves_or_keeps_its_objective() {
+    let dir = Scratch::new("tune-pid");
+    let spec =
+        std::fs::read_to_string(root().join("studies/active-quarter-car/pid-tune.toml")).unwrap();
+    let start = spec.find("[[case]]").unwrap();
+    let pid_at = spec.find("[pid]").unwrap();
+    let short = format!(
+        "{}[[case]]\nscenario = \"{}\"\nset = {{ \"simulation.duration\" = 1.0 }}\n\n{}",
+        &spec[..start],
+        root().join("studies/active-quarter-car/pid.toml").display(),
+        &spec[pid_at..]
+    )
+    .replace("iterations = 40", "iterations = 3");
+    let file = dir.write("tune.toml", &short);
+    let out = dir.join("t");
+    ok(
+        &ridelab(&[
+            "tune",
+            "pid",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]),
+        "tune pid",
+    );
+    let j = read_json(&out.join("pid.json"));
+    assert!(j["objective"].as_f64().unwrap() <= j["objective_start"].as_f64().unwrap());
+    for k in ["kp", "ki", "kd"] {
+        assert!(j[k].as_f64().unwrap() > 0.0);
+    }
+    let (h, rows) = read_csv(&out.join("tuning.csv"));
+    let best = column(&h, &rows, "best_objective");
+    assert!(best.windows(2).all(|w| w[1] <= w[0] + 1e-15));
+}

@@ -73,6 +73,259 @@ struct EsSpec {
     max_force: f64,
 }
 
+/// Loads the training / tuning cases of a spec file (scenarios with their overrides).
+fn load_cases(file: &Path, cases: &[CaseSpec]) -> CliResult<Vec<Scenario>> {
+    let mut out = Vec::new();
+    for (k, c) in cases.iter().enumerate() {
+        let path = beside(file, &c.scenario);
+        let tree = read_tree(&path).map_err(|e| CliError::new(path.display().to_string(), e))?;
+        let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        let set: Vec<(String, toml::Value)> =
+            c.set.iter().map(|(k, v)| (k.clone(), v.clone())).collect();
+        let s = Scenario::from_tree(tree, &base, &format!("case{k}"), &set, 0)
+            .map_err(|e| CliError::new(format!("{} (case {k})", path.display()), e))?;
+        out.push(s);
+    }
+    Ok(out)
+}
+
+/// rms(channel), rms(actuator force) and rms(tyre force)/static load of one run of `s`
+/// under controller `c`; None if the run fails (diverges).
+fn case_metrics(
+    s: &Scenario,
+    c: &mut dyn ridelab::control::Controller,
+    channel: &str,
+) -> Option<(f64, f64, f64)> {
+    let rec = Runner::run(&s.model, c, &s.settings).ok()?;
+    let y = rec.channel(channel)?;
+    let col = |suffix: &str| {
+        rec.channels
+            .iter()
+            .position(|c| c.name.ends_with(suffix))
+            .map(|j| rec.data[j].clone())
+    };
+    let fz = col(".actuator_force")?;
+    let ft = col(".tire_force")?;
+    let w = s.model.static_tire_loads().first().copied().unwrap_or(1.0);
+    Some((
+        ridelab::metrics::summary::rms(y),
+        ridelab::metrics::summary::rms(&fz),
+        ridelab::metrics::summary::rms(&ft) / w,
+    ))
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TuneSpec {
+    schema_version: i64,
+    #[serde(default)]
+    name: Option<String>,
+    case: Vec<CaseSpec>,
+    /// The PID's fixed settings; kp, ki, kd are the starting point of the search.
+    pid: PidStart,
+    tuning: TuneSettings,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PidStart {
+    sample_time: f64,
+    measured: String,
+    #[serde(default)]
+    setpoint: f64,
+    kp: f64,
+    ki: f64,
+    kd: f64,
+    #[serde(default)]
+    derivative_filter: Option<f64>,
+    max_force: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TuneSettings {
+    /// Nelder–Mead iterations (in log-gain space).
+    iterations: usize,
+    objective_channel: String,
+    #[serde(default)]
+    force_weight: f64,
+    #[serde(default)]
+    tyre_weight: f64,
+}
+
+/// `ridelab tune pid TUNE.toml --out DIR`: PID gains by Nelder–Mead on simulation, in
+/// log space (gains stay positive, decades weigh alike), minimising the mean over cases
+/// of rms(objective)/passive + force_weight·rms(force)/max_force + tyre_weight·rms(tyre)/W.
+pub fn pid(file: &Path, out: &Path, force: bool) -> CliResult<()> {
+    let f = file.display().to_string();
+    let err = |p: &str, m: String| CliError::new(&f, ridelab::Error::invalid(p, m));
+    let spec: TuneSpec = load(file)?;
+    if spec.schema_version != 1 {
+        return Err(err("schema_version", "unsupported; allowed: 1".into()));
+    }
+    let p = &spec.pid;
+    for (k, v) in [
+        ("pid.kp", p.kp),
+        ("pid.ki", p.ki),
+        ("pid.kd", p.kd),
+        ("pid.max_force", p.max_force),
+        ("pid.sample_time", p.sample_time),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(err(
+                k,
+                format!("must be a finite number > 0 (the search is in log space), got {v}"),
+            ));
+        }
+    }
+    if spec.case.is_empty() || spec.tuning.iterations == 0 {
+        return Err(err(
+            "case",
+            "needs at least one [[case]] and tuning.iterations >= 1".into(),
+        ));
+    }
+    let cases = load_cases(file, &spec.case)?;
+    let n_filter = p.derivative_filter.unwrap_or(f64::INFINITY);
+    let pid_of = |g: &[f64]| {
+        ridelab::control::Pid::new(
+            p.sample_time,
+            g[0].exp(),
+            g[1].exp(),
+            g[2].exp(),
+            n_filter,
+            p.max_force,
+            p.setpoint,
+            p.measured.clone(),
+            true,
+        )
+    };
+    let t = &spec.tuning;
+    let ch = t.objective_channel.clone();
+    let refs: Vec<f64> = cases
+        .iter()
+        .map(|s| {
+            case_metrics(s, &mut ridelab::control::Passive, &ch)
+                .map(|m| m.0)
+                .ok_or_else(|| err("case", "a passive reference run failed".into()))
+        })
+        .collect::<CliResult<_>>()?;
+    let objective = |g: &[f64]| -> f64 {
+        let vals: Vec<f64> = cases
+            .par_iter()
+            .zip(&refs)
+            .map(|(s, r)| {
+                let mut c = pid_of(g);
+                match case_metrics(s, &mut c, &ch) {
+                    Some((y, u, tyre)) if y.is_finite() => {
+                        y / r + t.force_weight * u / p.max_force + t.tyre_weight * tyre
+                    }
+                    _ => 1e6,
+                }
+            })
+            .collect();
+        vals.iter().sum::<f64>() / vals.len() as f64
+    };
+    // Nelder–Mead (reflection 1, expansion 2, contraction 0.5, shrink 0.5).
+    let x0 = [p.kp.ln(), p.ki.ln(), p.kd.ln()];
+    let mut simplex: Vec<(Vec<f64>, f64)> = Vec::new();
+    simplex.push((x0.to_vec(), objective(&x0)));
+    for i in 0..3 {
+        let mut x = x0.to_vec();
+        x[i] += 0.5;
+        let fx = objective(&x);
+        simplex.push((x, fx));
+    }
+    let mut history = vec![simplex[0].1];
+    let pb = ProgressBar::new(t.iterations as u64);
+    for _ in 0..t.iterations {
+        simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
+        let c: Vec<f64> = (0..3)
+            .map(|k| simplex[..3].iter().map(|v| v.0[k]).sum::<f64>() / 3.0)
+            .collect();
+        let worst = simplex[3].clone();
+        let lerp =
+            |a: f64| -> Vec<f64> { (0..3).map(|k| c[k] + a * (worst.0[k] - c[k])).collect() };
+        let xr = lerp(-1.0);
+        let fr = objective(&xr);
+        if fr < simplex[0].1 {
+            let xe = lerp(-2.0);
+            let fe = objective(&xe);
+            simplex[3] = if fe < fr { (xe, fe) } else { (xr, fr) };
+        } else if fr < simplex[2].1 {
+            simplex[3] = (xr, fr);
+        } else {
+            let xc = lerp(0.5);
+            let fc = objective(&xc);
+            if fc < worst.1 {
+                simplex[3] = (xc, fc);
+            } else {
+                let best = simplex[0].0.clone();
+                for v in simplex.iter_mut().skip(1) {
+                    v.0 = (0..3).map(|k| best[k] + 0.5 * (v.0[k] - best[k])).collect();
+                    v.1 = objective(&v.0);
+                }
+            }
+        }
+        simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
+        history.push(simplex[0].1);
+        pb.inc(1);
+    }
+    pb.finish_and_clear();
+    let best = &simplex[0];
+    let gains = [best.0[0].exp(), best.0[1].exp(), best.0[2].exp()];
+    let stage = Staging::new(out, force)?;
+    let doc = serde_json::json!({
+        "kp": gains[0], "ki": gains[1], "kd": gains[2],
+        "start": {"kp": p.kp, "ki": p.ki, "kd": p.kd},
+        "objective_start": history[0], "objective": best.1,
+    });
+    stage.write("pid.json", json(&doc))?;
+    stage.write(
+        "tuning.csv",
+        csv(
+            &["iteration".into(), "best_objective".into()],
+            &[
+                (0..history.len()).map(|k| Some(k as f64)).collect(),
+                history.iter().map(|v| Some(*v)).collect(),
+            ],
+        ),
+    )?;
+    let plot = PlotSpec::new("Best objective", "iteration", "objective").with_series(Series::new(
+        "best",
+        (0..history.len()).map(|k| k as f64).collect(),
+        history.clone(),
+    ));
+    let svg = write_plot(&stage, "tuning", &plot)?;
+    let blocks = vec![
+        Block::Paragraph(format!(
+            "Nelder–Mead in log-gain space, {} iterations over {} cases; objective = mean of rms({ch}) / passive + {} rms(force) / max_force + {} rms(tyre force) / static load.",
+            t.iterations, cases.len(), t.force_weight, t.tyre_weight
+        )),
+        Block::KeyValues(vec![
+            ("start".into(), format!("kp {} ki {} kd {} (objective {:.6})", p.kp, p.ki, p.kd, history[0])),
+            ("tuned".into(), format!("kp {:.6e} ki {:.6e} kd {:.6e} (objective {:.6})", gains[0], gains[1], gains[2], best.1)),
+        ]),
+        Block::Svg(svg),
+    ];
+    stage.write(
+        "report.html",
+        render_html(
+            &format!(
+                "ridelab tune pid: {}",
+                spec.name.clone().unwrap_or_default()
+            ),
+            &blocks,
+        ),
+    )?;
+    let dir = stage.commit()?;
+    eprintln!(
+        "objective {:.6} -> {:.6}: kp {:.6e}, ki {:.6e}, kd {:.6e}",
+        history[0], best.1, gains[0], gains[1], gains[2]
+    );
+    eprintln!("wrote {}", dir.display());
+    Ok(())
+}
+
 /// Standard normal from two 53-bit uniforms (Box–Muller).
 fn normal(r: &mut ChaCha8Rng) -> f64 {
     let u = |r: &mut ChaCha8Rng| ((r.next_u64() >> 11) as f64 + 0.5) / (1u64 << 53) as f64;
