@@ -440,3 +440,22 @@ fn bad_lqg_input_is_located() {
             || scenario_err(&no_filter).to_string().contains("design.lqg")
     );
 }
+
+#[test]
+fn bad_mpc_input_is_located() {
+    let base = std::fs::read_to_string(repo_root().join("studies/active-quarter-car/mpc.toml"))
+        .expect("file");
+    assert!(scenario_err(&base.replace("horizon = 20", "horizon = 0"))
+        .to_string()
+        .contains("control.horizon: must be a whole number >= 1"));
+    assert!(
+        scenario_err(&base.replace("slack_weight = 1.0e8", "slack_weight = -1.0"))
+            .to_string()
+            .contains("control.slack_weight")
+    );
+    assert!(
+        scenario_err(&base.replace("[design.lqr]", "[design.unused]"))
+            .to_string()
+            .contains("design")
+    );
+}
