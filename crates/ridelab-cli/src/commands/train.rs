@@ -73,6 +73,28 @@ struct EsSpec {
     max_force: f64,
 }
 
+/// Writes NAME.csv (`iteration,best_objective`) and plots/NAME.{svg,png}; returns the
+/// inline SVG for the report.
+fn write_history(stage: &Staging, name: &str, history: &[f64]) -> CliResult<String> {
+    let it: Vec<f64> = (0..history.len()).map(|k| k as f64).collect();
+    stage.write(
+        &format!("{name}.csv"),
+        csv(
+            &["iteration".into(), "best_objective".into()],
+            &[
+                it.iter().map(|v| Some(*v)).collect(),
+                history.iter().map(|v| Some(*v)).collect(),
+            ],
+        ),
+    )?;
+    let plot = PlotSpec::new("Best objective", "iteration", "objective").with_series(Series::new(
+        "best",
+        it,
+        history.to_vec(),
+    ));
+    write_plot(stage, name, &plot)
+}
+
 /// Loads the training / tuning cases of a spec file (scenarios with their overrides).
 fn load_cases(file: &Path, cases: &[CaseSpec]) -> CliResult<Vec<Scenario>> {
     let mut out = Vec::new();
@@ -280,22 +302,7 @@ pub fn pid(file: &Path, out: &Path, force: bool) -> CliResult<()> {
         "objective_start": history[0], "objective": best.1,
     });
     stage.write("pid.json", json(&doc))?;
-    stage.write(
-        "tuning.csv",
-        csv(
-            &["iteration".into(), "best_objective".into()],
-            &[
-                (0..history.len()).map(|k| Some(k as f64)).collect(),
-                history.iter().map(|v| Some(*v)).collect(),
-            ],
-        ),
-    )?;
-    let plot = PlotSpec::new("Best objective", "iteration", "objective").with_series(Series::new(
-        "best",
-        (0..history.len()).map(|k| k as f64).collect(),
-        history.clone(),
-    ));
-    let svg = write_plot(&stage, "tuning", &plot)?;
+    let svg = write_history(&stage, "tuning", &history)?;
     let blocks = vec![
         Block::Paragraph(format!(
             "Nelder–Mead in log-gain space, {} iterations over {} cases; objective = mean of rms({ch}) / passive + {} rms(force) / max_force + {} rms(tyre force) / static load.",
@@ -356,17 +363,7 @@ pub fn nn(file: &Path, out: &Path, force: bool) -> CliResult<()> {
         return Err(err("case", "needs at least one [[case]]".into()));
     }
     // The scenarios, built once; their own controller is replaced by the network.
-    let mut cases = Vec::new();
-    for (k, c) in spec.case.iter().enumerate() {
-        let path = beside(file, &c.scenario);
-        let tree = read_tree(&path).map_err(|e| CliError::new(path.display().to_string(), e))?;
-        let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        let set: Vec<(String, toml::Value)> =
-            c.set.iter().map(|(k, v)| (k.clone(), v.clone())).collect();
-        let s = Scenario::from_tree(tree, &base, &format!("case{k}"), &set, 0)
-            .map_err(|e| CliError::new(format!("{} (case {k})", path.display()), e))?;
-        cases.push(s);
-    }
+    let cases = load_cases(file, &spec.case)?;
     // Network shape and its parameters.
     let n_in = spec.network.inputs.len();
     let mut sizes = vec![n_in];
@@ -415,22 +412,7 @@ pub fn nn(file: &Path, out: &Path, force: bool) -> CliResult<()> {
     // Passive reference for each case (network output 0).
     let run = |s: &Scenario, p: &MlpSpec| -> Option<(f64, f64, f64)> {
         let mut c = NnController::new(0.001, p.clone(), t.max_force);
-        let rec = Runner::run(&s.model, &mut c, &s.settings).ok()?;
-        let y = rec.channel(&ch)?;
-        let col = |suffix: &str| {
-            rec.channels
-                .iter()
-                .position(|c| c.name.ends_with(suffix))
-                .map(|j| rec.data[j].clone())
-        };
-        let fz = col(".actuator_force")?;
-        let ft = col(".tire_force")?;
-        let w = s.model.static_tire_loads().first().copied().unwrap_or(1.0);
-        Some((
-            ridelab::metrics::summary::rms(y),
-            ridelab::metrics::summary::rms(&fz),
-            ridelab::metrics::summary::rms(&ft) / w,
-        ))
+        case_metrics(s, &mut c, &ch)
     };
     let mut zero = net.clone();
     zero.set_parameters(&vec![0.0; net.parameters().len()]);
@@ -531,22 +513,7 @@ pub fn nn(file: &Path, out: &Path, force: bool) -> CliResult<()> {
     let stage = Staging::new(out, force)?;
     let doc = serde_json::to_value(&net).map_err(|e| err("network", e.to_string()))?;
     stage.write("weights.json", json(&doc))?;
-    stage.write(
-        "training.csv",
-        csv(
-            &["iteration".into(), "best_objective".into()],
-            &[
-                (0..history.len()).map(|k| Some(k as f64)).collect(),
-                history.iter().map(|v| Some(*v)).collect(),
-            ],
-        ),
-    )?;
-    let plot = PlotSpec::new("Best objective", "iteration", "objective").with_series(Series::new(
-        "best",
-        (0..history.len()).map(|k| k as f64).collect(),
-        history.clone(),
-    ));
-    let svg = write_plot(&stage, "training", &plot)?;
+    let svg = write_history(&stage, "training", &history)?;
     let blocks = vec![
         Block::Paragraph(format!(
             "Evolution strategy: {} iterations x {} antithetic pairs, sigma {}, Adam step {}, seed {}; objective = mean over {} cases of rms({}) / passive + {} rms(force) / output_scale + {} rms(tyre force) / static load.",
