@@ -185,14 +185,7 @@ impl Stepper for Dopri5 {
             self.h_next = self.initial_step(plant, t, x, u, stats);
         }
         self.fresh = false;
-        let rest = t_end - t;
-        let h = self.h_next.min(self.set.max_step);
-        // Avoid leaving a sliver: take the rest if it is within 1 % over the step.
-        if rest <= 1.01 * h {
-            rest
-        } else {
-            h
-        }
+        super::stepper::clip_to_segment(self.h_next.min(self.set.max_step), t_end - t)
     }
 
     fn attempt(

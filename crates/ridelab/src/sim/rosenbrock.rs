@@ -155,13 +155,7 @@ impl Stepper for Ros34pw2 {
             };
             self.h_next = h.min(self.set.max_step);
         }
-        let rest = t_end - t;
-        let h = self.h_next.min(self.set.max_step);
-        if rest <= 1.01 * h {
-            rest
-        } else {
-            h
-        }
+        super::stepper::clip_to_segment(self.h_next.min(self.set.max_step), t_end - t)
     }
 
     fn attempt(

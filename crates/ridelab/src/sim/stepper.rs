@@ -45,3 +45,13 @@ pub trait Stepper {
     /// Whether the step size is adaptive (a forced short step may be rejected).
     fn adaptive(&self) -> bool;
 }
+
+/// The step an adaptive method takes towards the segment end: `h`, or the whole `rest` if
+/// it is within 1 % of `h` (so that no sliver of a step is left before the end).
+pub fn clip_to_segment(h: f64, rest: f64) -> f64 {
+    if rest <= 1.01 * h {
+        rest
+    } else {
+        h
+    }
+}
