@@ -107,6 +107,7 @@
 pub mod mamdani;
 pub mod membership;
 pub mod spec;
+pub mod takagi_sugeno;
 
 pub use mamdani::{
     grid, AndOperator, Defuzzification, Fis, FisParts, Rule, Term, Variable, DEFAULT_POINTS,
