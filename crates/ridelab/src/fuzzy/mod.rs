@@ -104,6 +104,7 @@
 //! (A duplicate term name is a duplicate TOML key, which the TOML parser rejects with
 //! its line and column.)
 
+pub mod halfcar_mr;
 pub mod mamdani;
 pub mod membership;
 pub mod spec;

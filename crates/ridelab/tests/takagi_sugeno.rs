@@ -1,0 +1,86 @@
+//! Source study 000's half car with two Bouc-Wen MR dampers in T-S form, against the
+//! simulator's own vehicle model with the same dampers (an independent implementation of
+//! the same equations: crates/ridelab/src/vehicle + element/mr_bouc_wen.rs).
+
+mod common;
+use common::*;
+use ridelab::fuzzy::halfcar_mr::HalfCarMr;
+use ridelab::fuzzy::takagi_sugeno::{build, TsModel};
+
+const DAMPER: &str = "{ type = \"mr-bouc-wen\", command_unit = \"A\", command_min = 0.18, command_max = 1.75, eta = 100.0, c = { a = 800.0, b = 1800.0 }, k = { a = 300.0, b = 600.0 }, alpha = { a = 8000.0, b = 40000.0 }, gamma = 3.0e5, beta = 3.0e5, delta = 60.0, n = 2.0 }";
+
+fn model() -> HalfCarMr {
+    HalfCarMr {
+        body_mass: 600.0,
+        pitch_inertia: 1050.0,
+        a: 1.1,
+        b: 1.1,
+        wheel_mass: [50.0, 50.0],
+        spring: [18000.0, 18000.0],
+        tire: [180000.0, 180000.0],
+        c: (800.0, 1800.0),
+        k: (300.0, 600.0),
+        alpha: (8000.0, 40000.0),
+        gamma: 3.0e5,
+        beta: 3.0e5,
+        delta: 60.0,
+        eta: 100.0,
+        bounds: [
+            (0.18, 1.75),
+            (-3000.0, 3000.0),
+            (0.18, 1.75),
+            (-3000.0, 3000.0),
+        ],
+    }
+}
+
+#[test]
+fn ts_model_equals_the_vehicle_model_with_bouc_wen_dampers() {
+    let s = scenario(&format!(
+        "schema_version = 1\n[vehicle]\npreset = \"study002-half-pitch\"\n[vehicle.corner_defaults]\ntire = {{ stiffness = 180000.0, damping = 0.0 }}\ndamper = {DAMPER}\n[road]\nspeed = 1.0\n[simulation]\nduration = 1.0\n"
+    ));
+    let m = model();
+    let ts = build(&m).expect("build");
+    // Vehicle state order: q, q̇, front damper (z, i), rear damper (z, i).
+    let to_vehicle = |x: &[f64]| -> Vec<f64> {
+        let mut v = x[..8].to_vec();
+        v.extend_from_slice(&[x[8], x[10], x[9], x[11]]);
+        v
+    };
+    let mut seed = 99u64;
+    let mut rnd = |s: f64| {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        s * (((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0)
+    };
+    for _ in 0..200 {
+        let mut x = vec![0.0; 12];
+        x[..4].iter_mut().for_each(|v| *v = rnd(0.05));
+        x[4..8].iter_mut().for_each(|v| *v = rnd(0.5));
+        x[8] = rnd(0.005);
+        x[9] = rnd(0.005);
+        x[10] = 0.96 + rnd(0.7);
+        x[11] = 0.96 + rnd(0.7);
+        let u = [0.96 + rnd(0.7), 0.96 + rnd(0.7)];
+        let w = [rnd(0.04), rnd(0.04)];
+        let mut dv = vec![0.0; 12];
+        s.model.rhs_explicit(
+            &to_vehicle(&x),
+            &u,
+            &[(w[0], 0.0), (w[1], 0.0)],
+            [0.0; 3],
+            &mut dv,
+        );
+        let theta = m.premise_values(&x, &u);
+        let dt = to_vehicle(&ts.rhs(&theta, &x, &u, &w));
+        for i in 0..12 {
+            assert!(
+                (dv[i] - dt[i]).abs() < 1e-9 * dv[i].abs().max(1.0),
+                "state {i}: vehicle {} vs T-S {}",
+                dv[i],
+                dt[i]
+            );
+        }
+    }
+}
