@@ -84,3 +84,65 @@ fn ts_model_equals_the_vehicle_model_with_bouc_wen_dampers() {
         }
     }
 }
+
+/// The Must-show: inside the sectors (bounds from the simulated envelope plus a
+/// margin) the T-S and nonlinear responses of every state agree to 1e-6 of its peak.
+#[test]
+fn ts_and_nonlinear_responses_agree_on_the_bump_and_the_sine() {
+    use ridelab::fuzzy::ts_validation::{envelope_bounds, validate, TestInput};
+    let inputs = [
+        TestInput::Bump {
+            height: 0.04,
+            t_front: 0.2,
+            t_rear: 0.8,
+            width: 0.25,
+        },
+        TestInput::Sine {
+            amplitude: 0.01,
+            frequency: 2.0,
+            delay: 0.3,
+        },
+    ];
+    let base = model();
+    let bounds = envelope_bounds(&base, &inputs, 1.5, 0.1).expect("envelope");
+    let m = HalfCarMr { bounds, ..base };
+    let ts = build(&m).expect("build");
+    for inp in &inputs {
+        let run = validate(&m, &ts, inp, 1.5, 200.0).expect("validate");
+        assert!(
+            run.exits.is_empty(),
+            "{inp:?}: premises left their sectors: {:?}",
+            run.exits
+        );
+        for (k, name) in run.names.iter().enumerate().take(14) {
+            let peak = run.nonlinear[k].iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            let err = run.nonlinear[k]
+                .iter()
+                .zip(&run.ts[k])
+                .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+            assert!(
+                err <= 1e-6 * peak.max(1e-12),
+                "{inp:?} {name}: error {err:e}, peak {peak:e}"
+            );
+        }
+    }
+    // Narrow sectors: the run says which premise left, when and by how much.
+    let narrow = HalfCarMr {
+        bounds: [
+            m.bounds[0],
+            (m.bounds[1].0 * 0.5, m.bounds[1].1 * 0.5),
+            m.bounds[2],
+            m.bounds[3],
+        ],
+        ..m.clone()
+    };
+    let ts_n = build(&narrow).expect("build");
+    let run = validate(&narrow, &ts_n, &inputs[0], 1.0, 200.0).expect("validate");
+    assert!(
+        run.exits
+            .iter()
+            .any(|(t, e)| e.premise == "front.epsilon" && *t > 0.2 && e.by > 0.0),
+        "{:?}",
+        run.exits
+    );
+}

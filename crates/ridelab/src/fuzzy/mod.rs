@@ -109,6 +109,7 @@ pub mod mamdani;
 pub mod membership;
 pub mod spec;
 pub mod takagi_sugeno;
+pub mod ts_validation;
 
 pub use mamdani::{
     grid, AndOperator, Defuzzification, Fis, FisParts, Rule, Term, Variable, DEFAULT_POINTS,
