@@ -146,3 +146,80 @@ fn ts_and_nonlinear_responses_agree_on_the_bump_and_the_sine() {
         run.exits
     );
 }
+
+/// `ts_model.json` follows docs/outputs.md: 16 rules in binary order (premise 0 most
+/// significant), each vertex's matrices at its sector bounds. Checked on one entry by hand:
+/// in rule 0b1010 (both currents at 1.75 A) ∂z̈/∂ż = −2 (c_a + c_b·1.75)/M.
+#[test]
+fn ts_model_json_follows_the_output_contract() {
+    let m = model();
+    let ts = build(&m).expect("build");
+    let text = serde_json::to_string(&ts.to_json()).expect("serialise");
+    let v: serde_json::Value = serde_json::from_str(&text).expect("parse");
+    let keys: Vec<&str> = v
+        .as_object()
+        .expect("ts_model.json layout")
+        .keys()
+        .map(|k| k.as_str())
+        .collect();
+    assert_eq!(
+        keys,
+        ["disturbances", "inputs", "premises", "rules", "states"]
+    );
+    assert_eq!(
+        v["states"].as_array().expect("ts_model.json layout").len(),
+        12
+    );
+    assert_eq!(
+        v["inputs"].as_array().expect("ts_model.json layout").len(),
+        2
+    );
+    assert_eq!(
+        v["disturbances"]
+            .as_array()
+            .expect("ts_model.json layout")
+            .len(),
+        2
+    );
+    let premises = v["premises"].as_array().expect("ts_model.json layout");
+    assert_eq!(premises.len(), 4);
+    for (p, (lo, hi)) in premises.iter().zip(m.bounds) {
+        assert_eq!(p["min"].as_f64(), Some(lo));
+        assert_eq!(p["max"].as_f64(), Some(hi));
+    }
+    let rules = v["rules"].as_array().expect("ts_model.json layout");
+    assert_eq!(rules.len(), 16);
+    for (i, r) in rules.iter().enumerate() {
+        let bits: Vec<u64> = r["vertex"]
+            .as_array()
+            .expect("ts_model.json layout")
+            .iter()
+            .map(|b| b.as_u64().expect("ts_model.json layout"))
+            .collect();
+        let want: Vec<u64> = (0..4).map(|j| ((i >> (3 - j)) & 1) as u64).collect();
+        assert_eq!(bits, want, "rule {i}");
+        for (key, cols) in [("A", 12), ("B", 2), ("E", 2)] {
+            let rows = r[key].as_array().expect("ts_model.json layout");
+            assert_eq!(rows.len(), 12, "rule {i} {key}");
+            assert!(
+                rows.iter()
+                    .all(|row| row.as_array().expect("ts_model.json layout").len() == cols),
+                "rule {i} {key}"
+            );
+        }
+        // The JSON carries the rule's matrices exactly (round trip through text).
+        for row in 0..12 {
+            for col in 0..12 {
+                assert_eq!(
+                    r["A"][row][col].as_f64().expect("ts_model.json layout"),
+                    ts.rules[i].a[(row, col)] + 0.0
+                );
+            }
+        }
+    }
+    let a44 = rules[0b1010]["A"][4][4]
+        .as_f64()
+        .expect("ts_model.json layout");
+    let want = -2.0 * (m.c.0 + m.c.1 * 1.75) / m.body_mass;
+    assert!((a44 - want).abs() < 1e-12 * want.abs(), "{a44} vs {want}");
+}

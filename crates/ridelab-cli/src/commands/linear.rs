@@ -7,11 +7,7 @@ use ridelab::scenario::Scenario;
 use serde_json::json;
 use std::path::Path;
 
-fn rows(m: &nalgebra::DMatrix<f64>) -> Vec<Vec<f64>> {
-    (0..m.nrows())
-        .map(|i| (0..m.ncols()).map(|j| m[(i, j)] + 0.0).collect())
-        .collect()
-}
+use ridelab::linalg::matrix_rows as rows;
 
 pub fn cmd(file: &Path, as_json: bool, overrides: &[(String, toml::Value)]) -> CliResult<()> {
     let f = file.display().to_string();

@@ -176,6 +176,27 @@ impl TsSystem {
         }
         dx.as_slice().to_vec()
     }
+
+    /// The `ts_model.json` document of docs/outputs.md: `{"states", "inputs",
+    /// "disturbances", "premises": [{"name", "min", "max"}], "rules": [{"vertex", "A", "B",
+    /// "E"}]}`, matrices as row-major arrays of rows, rules in binary order. Keys are sorted
+    /// (serde_json's ordered map), so the same model gives the same bytes.
+    pub fn to_json(&self) -> serde_json::Value {
+        use crate::linalg::matrix_rows;
+        use serde_json::json;
+        json!({
+            "states": self.states,
+            "inputs": self.inputs,
+            "disturbances": self.disturbances,
+            "premises": self.premises.iter().map(|p| json!({"name": p.name, "min": p.min, "max": p.max})).collect::<Vec<_>>(),
+            "rules": self.rules.iter().map(|r| json!({
+                "vertex": r.vertex,
+                "A": matrix_rows(&r.a),
+                "B": matrix_rows(&r.b),
+                "E": matrix_rows(&r.e),
+            })).collect::<Vec<_>>(),
+        })
+    }
 }
 
 #[cfg(test)]

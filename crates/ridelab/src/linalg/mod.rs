@@ -5,3 +5,12 @@ pub mod lyapunov;
 
 pub use care::{care, CareSolution};
 pub use lyapunov::lyapunov;
+
+/// A matrix as its rows (row-major), the layout of every matrix in the JSON outputs
+/// (docs/outputs.md). Adding 0.0 turns −0.0 into 0.0 so that outputs do not depend on the
+/// sign of zero.
+pub fn matrix_rows(m: &nalgebra::DMatrix<f64>) -> Vec<Vec<f64>> {
+    (0..m.nrows())
+        .map(|i| (0..m.ncols()).map(|j| m[(i, j)] + 0.0).collect())
+        .collect()
+}
