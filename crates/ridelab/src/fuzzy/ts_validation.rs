@@ -147,14 +147,8 @@ pub struct ValidationRun {
     pub exits: Vec<(f64, SectorExit)>,
 }
 
-/// Simulates the nonlinear model and its T-S model (DOPRI5, rtol 1e-10) on `input`.
-pub fn validate(
-    model: &HalfCarMr,
-    ts: &TsSystem,
-    input: &TestInput,
-    duration: f64,
-    output_rate: f64,
-) -> Result<ValidationRun> {
+/// Recorded channels: the 12 states, `body.heave_acc`, `body.pitch_acc`, the 4 premises.
+fn channel_names(model: &HalfCarMr) -> Vec<String> {
     let mut names = model.states();
     names.push("body.heave_acc".into());
     names.push("body.pitch_acc".into());
@@ -164,7 +158,19 @@ pub fn validate(
             .into_iter()
             .map(|p| format!("premise.{}", p.name)),
     );
-    let channels: Vec<Channel> = names
+    names
+}
+
+/// One DOPRI5 run (rtol 1e-10, atol 1e-13, max step 5 ms) of the nonlinear model
+/// (`ts = None`) or of its T-S blend.
+fn simulate(
+    model: &HalfCarMr,
+    ts: Option<&TsSystem>,
+    input: &TestInput,
+    duration: f64,
+    output_rate: f64,
+) -> Result<crate::sim::Recording> {
+    let channels: Vec<Channel> = channel_names(model)
         .iter()
         .map(|n| Channel::new(n.clone(), "", ""))
         .collect();
@@ -177,17 +183,29 @@ pub fn validate(
             max_step: 0.005,
         }),
     };
-    let mut recs = Vec::new();
-    for t in [None, Some(ts)] {
-        let plant = Ode {
-            model,
-            ts: t,
-            input,
-            names: model.states(),
-            channels: channels.clone(),
-        };
-        recs.push(Runner::run(&plant, &mut Passive, &settings)?);
-    }
+    let plant = Ode {
+        model,
+        ts,
+        input,
+        names: model.states(),
+        channels,
+    };
+    Runner::run(&plant, &mut Passive, &settings)
+}
+
+/// Simulates the nonlinear model and its T-S model (DOPRI5, rtol 1e-10) on `input`.
+pub fn validate(
+    model: &HalfCarMr,
+    ts: &TsSystem,
+    input: &TestInput,
+    duration: f64,
+    output_rate: f64,
+) -> Result<ValidationRun> {
+    let names = channel_names(model);
+    let mut recs = vec![
+        simulate(model, None, input, duration, output_rate)?,
+        simulate(model, Some(ts), input, duration, output_rate)?,
+    ];
     // Sector exits along the nonlinear trajectory.
     let mut exits: Vec<(f64, SectorExit)> = Vec::new();
     for (k, &t) in recs[0].t.iter().enumerate() {
@@ -229,13 +247,12 @@ pub fn envelope_bounds(
         ],
         ..model.clone()
     };
-    let ts = super::takagi_sugeno::build(&wide)?;
     let mut lo = [f64::INFINITY; 2];
     let mut hi = [f64::NEG_INFINITY; 2];
     for inp in inputs {
-        let run = validate(&wide, &ts, inp, duration, 1000.0)?;
+        let run = simulate(&wide, None, inp, duration, 1000.0)?;
         for (j, col) in [15usize, 17].iter().enumerate() {
-            for v in &run.nonlinear[*col] {
+            for v in &run.data[*col] {
                 lo[j] = lo[j].min(*v);
                 hi[j] = hi[j].max(*v);
             }
