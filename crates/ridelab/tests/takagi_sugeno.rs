@@ -93,22 +93,22 @@ fn ts_and_nonlinear_responses_agree_on_the_bump_and_the_sine() {
     let inputs = [
         TestInput::Bump {
             height: 0.04,
-            t_front: 0.2,
-            t_rear: 0.8,
+            t_front: 0.5,
+            t_rear: 3.0,
             width: 0.25,
         },
         TestInput::Sine {
             amplitude: 0.01,
             frequency: 2.0,
-            delay: 0.3,
+            delay: 2.5,
         },
     ];
     let base = model();
-    let bounds = envelope_bounds(&base, &inputs, 1.5, 0.1).expect("envelope");
+    let bounds = envelope_bounds(&base, &inputs, 5.0, 0.1).expect("envelope");
     let m = HalfCarMr { bounds, ..base };
     let ts = build(&m).expect("build");
     for inp in &inputs {
-        let run = validate(&m, &ts, inp, 1.5, 200.0).expect("validate");
+        let run = validate(&m, &ts, inp, 5.0, 500.0).expect("validate");
         assert!(
             run.exits.is_empty(),
             "{inp:?}: premises left their sectors: {:?}",
@@ -137,11 +137,11 @@ fn ts_and_nonlinear_responses_agree_on_the_bump_and_the_sine() {
         ..m.clone()
     };
     let ts_n = build(&narrow).expect("build");
-    let run = validate(&narrow, &ts_n, &inputs[0], 1.0, 200.0).expect("validate");
+    let run = validate(&narrow, &ts_n, &inputs[0], 5.0, 500.0).expect("validate");
     assert!(
         run.exits
             .iter()
-            .any(|(t, e)| e.premise == "front.epsilon" && *t > 0.2 && e.by > 0.0),
+            .any(|(t, e)| e.premise == "front.epsilon" && *t > 0.5 && e.by > 0.0),
         "{:?}",
         run.exits
     );
