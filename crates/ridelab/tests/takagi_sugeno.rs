@@ -10,28 +10,7 @@ use ridelab::fuzzy::takagi_sugeno::{build, TsModel};
 const DAMPER: &str = "{ type = \"mr-bouc-wen\", command_unit = \"A\", command_min = 0.18, command_max = 1.75, eta = 100.0, c = { a = 800.0, b = 1800.0 }, k = { a = 300.0, b = 600.0 }, alpha = { a = 8000.0, b = 40000.0 }, gamma = 3.0e5, beta = 3.0e5, delta = 60.0, n = 2.0 }";
 
 fn model() -> HalfCarMr {
-    HalfCarMr {
-        body_mass: 600.0,
-        pitch_inertia: 1050.0,
-        a: 1.1,
-        b: 1.1,
-        wheel_mass: [50.0, 50.0],
-        spring: [18000.0, 18000.0],
-        tire: [180000.0, 180000.0],
-        c: (800.0, 1800.0),
-        k: (300.0, 600.0),
-        alpha: (8000.0, 40000.0),
-        gamma: 3.0e5,
-        beta: 3.0e5,
-        delta: 60.0,
-        eta: 100.0,
-        bounds: [
-            (0.18, 1.75),
-            (-3000.0, 3000.0),
-            (0.18, 1.75),
-            (-3000.0, 3000.0),
-        ],
-    }
+    HalfCarMr::study002_substitute()
 }
 
 #[test]

@@ -180,15 +180,17 @@ impl TsModel for HalfCarMr {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::super::takagi_sugeno::build;
-    use super::*;
-
-    /// Study 002's half car (a substitute: study 000's numbers are lost) with the Bouc-Wen
-    /// substitute damper of tests/fixtures/mr.
-    fn model() -> HalfCarMr {
-        HalfCarMr {
+impl HalfCarMr {
+    /// The parameter set the tests and docs use in place of study 000's lost numbers:
+    /// study 002's half car (preset `study002-half-pitch`: M = 600 kg, I = 1050 kg·m²,
+    /// a = b = 1.1 m, m_u = 50 kg, k_s = 18 kN/m, k_t = 180 kN/m; its 120 N·s/m tyre damping
+    /// is dropped, as in study 000's model) and the substitute
+    /// Bouc-Wen damper of tests/fixtures/mr (c = 800 + 1800 i N·s/m, k = 300 + 600 i N/m,
+    /// α = 8000 + 40000 i N/m, γ = β = 3·10⁵ m⁻², δ = 60, η = 100 s⁻¹). Current sectors are
+    /// the command range [0.18, 1.75] A; the ε sectors ±3000 s⁻¹ are a starting point, to be
+    /// replaced by `ts_validation::envelope_bounds`.
+    pub fn study002_substitute() -> Self {
+        Self {
             body_mass: 600.0,
             pitch_inertia: 1050.0,
             a: 1.1,
@@ -210,6 +212,16 @@ mod tests {
                 (-3000.0, 3000.0),
             ],
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::takagi_sugeno::build;
+    use super::*;
+
+    fn model() -> HalfCarMr {
+        HalfCarMr::study002_substitute()
     }
 
     #[test]
