@@ -91,9 +91,45 @@ enum Command {
         #[command(subcommand)]
         command: FisCommand,
     },
+    /// Takagi–Sugeno models: build the vertex systems, validate them against the nonlinear
+    /// model, synthesise a PDC controller by LMIs (docs/takagi-sugeno.md).
+    Ts {
+        #[command(subcommand)]
+        command: TsCommand,
+    },
     /// Vary parameters (in parallel) and tabulate the metrics of every run.
     Sweep {
         sweep: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long)]
+        force: bool,
+    },
+}
+
+#[derive(Subcommand)]
+enum TsCommand {
+    /// Vertex systems and premise sectors: ts_model.json.
+    Build {
+        model: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long)]
+        force: bool,
+    },
+    /// Nonlinear and T-S models side by side on the test inputs: validation-<case>.csv,
+    /// validation.json, plots, report.html.
+    Validate {
+        model: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long)]
+        force: bool,
+    },
+    /// PDC controller by LMIs (needs the `lmi` feature): controller.json, closed_loop.csv,
+    /// closed_loop.json, report.html.
+    Synthesize {
+        model: PathBuf,
         #[arg(long)]
         out: PathBuf,
         #[arg(long)]
@@ -207,6 +243,15 @@ fn main() -> ExitCode {
             .and_then(|s| commands::freq::cmd(&scenario, &out, force, from, to, points, &s)),
         Command::Compare { study, out, force } => commands::compare::cmd(&study, &out, force),
         Command::Sweep { sweep, out, force } => commands::sweep::cmd(&sweep, &out, force),
+        Command::Ts { command } => match command {
+            TsCommand::Build { model, out, force } => commands::ts::build(&model, &out, force),
+            TsCommand::Validate { model, out, force } => {
+                commands::ts::validate(&model, &out, force)
+            }
+            TsCommand::Synthesize { model, out, force } => {
+                commands::ts::synthesize(&model, &out, force)
+            }
+        },
         Command::Characterize { damper, out, force } => {
             commands::characterize::cmd(&damper, &out, force)
         }

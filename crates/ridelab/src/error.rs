@@ -21,6 +21,9 @@ pub enum Error {
     /// An integrator could not proceed (step size underflow, too many steps).
     #[error("integrator: {0}")]
     Integrator(String),
+    /// The operation needs a cargo feature this build does not have (e.g. `lmi`).
+    #[error("{0}")]
+    Unsupported(String),
     /// Reading an input file failed.
     #[error("{path}: {message}")]
     Io { path: String, message: String },

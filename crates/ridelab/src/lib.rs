@@ -8,6 +8,7 @@ pub mod element;
 pub mod error;
 pub mod fuzzy;
 pub mod linalg;
+pub mod lmi;
 pub mod metrics;
 pub mod road;
 pub mod scenario;
@@ -16,4 +17,8 @@ pub mod table;
 pub mod vehicle;
 
 pub use error::{Error, Result};
+
+// Links Debian's OpenBLAS/LAPACK for Clarabel's PSD cones (feature `lmi` only).
+#[cfg(feature = "lmi")]
+extern crate openblas_src;
 pub use table::TimeTable;

@@ -21,9 +21,11 @@ fn ts_model_equals_the_vehicle_model_with_bouc_wen_dampers() {
     let m = model();
     let ts = build(&m).expect("build");
     // Vehicle state order: q, q̇, front damper (z, i), rear damper (z, i).
-    let to_vehicle = |x: &[f64]| -> Vec<f64> {
+    // The T-S model's currents are offsets from i₀; the vehicle's are absolute.
+    let i0 = m.nominal_current;
+    let reorder = |x: &[f64], shift: f64| -> Vec<f64> {
         let mut v = x[..8].to_vec();
-        v.extend_from_slice(&[x[8], x[10], x[9], x[11]]);
+        v.extend_from_slice(&[x[8], x[10] + shift, x[9], x[11] + shift]);
         v
     };
     let mut seed = 99u64;
@@ -33,26 +35,31 @@ fn ts_model_equals_the_vehicle_model_with_bouc_wen_dampers() {
             .wrapping_add(1442695040888963407);
         s * (((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0)
     };
-    for _ in 0..200 {
+    let mut checked = 0;
+    for _ in 0..400 {
         let mut x = vec![0.0; 12];
         x[..4].iter_mut().for_each(|v| *v = rnd(0.05));
         x[4..8].iter_mut().for_each(|v| *v = rnd(0.5));
         x[8] = rnd(0.005);
         x[9] = rnd(0.005);
-        x[10] = 0.96 + rnd(0.7);
-        x[11] = 0.96 + rnd(0.7);
-        let u = [0.96 + rnd(0.7), 0.96 + rnd(0.7)];
+        x[10] = rnd(0.7);
+        x[11] = rnd(0.7);
+        let u = [rnd(0.7), rnd(0.7)];
         let w = [rnd(0.04), rnd(0.04)];
         let mut dv = vec![0.0; 12];
         s.model.rhs_explicit(
-            &to_vehicle(&x),
-            &u,
+            &reorder(&x, i0),
+            &[u[0] + i0, u[1] + i0],
             &[(w[0], 0.0), (w[1], 0.0)],
             [0.0; 3],
             &mut dv,
         );
         let theta = m.premise_values(&x, &u);
-        let dt = to_vehicle(&ts.rhs(&theta, &x, &u, &w));
+        if !ts.memberships(&theta).1.is_empty() {
+            continue; // exact only inside the sectors
+        }
+        checked += 1;
+        let dt = reorder(&ts.rhs(&theta, &x, &u, &w), 0.0);
         for i in 0..12 {
             assert!(
                 (dv[i] - dt[i]).abs() < 1e-9 * dv[i].abs().max(1.0),
@@ -62,6 +69,7 @@ fn ts_model_equals_the_vehicle_model_with_bouc_wen_dampers() {
             );
         }
     }
+    assert!(checked >= 200, "{checked} points inside the sectors");
 }
 
 /// The Must-show: inside the sectors (bounds from the simulated envelope plus a
@@ -83,8 +91,11 @@ fn ts_and_nonlinear_responses_agree_on_the_bump_and_the_sine() {
         },
     ];
     let base = model();
-    let bounds = envelope_bounds(&base, &inputs, 5.0, 0.1).expect("envelope");
-    let m = HalfCarMr { bounds, ..base };
+    let bounds = envelope_bounds(&base, &base, &inputs, 5.0, 0.1).expect("envelope");
+    let m = HalfCarMr {
+        bounds: bounds.try_into().expect("four premises"),
+        ..base
+    };
     let ts = build(&m).expect("build");
     for inp in &inputs {
         let run = validate(&m, &ts, inp, 5.0, 500.0).expect("validate");
@@ -128,7 +139,9 @@ fn ts_and_nonlinear_responses_agree_on_the_bump_and_the_sine() {
 
 /// `ts_model.json` follows docs/outputs.md: 16 rules in binary order (premise 0 most
 /// significant), each vertex's matrices at its sector bounds. Checked on one entry by hand:
-/// in rule 0b1010 (both currents at 1.75 A) ∂z̈/∂ż = −2 (c_a + c_b·1.75)/M.
+/// ∂z̈/∂ż = −2 (c_a + c_b i₀)/M in every rule, and in rule 0b1010 (ρ_f, ρ_r at their upper
+/// bounds, ε_f, ε_r at their lower) ∂z̈/∂(i_f − i₀) = −ρ_f,max/M, ∂z̈_uf/∂(i_f − i₀) =
+/// ρ_f,max/m_uf and ∂ż_f/∂z_f = ε_f,min.
 #[test]
 fn ts_model_json_follows_the_output_contract() {
     let m = model();
@@ -196,9 +209,20 @@ fn ts_model_json_follows_the_output_contract() {
             }
         }
     }
-    let a44 = rules[0b1010]["A"][4][4]
-        .as_f64()
-        .expect("ts_model.json layout");
-    let want = -2.0 * (m.c.0 + m.c.1 * 1.75) / m.body_mass;
-    assert!((a44 - want).abs() < 1e-12 * want.abs(), "{a44} vs {want}");
+    let a = |rule: usize, r: usize, c: usize| {
+        rules[rule]["A"][r][c]
+            .as_f64()
+            .expect("ts_model.json layout")
+    };
+    let close =
+        |got: f64, want: f64| assert!((got - want).abs() <= 1e-12 * want.abs(), "{got} vs {want}");
+    for rule in 0..16 {
+        close(
+            a(rule, 4, 4),
+            -2.0 * (m.c.0 + m.c.1 * m.nominal_current) / m.body_mass,
+        );
+    }
+    close(a(0b1010, 4, 10), -m.bounds[0].1 / m.body_mass);
+    close(a(0b1010, 6, 10), m.bounds[0].1 / m.wheel_mass[0]);
+    close(a(0b1010, 8, 8), m.bounds[1].0);
 }

@@ -9,3 +9,5 @@ pub mod linear;
 pub mod run;
 pub mod sweep;
 pub mod train;
+pub mod ts;
+pub mod ts_synthesize;

@@ -2,17 +2,34 @@
 //! dampers and first-order coils, written as ẋ = A(θ) x + B u + E w with four premise
 //! variables (two per damper), so that its 16-rule T-S model is exact inside the sectors.
 
-use super::takagi_sugeno::{Premise, TsModel};
+use super::takagi_sugeno::{OutputRow, Premise, TsModel};
 use nalgebra::DMatrix;
 
+/// Which two nonlinear terms per damper become premise variables. Both make A(θ) affine in
+/// θ, so both 16-rule models are exact inside their sectors; they differ in what the input
+/// can do in a vertex system.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PremiseSet {
+    /// θ = (ρ_f, ε_f, ρ_r, ε_r) with ρ_j = c_b Δ̇_j + k_b Δ_j + α_b z_j, the damper force per
+    /// ampere (N/A), multiplying the coil current: the paper's split (§1.5 of the reference
+    /// notes). The current reaches the body in every vertex, so PDC synthesis has an input.
+    ForcePerAmpere,
+    /// θ = (i_f, ε_f, i_r, ε_r): the currents themselves, frozen in c(i), k(i), α(i). Exact
+    /// too, but in every vertex the current acts on nothing (it only moves the memberships),
+    /// so it suits simulation, not synthesis.
+    Current,
+}
+
 /// Half car (heave z, pitch θ nose-up, wheels z_uf, z_ur; a, b from the CG) with two
-/// identical Bouc-Wen MR dampers (element/mr_bouc_wen.rs) and coils i̇ = η (u − i).
-/// State x = [z, θ, z_uf, z_ur, ż, θ̇, ż_uf, ż_ur, z_f, z_r, i_f, i_r] (m, rad, m/s, rad/s,
-/// A), inputs u = [i_f,cmd, i_r,cmd] (A), disturbances w = [z_rf, z_rr] (m; no tyre damping).
+/// identical Bouc-Wen MR dampers (element/mr_bouc_wen.rs) and coils i̇ = η (i_cmd − i).
+/// State x = [z, θ, z_uf, z_ur, ż, θ̇, ż_uf, ż_ur, z_f, z_r, i_f − i₀, i_r − i₀] (m, rad,
+/// m/s, rad/s, m, A), inputs u = [i_f,cmd − i₀, i_r,cmd − i₀] (A), disturbances
+/// w = [z_rf, z_rr] (m; no tyre damping). Currents are offsets from the nominal i₀ so that
+/// x = 0, u = 0 is an equilibrium inside the current range and |u| ≤ (i_max − i_min)/2 is the
+/// whole range when i₀ is its midpoint.
 /// Damper j resists with F_j = (c_a + c_b i_j) Δ̇_j + (k_a + k_b i_j) Δ_j + (α_a + α_b i_j) z_j,
 /// ż_j = δ Δ̇_j + ε_j z_j with ε_j = −γ|Δ̇_j||z_j| − β Δ̇_j z_j (n = 2), Δ_f = z + aθ − z_uf,
-/// Δ_r = z − bθ − z_ur. Premises: θ₁ = i_f, θ₂ = ε_f, θ₃ = i_r, θ₄ = ε_r — each multiplies
-/// a constant matrix, so A(θ) is affine in θ and the sector rewriting is exact.
+/// Δ_r = z − bθ − z_ur. Premises: see [`PremiseSet`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct HalfCarMr {
     pub body_mass: f64,
@@ -30,7 +47,12 @@ pub struct HalfCarMr {
     pub beta: f64,
     pub delta: f64,
     pub eta: f64,
-    /// Sectors of the four premises, in order i_f, ε_f, i_r, ε_r.
+    /// The coil current range [i_min, i_max] in A (study 000: [0.18, 1.75]).
+    pub current_range: (f64, f64),
+    /// i₀ in A: the current the state and input are measured from.
+    pub nominal_current: f64,
+    pub premise_set: PremiseSet,
+    /// Sectors of the four premises, in [`PremiseSet`] order.
     pub bounds: [(f64, f64); 4],
 }
 
@@ -52,20 +74,31 @@ impl HalfCarMr {
         })
     }
 
+    /// ρ_j = c_b Δ̇_j + k_b Δ_j + α_b z_j, the damper force per ampere (N/A).
+    pub fn force_per_ampere(&self, x: &[f64]) -> [f64; 2] {
+        let d = self.deflections(x);
+        [0, 1].map(|j| self.c.1 * d[j].1 + self.k.1 * d[j].0 + self.alpha.1 * x[8 + j])
+    }
+
+    /// The damper forces F_f, F_r (N) at the state.
+    pub fn damper_forces(&self, x: &[f64]) -> [f64; 2] {
+        let d = self.deflections(x);
+        [0, 1].map(|j| {
+            let i = self.nominal_current + x[10 + j];
+            let (dl, dv) = d[j];
+            (self.c.0 + self.c.1 * i) * dv
+                + (self.k.0 + self.k.1 * i) * dl
+                + (self.alpha.0 + self.alpha.1 * i) * x[8 + j]
+        })
+    }
+
     /// The nonlinear right-hand side written directly from the equations (the reference
     /// the T-S model is validated against).
     pub fn rhs(&self, x: &[f64], u: &[f64], w: &[f64]) -> Vec<f64> {
         let d = self.deflections(x);
         let eps = self.epsilon(x);
-        let mut f = [0.0; 2];
-        for j in 0..2 {
-            let i = x[10 + j];
-            let (dl, dv) = d[j];
-            f[j] = self.spring[j] * dl
-                + (self.c.0 + self.c.1 * i) * dv
-                + (self.k.0 + self.k.1 * i) * dl
-                + (self.alpha.0 + self.alpha.1 * i) * x[8 + j];
-        }
+        let fd = self.damper_forces(x);
+        let f = [0, 1].map(|j| self.spring[j] * d[j].0 + fd[j]);
         let mut dx = vec![0.0; 12];
         dx[..4].copy_from_slice(&x[4..8]);
         dx[4] = -(f[0] + f[1]) / self.body_mass;
@@ -92,6 +125,88 @@ impl HalfCarMr {
         dv[wheel + 4] = -1.0;
         (dl, dv)
     }
+
+    /// The mechanical part of A(θ) and E shared by this model and its paper variant:
+    /// rows 0–9 (positions, velocities, Bouc-Wen states) with the damper force of corner j
+    /// written as `force_row(j)` (a linear form of x over 12 columns).
+    pub(crate) fn mechanics(
+        &self,
+        force_row: impl Fn(usize) -> [f64; 12],
+        epsilon: [f64; 2],
+        delta: f64,
+    ) -> (DMatrix<f64>, DMatrix<f64>) {
+        let mut a = DMatrix::<f64>::zeros(12, 12);
+        for k in 0..4 {
+            a[(k, k + 4)] = 1.0;
+        }
+        for j in 0..2 {
+            let (dl, dv) = self.rows(j);
+            let fr = force_row(j);
+            let arm = if j == 0 { -self.a } else { self.b };
+            for c in 0..12 {
+                let f = fr[c] + self.spring[j] * dl[c];
+                a[(4, c)] -= f / self.body_mass;
+                a[(5, c)] += arm * f / self.pitch_inertia;
+                a[(6 + j, c)] += f / self.wheel_mass[j];
+                a[(8 + j, c)] += delta * dv[c];
+            }
+            a[(6 + j, 2 + j)] -= self.tire[j] / self.wheel_mass[j];
+            a[(8 + j, 8 + j)] += epsilon[j];
+        }
+        let mut e = DMatrix::<f64>::zeros(12, 2);
+        e[(6, 0)] = self.tire[0] / self.wheel_mass[0];
+        e[(7, 1)] = self.tire[1] / self.wheel_mass[1];
+        (a, e)
+    }
+
+    /// Damper force of corner j as a linear form of x with the current (absolute, A) frozen
+    /// at `i` and, when `rho` is given, the current offset column carrying ρ_j.
+    pub(crate) fn force_row(&self, j: usize, i: f64, rho: Option<f64>) -> [f64; 12] {
+        let (dl, dv) = self.rows(j);
+        let mut fr = [0.0; 12];
+        for c in 0..12 {
+            fr[c] = (self.k.0 + self.k.1 * i) * dl[c] + (self.c.0 + self.c.1 * i) * dv[c];
+        }
+        fr[8 + j] += self.alpha.0 + self.alpha.1 * i;
+        if let Some(r) = rho {
+            fr[10 + j] += r;
+        }
+        fr
+    }
+
+    /// Premise names in [`PremiseSet`] order.
+    pub fn premise_names(&self) -> [&'static str; 4] {
+        match self.premise_set {
+            PremiseSet::ForcePerAmpere => [
+                "front.force_per_amp",
+                "front.epsilon",
+                "rear.force_per_amp",
+                "rear.epsilon",
+            ],
+            PremiseSet::Current => [
+                "front.current",
+                "front.epsilon",
+                "rear.current",
+                "rear.epsilon",
+            ],
+        }
+    }
+}
+
+/// Physical premise ranges shared with the paper variant (see `premise_range`).
+pub(crate) fn epsilon_or_current_range(
+    set: PremiseSet,
+    j: usize,
+    gamma: f64,
+    beta: f64,
+    current: (f64, f64),
+) -> (f64, f64) {
+    let inf = f64::INFINITY;
+    match (j % 2, set) {
+        (1, _) if gamma >= beta.abs() => (-inf, 0.0),
+        (0, PremiseSet::Current) => current,
+        _ => (-inf, inf),
+    }
 }
 
 impl TsModel for HalfCarMr {
@@ -107,27 +222,21 @@ impl TsModel for HalfCarMr {
             "rear.wheel_vel",
             "front.damper.z",
             "rear.damper.z",
-            "front.current",
-            "rear.current",
+            "front.current_offset",
+            "rear.current_offset",
         ]
         .iter()
         .map(|s| s.to_string())
         .collect()
     }
     fn inputs(&self) -> Vec<String> {
-        vec!["front.command".into(), "rear.command".into()]
+        vec!["front.command_offset".into(), "rear.command_offset".into()]
     }
     fn disturbances(&self) -> Vec<String> {
         vec!["front.road".into(), "rear.road".into()]
     }
     fn premises(&self) -> Vec<Premise> {
-        let names = [
-            "front.current",
-            "front.epsilon",
-            "rear.current",
-            "rear.epsilon",
-        ];
-        names
+        self.premise_names()
             .iter()
             .zip(self.bounds)
             .map(|(n, (lo, hi))| Premise {
@@ -139,44 +248,73 @@ impl TsModel for HalfCarMr {
     }
     fn premise_values(&self, x: &[f64], _u: &[f64]) -> Vec<f64> {
         let e = self.epsilon(x);
-        vec![x[10], e[0], x[11], e[1]]
+        match self.premise_set {
+            PremiseSet::ForcePerAmpere => {
+                let r = self.force_per_ampere(x);
+                vec![r[0], e[0], r[1], e[1]]
+            }
+            PremiseSet::Current => vec![
+                self.nominal_current + x[10],
+                e[0],
+                self.nominal_current + x[11],
+                e[1],
+            ],
+        }
     }
     fn matrices(&self, th: &[f64]) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
-        let mut a = DMatrix::<f64>::zeros(12, 12);
-        for k in 0..4 {
-            a[(k, k + 4)] = 1.0;
-        }
-        // Damper force row of corner j as a linear form of x, with i_j frozen at its premise.
-        for j in 0..2 {
-            let (dl, dv) = self.rows(j);
-            let i = th[2 * j];
-            let mut frow = [0.0; 12];
-            for c in 0..12 {
-                frow[c] = (self.spring[j] + self.k.0 + self.k.1 * i) * dl[c]
-                    + (self.c.0 + self.c.1 * i) * dv[c];
-            }
-            frow[8 + j] += self.alpha.0 + self.alpha.1 * i;
-            let arm = if j == 0 { -self.a } else { self.b };
-            for c in 0..12 {
-                a[(4, c)] -= frow[c] / self.body_mass;
-                a[(5, c)] += arm * frow[c] / self.pitch_inertia;
-                a[(6 + j, c)] += frow[c] / self.wheel_mass[j];
-            }
-            a[(6 + j, 2 + j)] -= self.tire[j] / self.wheel_mass[j];
-            // Bouc-Wen: ż_j = δ Δ̇_j + ε_j z_j.
-            for c in 0..12 {
-                a[(8 + j, c)] += self.delta * dv[c];
-            }
-            a[(8 + j, 8 + j)] += th[2 * j + 1];
-            a[(10 + j, 10 + j)] = -self.eta;
-        }
+        let i0 = self.nominal_current;
+        let (mut a, e) = match self.premise_set {
+            PremiseSet::ForcePerAmpere => self.mechanics(
+                |j| self.force_row(j, i0, Some(th[2 * j])),
+                [th[1], th[3]],
+                self.delta,
+            ),
+            // F = c(i)Δ̇ + k(i)Δ + α(i)z with i frozen at the premise; the offset column is 0.
+            PremiseSet::Current => self.mechanics(
+                |j| self.force_row(j, th[2 * j], None),
+                [th[1], th[3]],
+                self.delta,
+            ),
+        };
+        a[(10, 10)] = -self.eta;
+        a[(11, 11)] = -self.eta;
         let mut b = DMatrix::<f64>::zeros(12, 2);
         b[(10, 0)] = self.eta;
         b[(11, 1)] = self.eta;
-        let mut e = DMatrix::<f64>::zeros(12, 2);
-        e[(6, 0)] = self.tire[0] / self.wheel_mass[0];
-        e[(7, 1)] = self.tire[1] / self.wheel_mass[1];
         (a, b, e)
+    }
+    /// Currents stay in the command range; ε_j ≤ 0 always when γ ≥ |β| (then
+    /// ε_j = −|Δ̇_j||z_j|(γ + β sgn(Δ̇_j z_j)) ≤ 0); ρ_j is unbounded.
+    fn premise_range(&self, j: usize) -> (f64, f64) {
+        epsilon_or_current_range(
+            self.premise_set,
+            j,
+            self.gamma,
+            self.beta,
+            self.current_range,
+        )
+    }
+    /// States by name, and `body.heave_acc` (z̈), `body.pitch_acc` (θ̈), `front.travel` /
+    /// `rear.travel` (Δ_f, Δ_r in m, compression negative) and `front.tyre_deflection` /
+    /// `rear.tyre_deflection` (z_u − z_r in m).
+    fn output(&self, name: &str) -> Option<OutputRow> {
+        let mut row = OutputRow::zeros(12, 2);
+        match name {
+            "body.heave_acc" => row.dx[4] = 1.0,
+            "body.pitch_acc" => row.dx[5] = 1.0,
+            "front.travel" => row.x = self.rows(0).0.to_vec(),
+            "rear.travel" => row.x = self.rows(1).0.to_vec(),
+            "front.tyre_deflection" | "rear.tyre_deflection" => {
+                let j = usize::from(name.starts_with("rear"));
+                row.x[2 + j] = 1.0;
+                row.w[j] = -1.0;
+            }
+            _ => {
+                let k = self.states().iter().position(|s| s == name)?;
+                row.x[k] = 1.0;
+            }
+        }
+        Some(row)
     }
 }
 
@@ -205,11 +343,14 @@ impl HalfCarMr {
             beta: 3.0e5,
             delta: 60.0,
             eta: 100.0,
+            current_range: (0.18, 1.75),
+            nominal_current: 0.965,
+            premise_set: PremiseSet::ForcePerAmpere,
             bounds: [
-                (0.18, 1.75),
-                (-3000.0, 3000.0),
-                (0.18, 1.75),
-                (-3000.0, 3000.0),
+                (-2000.0, 2000.0),
+                (-8000.0, 0.0),
+                (-2000.0, 2000.0),
+                (-8000.0, 0.0),
             ],
         }
     }
@@ -219,53 +360,58 @@ impl HalfCarMr {
 mod tests {
     use super::super::takagi_sugeno::build;
     use super::*;
+    use rand_chacha::ChaCha8Rng;
+    use rand_core::{Rng, SeedableRng};
 
-    fn model() -> HalfCarMr {
-        HalfCarMr::study002_substitute()
-    }
-
+    /// Both premise sets give a 16-rule model equal to the nonlinear right-hand side at
+    /// random states inside the sectors (seeded ChaCha8).
     #[test]
     fn sixteen_rule_model_is_exact_inside_the_sectors() {
-        let m = model();
-        let ts = build(&m).expect("build");
-        assert_eq!(ts.rules.len(), 16);
-        // Deterministic pseudo-random states inside the sectors.
-        let mut seed = 12345u64;
-        let mut rnd = |s: f64| {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            s * (((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0)
-        };
-        let mut checked = 0;
-        for _ in 0..500 {
-            let mut x = vec![0.0; 12];
-            x[..4].iter_mut().for_each(|v| *v = rnd(0.05));
-            x[4..8].iter_mut().for_each(|v| *v = rnd(0.5));
-            x[8] = rnd(0.01);
-            x[9] = rnd(0.01);
-            x[10] = 0.96 + rnd(0.75);
-            x[11] = 0.96 + rnd(0.75);
-            let u = [0.96 + rnd(0.7), 0.96 + rnd(0.7)];
-            let w = [rnd(0.04), rnd(0.04)];
-            let theta = m.premise_values(&x, &u);
-            let (_, exits) = ts.memberships(&theta);
-            if !exits.is_empty() {
-                continue;
+        for set in [PremiseSet::ForcePerAmpere, PremiseSet::Current] {
+            let mut m = HalfCarMr::study002_substitute();
+            m.premise_set = set;
+            if set == PremiseSet::Current {
+                m.bounds[0] = m.current_range;
+                m.bounds[2] = m.current_range;
             }
-            let a = m.rhs(&x, &u, &w);
-            let b = ts.rhs(&theta, &x, &u, &w);
-            for i in 0..12 {
-                let scale = a[i].abs().max(1.0);
-                assert!(
-                    (a[i] - b[i]).abs() < 1e-10 * scale,
-                    "state {i}: {} vs {}",
-                    a[i],
-                    b[i]
-                );
+            let ts = build(&m).expect("build");
+            assert_eq!(ts.rules.len(), 16);
+            let mut rng = ChaCha8Rng::seed_from_u64(12345);
+            let mut rnd =
+                |s: f64| s * (((rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0);
+            let mut checked = 0;
+            for _ in 0..500 {
+                let mut x = vec![0.0; 12];
+                x[..4].iter_mut().for_each(|v| *v = rnd(0.05));
+                x[4..8].iter_mut().for_each(|v| *v = rnd(0.5));
+                x[8] = rnd(0.01);
+                x[9] = rnd(0.01);
+                x[10] = rnd(0.75);
+                x[11] = rnd(0.75);
+                let u = [rnd(0.7), rnd(0.7)];
+                let w = [rnd(0.04), rnd(0.04)];
+                let theta = m.premise_values(&x, &u);
+                let (_, exits) = ts.memberships(&theta);
+                if !exits.is_empty() {
+                    continue;
+                }
+                let a = m.rhs(&x, &u, &w);
+                let b = ts.rhs(&theta, &x, &u, &w);
+                for i in 0..12 {
+                    let scale = a[i].abs().max(1.0);
+                    assert!(
+                        (a[i] - b[i]).abs() < 1e-10 * scale,
+                        "{set:?} state {i}: {} vs {}",
+                        a[i],
+                        b[i]
+                    );
+                }
+                checked += 1;
             }
-            checked += 1;
+            assert!(
+                checked > 150,
+                "{set:?}: {checked} points inside the sectors"
+            );
         }
-        assert!(checked > 300, "{checked} points inside the sectors");
     }
 }

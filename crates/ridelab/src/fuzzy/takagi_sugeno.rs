@@ -21,7 +21,7 @@ pub struct Premise {
 }
 
 /// A model in T-S-ready form. Implement it for your own system (docs/takagi-sugeno.md).
-pub trait TsModel {
+pub trait TsModel: Sync {
     fn states(&self) -> Vec<String>;
     fn inputs(&self) -> Vec<String>;
     fn disturbances(&self) -> Vec<String>;
@@ -30,6 +30,51 @@ pub trait TsModel {
     fn premise_values(&self, x: &[f64], u: &[f64]) -> Vec<f64>;
     /// A(θ), B(θ), E: the matrices with the premise variables frozen at `theta`.
     fn matrices(&self, theta: &[f64]) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>);
+    /// Where premise j can be at all, whatever the motion (e.g. ε ≤ 0 for a Bouc-Wen term
+    /// with γ ≥ |β|); envelope bounds are clipped to it. Default: unbounded.
+    fn premise_range(&self, _j: usize) -> (f64, f64) {
+        (f64::NEG_INFINITY, f64::INFINITY)
+    }
+    /// A named output y = sₓ·x + s_ẋ·ẋ + s_w·w (for performance outputs of a synthesis).
+    /// The default knows the states by name; models add their own (accelerations, travel).
+    fn output(&self, name: &str) -> Option<OutputRow> {
+        let states = self.states();
+        let k = states.iter().position(|s| s == name)?;
+        let mut row = OutputRow::zeros(states.len(), self.disturbances().len());
+        row.x[k] = 1.0;
+        Some(row)
+    }
+}
+
+/// Coefficients of an output on the state, the state derivative and the disturbance.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OutputRow {
+    pub x: Vec<f64>,
+    pub dx: Vec<f64>,
+    pub w: Vec<f64>,
+}
+
+impl OutputRow {
+    pub fn zeros(n_states: usize, n_disturbances: usize) -> Self {
+        OutputRow {
+            x: vec![0.0; n_states],
+            dx: vec![0.0; n_states],
+            w: vec![0.0; n_disturbances],
+        }
+    }
+    /// y = c_i x + d_i u + f_i w for rule i: c_i = sₓ + s_ẋ A_i, d_i = s_ẋ B_i,
+    /// f_i = s_w + s_ẋ E_i.
+    pub fn for_rule(&self, rule: &Rule) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let sdx = nalgebra::RowDVector::from_row_slice(&self.dx);
+        let c = nalgebra::RowDVector::from_row_slice(&self.x) + &sdx * &rule.a;
+        let d = &sdx * &rule.b;
+        let f = nalgebra::RowDVector::from_row_slice(&self.w) + &sdx * &rule.e;
+        (
+            c.iter().copied().collect(),
+            d.iter().copied().collect(),
+            f.iter().copied().collect(),
+        )
+    }
 }
 
 /// One rule (vertex) of the T-S model.

@@ -63,7 +63,7 @@ impl TestInput {
             }
         }
     }
-    fn breakpoints(&self) -> Vec<f64> {
+    pub fn breakpoints(&self) -> Vec<f64> {
         match *self {
             TestInput::Bump {
                 t_front,
@@ -76,21 +76,37 @@ impl TestInput {
     }
 }
 
-/// The coil commands during validation: a slow sweep across the current range, so that
-/// the current premises move through their sectors: i_cmd = mid + half·sin(2π·0.5 t).
+/// The coil commands during validation, as offsets from the nominal current: a slow sweep
+/// across the current range, so that the current moves the dampers through their whole
+/// range: i_cmd = mid ± 0.45 (i_max − i_min) sin(π t), front and rear in opposite phase.
 pub fn command(model: &HalfCarMr, t: f64) -> [f64; 2] {
-    let (lo, hi) = model.bounds[0];
+    let (lo, hi) = model.current_range;
     let mid = 0.5 * (lo + hi);
     let half = 0.45 * (hi - lo);
-    [mid + half * (PI * t).sin(), mid - half * (PI * t).sin()]
+    let i0 = model.nominal_current;
+    [
+        mid + half * (PI * t).sin() - i0,
+        mid - half * (PI * t).sin() - i0,
+    ]
 }
 
+/// The nonlinear model, or a T-S model (`design` with its rules) driven by the same road
+/// and commands. The design may have fewer states (the paper variant has no coil states).
 struct Ode<'a> {
     model: &'a HalfCarMr,
-    ts: Option<&'a TsSystem>,
+    design: Option<(&'a dyn TsModel, &'a TsSystem)>,
     input: &'a TestInput,
     names: Vec<String>,
     channels: Vec<Channel>,
+}
+
+impl Ode<'_> {
+    fn premises(&self, x: &[f64], u: &[f64]) -> Vec<f64> {
+        match self.design {
+            Some((d, _)) => d.premise_values(x, u),
+            None => self.model.premise_values(x, u),
+        }
+    }
 }
 
 impl Plant for Ode<'_> {
@@ -101,16 +117,18 @@ impl Plant for Ode<'_> {
         0
     }
     fn initial_state(&self) -> Vec<f64> {
-        let mut x = vec![0.0; 12];
-        let c = command(self.model, 0.0);
-        x[10] = c[0];
-        x[11] = c[1];
+        let mut x = vec![0.0; self.names.len()];
+        if x.len() == 12 {
+            let c = command(self.model, 0.0);
+            x[10] = c[0];
+            x[11] = c[1];
+        }
         x
     }
     fn rhs(&self, t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) {
         let (w, u) = (self.input.road(t), command(self.model, t));
-        let f = match self.ts {
-            Some(ts) => ts.rhs(&self.model.premise_values(x, &u), x, &u, &w),
+        let f = match self.design {
+            Some((d, ts)) => ts.rhs(&d.premise_values(x, &u), x, &u, &w),
             None => self.model.rhs(x, &u, &w),
         };
         dx.copy_from_slice(&f);
@@ -119,13 +137,14 @@ impl Plant for Ode<'_> {
         &self.channels
     }
     fn outputs(&self, t: f64, x: &[f64], u: &[f64], y: &mut [f64]) {
-        let mut dx = vec![0.0; 12];
+        let n = x.len();
+        let mut dx = vec![0.0; n];
         self.rhs(t, x, u, &mut dx);
-        y[..12].copy_from_slice(x);
-        y[12] = dx[4];
-        y[13] = dx[5];
-        let th = self.model.premise_values(x, &command(self.model, t));
-        y[14..18].copy_from_slice(&th);
+        y[..n].copy_from_slice(x);
+        y[n] = dx[4];
+        y[n + 1] = dx[5];
+        let th = self.premises(x, &command(self.model, t));
+        y[n + 2..n + 2 + th.len()].copy_from_slice(&th);
     }
     fn breakpoints(&self, t0: f64, t1: f64) -> Vec<f64> {
         self.input
@@ -139,21 +158,25 @@ impl Plant for Ode<'_> {
 /// One validation run: both models' recordings and where the premises left their sectors.
 pub struct ValidationRun {
     pub t: Vec<f64>,
-    /// Channel names: the 12 states, `body.heave_acc`, `body.pitch_acc`, the 4 premises.
+    /// Channels both models have: the states, `body.heave_acc`, `body.pitch_acc`.
     pub names: Vec<String>,
     pub nonlinear: Vec<Vec<f64>>,
     pub ts: Vec<Vec<f64>>,
+    /// Premise values along the nonlinear motion (`premise.<name>`), for plots and bounds.
+    pub premise_names: Vec<String>,
+    pub premises: Vec<Vec<f64>>,
     /// First exit time and largest exit of each premise that left its sector.
     pub exits: Vec<(f64, SectorExit)>,
 }
 
-/// Recorded channels: the 12 states, `body.heave_acc`, `body.pitch_acc`, the 4 premises.
-fn channel_names(model: &HalfCarMr) -> Vec<String> {
-    let mut names = model.states();
+/// Recorded channels of a model: its states, `body.heave_acc`, `body.pitch_acc`, and
+/// `premise.<name>` for each premise.
+fn channel_names(design: &dyn TsModel) -> Vec<String> {
+    let mut names = design.states();
     names.push("body.heave_acc".into());
     names.push("body.pitch_acc".into());
     names.extend(
-        model
+        design
             .premises()
             .into_iter()
             .map(|p| format!("premise.{}", p.name)),
@@ -162,15 +185,19 @@ fn channel_names(model: &HalfCarMr) -> Vec<String> {
 }
 
 /// One DOPRI5 run (rtol 1e-10, atol 1e-13, max step 5 ms) of the nonlinear model
-/// (`ts = None`) or of its T-S blend.
+/// (`design = None`) or of a T-S model.
 fn simulate(
     model: &HalfCarMr,
-    ts: Option<&TsSystem>,
+    design: Option<(&dyn TsModel, &TsSystem)>,
     input: &TestInput,
     duration: f64,
     output_rate: f64,
 ) -> Result<crate::sim::Recording> {
-    let channels: Vec<Channel> = channel_names(model)
+    let names = match design {
+        Some((d, _)) => channel_names(d),
+        None => channel_names(model),
+    };
+    let channels: Vec<Channel> = names
         .iter()
         .map(|n| Channel::new(n.clone(), "", ""))
         .collect();
@@ -185,9 +212,9 @@ fn simulate(
     };
     let plant = Ode {
         model,
-        ts,
+        design,
         input,
-        names: model.states(),
+        names: design.map_or_else(|| model.states(), |(d, _)| d.states()),
         channels,
     };
     Runner::run(&plant, &mut Passive, &settings)
@@ -201,15 +228,41 @@ pub fn validate(
     duration: f64,
     output_rate: f64,
 ) -> Result<ValidationRun> {
-    let names = channel_names(model);
-    let mut recs = vec![
-        simulate(model, None, input, duration, output_rate)?,
-        simulate(model, Some(ts), input, duration, output_rate)?,
-    ];
-    // Sector exits along the nonlinear trajectory.
+    validate_design(model, model, ts, input, duration, output_rate)
+}
+
+/// Simulates the nonlinear `model` and the T-S model `ts` of `design` (which may be a
+/// simplified model, e.g. [`super::halfcar_mr_paper::HalfCarMrPaper`]) on `input`, and
+/// compares the channels they share. Sector exits are those of `design`'s premises along
+/// the nonlinear motion.
+pub fn validate_design(
+    model: &HalfCarMr,
+    design: &dyn TsModel,
+    ts: &TsSystem,
+    input: &TestInput,
+    duration: f64,
+    output_rate: f64,
+) -> Result<ValidationRun> {
+    let nl = simulate(model, None, input, duration, output_rate)?;
+    let tsr = simulate(model, Some((design, ts)), input, duration, output_rate)?;
+    let nd = design.states().len();
+    let mut names = design.states();
+    names.push("body.heave_acc".into());
+    names.push("body.pitch_acc".into());
+    let col = |rec: &crate::sim::Recording, n: &str| -> Vec<f64> {
+        rec.channel(n).map(|c| c.to_vec()).unwrap_or_default()
+    };
+    let nonlinear: Vec<Vec<f64>> = names.iter().map(|n| col(&nl, n)).collect();
+    let tsd: Vec<Vec<f64>> = names.iter().map(|n| col(&tsr, n)).collect();
+    let premise_names: Vec<String> = design.premises().into_iter().map(|p| p.name).collect();
+    let mut premises = vec![Vec::with_capacity(nl.t.len()); premise_names.len()];
     let mut exits: Vec<(f64, SectorExit)> = Vec::new();
-    for (k, &t) in recs[0].t.iter().enumerate() {
-        let theta: Vec<f64> = (14..18).map(|j| recs[0].data[j][k]).collect();
+    for (k, &t) in nl.t.iter().enumerate() {
+        let x: Vec<f64> = (0..nd).map(|j| nl.data[j][k]).collect();
+        let theta = design.premise_values(&x, &command(model, t));
+        for (j, v) in theta.iter().enumerate() {
+            premises[j].push(*v);
+        }
         for e in ts.memberships(&theta).1 {
             match exits.iter_mut().find(|(_, x)| x.premise == e.premise) {
                 Some((_, x)) if e.by > x.by => *x = e,
@@ -218,54 +271,54 @@ pub fn validate(
             }
         }
     }
-    let nl = recs.remove(0);
-    let tsr = recs.remove(0);
     Ok(ValidationRun {
         t: nl.t,
         names,
-        nonlinear: nl.data,
-        ts: tsr.data,
+        nonlinear,
+        ts: tsd,
+        premise_names,
+        premises,
         exits,
     })
 }
 
-/// Premise sectors from the envelope of a nonlinear run: the current premises span the
-/// command range; each ε premise spans its simulated [min, max] widened by `margin`
-/// (relative) of its range.
+/// Premise sectors of `design` from the envelope of nonlinear runs of `model` on `inputs`:
+/// each premise spans its simulated [min, max] widened by `margin` (relative) of its range
+/// on both sides, then clipped to where the premise can be at all
+/// ([`TsModel::premise_range`]).
 pub fn envelope_bounds(
     model: &HalfCarMr,
+    design: &dyn TsModel,
     inputs: &[TestInput],
     duration: f64,
     margin: f64,
-) -> Result<[(f64, f64); 4]> {
-    let wide = HalfCarMr {
-        bounds: [
-            model.bounds[0],
-            (-1e12, 1e12),
-            model.bounds[2],
-            (-1e12, 1e12),
-        ],
-        ..model.clone()
-    };
-    let mut lo = [f64::INFINITY; 2];
-    let mut hi = [f64::NEG_INFINITY; 2];
+) -> Result<Vec<(f64, f64)>> {
+    let nd = design.states().len();
+    let np = design.premises().len();
+    let mut lo = vec![f64::INFINITY; np];
+    let mut hi = vec![f64::NEG_INFINITY; np];
     for inp in inputs {
-        let run = simulate(&wide, None, inp, duration, 1000.0)?;
-        for (j, col) in [15usize, 17].iter().enumerate() {
-            for v in &run.data[*col] {
+        let run = simulate(model, None, inp, duration, 1000.0)?;
+        for (k, &t) in run.t.iter().enumerate() {
+            let x: Vec<f64> = (0..nd).map(|j| run.data[j][k]).collect();
+            for (j, v) in design
+                .premise_values(&x, &command(model, t))
+                .iter()
+                .enumerate()
+            {
                 lo[j] = lo[j].min(*v);
                 hi[j] = hi[j].max(*v);
             }
         }
     }
-    let widen = |l: f64, h: f64| {
-        let r = (h - l).max(1e-9);
-        (l - margin * r, h + margin * r)
-    };
-    Ok([
-        model.bounds[0],
-        widen(lo[0], hi[0]),
-        model.bounds[2],
-        widen(lo[1], hi[1]),
-    ])
+    Ok((0..np)
+        .map(|j| {
+            let r = (hi[j] - lo[j]).max(1e-9);
+            let (pmin, pmax) = design.premise_range(j);
+            (
+                (lo[j] - margin * r).max(pmin),
+                (hi[j] + margin * r).min(pmax),
+            )
+        })
+        .collect())
 }

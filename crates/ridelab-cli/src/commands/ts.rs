@@ -1,0 +1,228 @@
+//! `ridelab ts build | validate | synthesize MODEL.toml --out DIR` (docs/takagi-sugeno.md,
+//! docs/outputs.md): the T-S model of a shipped nonlinear model, its validation against
+//! that model on the test inputs, and PDC synthesis by LMIs with closed-loop comparisons.
+
+use crate::error::{CliError, CliResult};
+use crate::figures::write_figure;
+use crate::output::{csv, json, num, Staging};
+use crate::report::{render_html, Block, Figure, PlotSpec, Series};
+use ridelab::fuzzy::halfcar_mr::HalfCarMr;
+use ridelab::fuzzy::takagi_sugeno::{build as build_ts, TsSystem};
+use ridelab::fuzzy::ts_spec::{parse, TsStudySpec};
+use ridelab::fuzzy::ts_validation::{validate_design, ValidationRun};
+use ridelab::scenario::read_tree;
+use serde_json::{json, Map, Value};
+use std::path::Path;
+use std::time::Instant;
+
+pub(crate) struct Loaded {
+    pub file: String,
+    pub spec: TsStudySpec,
+    pub model: HalfCarMr,
+    pub ts: TsSystem,
+}
+
+pub(crate) fn load(file: &Path) -> CliResult<Loaded> {
+    let f = file.display().to_string();
+    let err = |e: ridelab::Error| CliError::new(&f, e);
+    let spec = parse(read_tree(file).map_err(err)?).map_err(err)?;
+    let model = spec.model().map_err(err)?;
+    let ts = build_ts(&model).map_err(err)?;
+    Ok(Loaded {
+        file: f,
+        spec,
+        model,
+        ts,
+    })
+}
+
+pub fn build(file: &Path, out: &Path, force: bool) -> CliResult<()> {
+    let l = load(file)?;
+    let stage = Staging::new(out, force)?;
+    stage.write("ts_model.json", json(&l.ts.to_json()))?;
+    let dir = stage.commit()?;
+    println!(
+        "{} rules over {} premises; wrote {}",
+        l.ts.rules.len(),
+        l.ts.premises.len(),
+        dir.join("ts_model.json").display()
+    );
+    Ok(())
+}
+
+/// Error statistics of one channel (validation.json).
+fn errors(nl: &[f64], ts: &[f64]) -> Value {
+    let peak = nl.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let n = nl.len().max(1) as f64;
+    let (mut max, mut ss) = (0.0f64, 0.0);
+    for (a, b) in nl.iter().zip(ts) {
+        let e = (a - b).abs();
+        max = max.max(e);
+        ss += e * e;
+    }
+    let rms = (ss / n).sqrt();
+    let rel = |v: f64| if peak > 0.0 { v / peak } else { 0.0 };
+    json!({"peak": peak, "max_abs_error": max, "rms_abs_error": rms,
+           "max_rel_error": rel(max), "rms_rel_error": rel(rms)})
+}
+
+/// The six variables of the paper's Figures 4–6, nonlinear against T-S.
+fn figure(case: &str, run: &ValidationRun) -> Figure {
+    let panels = [
+        ("body.heave", "chassis displacement [m]"),
+        ("body.heave_acc", "chassis acceleration [m/s²]"),
+        ("body.pitch", "pitch angle [rad]"),
+        ("body.pitch_acc", "pitch acceleration [rad/s²]"),
+        ("front.wheel", "front tyre displacement [m]"),
+        ("rear.wheel", "rear tyre displacement [m]"),
+    ];
+    Figure {
+        title: format!("{case}: nonlinear and T-S models"),
+        panels: panels
+            .iter()
+            .filter_map(|(ch, label)| {
+                let k = run.names.iter().position(|n| n == ch)?;
+                let mut p = PlotSpec::new(*ch, "time [s]", *label);
+                p.series = vec![
+                    Series::new("nonlinear", run.t.clone(), run.nonlinear[k].clone()),
+                    Series::new("T-S", run.t.clone(), run.ts[k].clone()),
+                ];
+                Some(p)
+            })
+            .collect(),
+    }
+}
+
+pub fn validate(file: &Path, out: &Path, force: bool) -> CliResult<()> {
+    let l = load(file)?;
+    let err = |e: ridelab::Error| CliError::new(&l.file, e);
+    let paper = l.spec.paper_model(&l.model).map_err(err)?;
+    let paper_ts = match &paper {
+        Some(p) => Some(build_ts(p).map_err(err)?),
+        None => None,
+    };
+    let v = &l.spec.validation;
+    let t0 = Instant::now();
+    let mut runs: Vec<(String, ValidationRun)> = Vec::new();
+    for (name, input) in l.spec.test_inputs().map_err(err)? {
+        let run = validate_design(&l.model, &l.model, &l.ts, &input, v.duration, v.output_rate)
+            .map_err(err)?;
+        runs.push((name.clone(), run));
+        if let (Some(p), Some(pts)) = (&paper, &paper_ts) {
+            let run = validate_design(&l.model, p, pts, &input, v.duration, v.output_rate)
+                .map_err(err)?;
+            runs.push((format!("{name}-paper"), run));
+        }
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    let stage = Staging::new(out, force)?;
+    let mut doc = Map::new();
+    let mut exits = Map::new();
+    let mut blocks = vec![Block::Paragraph(
+        l.spec.description.clone().unwrap_or_default(),
+    )];
+    let mut rows = Vec::new();
+    for (case, run) in &runs {
+        let mut header = vec!["t".to_string()];
+        header.extend(run.names.iter().map(|n| format!("nonlinear.{n}")));
+        header.extend(run.names.iter().map(|n| format!("ts.{n}")));
+        let mut cols: Vec<Vec<Option<f64>>> = vec![run.t.iter().map(|v| Some(*v)).collect()];
+        for d in run.nonlinear.iter().chain(&run.ts) {
+            cols.push(d.iter().map(|v| v.is_finite().then_some(*v)).collect());
+        }
+        stage.write(&format!("validation-{case}.csv"), csv(&header, &cols))?;
+        let mut per = Map::new();
+        let mut worst = 0.0f64;
+        for (k, n) in run.names.iter().enumerate() {
+            let e = errors(&run.nonlinear[k], &run.ts[k]);
+            worst = worst.max(e["max_rel_error"].as_f64().unwrap_or(f64::INFINITY));
+            per.insert(n.clone(), e);
+        }
+        doc.insert(case.clone(), Value::Object(per));
+        exits.insert(
+            case.clone(),
+            Value::Array(
+                run.exits
+                    .iter()
+                    .map(|(t, e)| json!({"premise": e.premise, "first_exit_t": t, "largest_value": e.value, "largest_distance": e.by}))
+                    .collect(),
+            ),
+        );
+        rows.push(vec![
+            case.clone(),
+            format!("{worst:.3e}"),
+            if run.exits.is_empty() {
+                "none".into()
+            } else {
+                run.exits
+                    .iter()
+                    .map(|(t, e)| format!("{} at {:.3} s (by {:.4e})", e.premise, t, e.by))
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            },
+        ]);
+        let svg = write_figure(&stage, &format!("validation-{case}"), &figure(case, run))?;
+        blocks.push(Block::Heading(format!("Case {case}")));
+        blocks.push(Block::Svg(svg));
+    }
+    stage.write("validation.json", json(&Value::Object(doc)))?;
+    stage.write("sector_exits.json", json(&Value::Object(exits)))?;
+    let sim_time = v.duration * runs.len() as f64 * 2.0;
+    blocks.insert(
+        1,
+        Block::KeyValues(vec![
+            ("model".into(), l.file.clone()),
+            (
+                "premises".into(),
+                l.ts.premises
+                    .iter()
+                    .map(|p| format!("{} ∈ [{}, {}]", p.name, num(p.min), num(p.max)))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            ),
+            (
+                "wall time".into(),
+                format!(
+                    "{:.3} s for {} runs of {} s (real-time factor {:.1})",
+                    wall,
+                    runs.len() * 2,
+                    num(v.duration),
+                    sim_time / wall.max(1e-12)
+                ),
+            ),
+            ("generated".into(), crate::commands::run::timestamp()),
+        ]),
+    );
+    blocks.insert(
+        2,
+        Block::Table {
+            headers: vec![
+                "case".into(),
+                "largest error / peak".into(),
+                "premises outside their sectors".into(),
+            ],
+            rows: rows.clone(),
+        },
+    );
+    stage.write(
+        "report.html",
+        render_html(
+            &format!(
+                "ridelab ts validate: {}",
+                l.spec.name.clone().unwrap_or_else(|| l.file.clone())
+            ),
+            &blocks,
+        ),
+    )?;
+    let dir = stage.commit()?;
+    for r in &rows {
+        println!(
+            "{}: largest error / peak {}; outside sectors: {}",
+            r[0], r[1], r[2]
+        );
+    }
+    println!("wrote {}", dir.display());
+    Ok(())
+}
+
+pub use super::ts_synthesize::synthesize;

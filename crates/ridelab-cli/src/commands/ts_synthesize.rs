@@ -1,0 +1,331 @@
+//! `ridelab ts synthesize MODEL.toml --out DIR`: a PDC controller by LMIs (library
+//! `lmi::pdc`), then closed-loop runs on the T-S model (unclipped: where the guarantee
+//! applies) and on the nonlinear model (commands clipped to the current range), compared
+//! with passive-off, passive-on and skyhook on every test input.
+
+use super::ts::load;
+use crate::error::{CliError, CliResult};
+use crate::output::{json, num, Staging};
+use crate::report::{render_html, Block};
+use ridelab::control::{Controller, PdcController};
+use ridelab::fuzzy::halfcar_mr::HalfCarMr;
+use ridelab::fuzzy::takagi_sugeno::build as build_ts;
+use ridelab::fuzzy::ts_closed_loop::{run, FixedCurrent, SkyhookOnOff, CHANNELS};
+use ridelab::fuzzy::ts_spec::override_bounds;
+use ridelab::fuzzy::ts_validation::validate;
+use ridelab::linalg::matrix_rows;
+use ridelab::lmi::pdc::{InputBound, PdcStatus};
+use ridelab::lmi::{synthesize as solve, PdcProblem, PdcSpec, Performance, SdpSettings};
+use ridelab::Error;
+use serde_json::{json, Map, Value};
+use std::path::Path;
+
+pub fn synthesize(file: &Path, out: &Path, force: bool) -> CliResult<()> {
+    let l = load(file)?;
+    let f = l.file.clone();
+    let err = |e: Error| CliError::new(&f, e);
+    let Some(syn) = l.spec.synthesis.clone() else {
+        return Err(err(Error::invalid(
+            "synthesis",
+            "is required for `ts synthesize` (problem, performance, ...)",
+        )));
+    };
+    let problem = match syn.problem.as_str() {
+        "hinf" => PdcProblem::Hinf,
+        "stabilisation" | "stabilization" => PdcProblem::Stabilisation,
+        other => {
+            return Err(err(Error::invalid(
+                "synthesis.problem",
+                format!("unknown problem `{other}`; allowed: hinf, stabilisation"),
+            )))
+        }
+    };
+    // Closed-loop attenuation is measured on the recorded channels, so the performance
+    // outputs must be among them.
+    let mut weights = [0.0; 4];
+    for (k, p) in syn.performance.iter().enumerate() {
+        match CHANNELS[..4].iter().position(|c| *c == p.output) {
+            Some(j) => weights[j] = p.weight,
+            None => {
+                return Err(err(Error::invalid(
+                    format!("synthesis.performance[{k}].output"),
+                    format!(
+                        "unknown output `{}`; allowed: {}",
+                        p.output,
+                        CHANNELS[..4].join(", ")
+                    ),
+                )))
+            }
+        }
+    }
+    // The design model: the validated sectors, with `design_bounds` replacing some.
+    let names = l.model.premise_names();
+    let design = HalfCarMr {
+        bounds: override_bounds(
+            &names,
+            l.model.bounds,
+            &syn.design_bounds,
+            "synthesis.design_bounds",
+        )
+        .map_err(err)?,
+        ..l.model.clone()
+    };
+    let ts = build_ts(&design).map_err(err)?;
+    let outputs: Vec<(String, f64)> = syn
+        .performance
+        .iter()
+        .map(|p| (p.output.clone(), p.weight))
+        .collect();
+    let performance = if outputs.is_empty() {
+        None
+    } else {
+        Some(Performance::from_outputs(&design, &ts, &outputs).map_err(err)?)
+    };
+    // State scale and input-bound points: each state's peak over the passive test runs.
+    let tests = l.spec.test_inputs().map_err(err)?;
+    let v = &l.spec.validation;
+    let mut peaks = [0.0f64; 12];
+    for (_, input) in &tests {
+        let r = validate(&l.model, &l.ts, input, v.duration, 200.0).map_err(err)?;
+        for (k, p) in peaks.iter_mut().enumerate() {
+            *p = r.nonlinear[k].iter().fold(*p, |a, x| a.max(x.abs()));
+        }
+    }
+    let peaks: Vec<f64> = peaks.iter().map(|p| p.max(1e-9)).collect();
+    let (lo, hi) = design.current_range;
+    let i0 = design.nominal_current;
+    let limit = (hi - i0).min(i0 - lo);
+    let input_bound = syn.input_bound.then(|| InputBound {
+        limit,
+        points: (0..12)
+            .map(|k| {
+                let mut p = vec![0.0; 12];
+                p[k] = peaks[k];
+                p
+            })
+            .collect(),
+    });
+    let spec = PdcSpec {
+        problem,
+        decay_rate: syn.decay_rate,
+        performance,
+        input_bound,
+        margin: None,
+        state_scale: Some(peaks.clone()),
+        settings: SdpSettings::default(),
+    };
+    let d = solve(&ts, &spec).map_err(err)?;
+    let worst = d
+        .checks
+        .iter()
+        .map(|c| c.max_eigenvalue)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let mats = |m: &Option<nalgebra::DMatrix<f64>>| m.as_ref().map(matrix_rows);
+    let controller = json!({
+        "states": ts.states,
+        "inputs": ts.inputs,
+        "gains": d.gains.iter().map(matrix_rows).collect::<Vec<_>>(),
+        "X": mats(&d.x),
+        "P": mats(&d.p),
+        "gamma": d.gamma,
+        "status": d.status.as_str(),
+        "solver_status": d.solver_status.as_str(),
+        "problem": syn.problem,
+        "decay_rate": syn.decay_rate,
+        "performance": outputs.iter().map(|(n, w)| json!({"output": n, "weight": w})).collect::<Vec<_>>(),
+        "input_bound": syn.input_bound.then_some(limit),
+        "premises": ts.premises.iter().map(|p| json!({"name": p.name, "min": p.min, "max": p.max})).collect::<Vec<_>>(),
+        "lmis": d.n_lmis,
+        "variables": d.n_vars,
+        "largest_lmi_eigenvalue": if d.checks.is_empty() { None } else { Some(worst) },
+        "iterations": d.iterations,
+        "solve_time": d.solve_time,
+    });
+    let stage = Staging::new(out, force)?;
+    stage.write("controller.json", json(&controller))?;
+    if d.status != PdcStatus::Feasible {
+        stage.commit()?;
+        return Err(err(Error::invalid(
+            "synthesis",
+            format!(
+                "no controller: {} (solver: {}); controller.json records the status",
+                d.status.as_str(),
+                d.solver_status.as_str()
+            ),
+        )));
+    }
+    // Closed loops.
+    let dt = 1.0 / syn.sample_rate.unwrap_or(1000.0);
+    ridelab::error::require_positive("synthesis.sample_rate", 1.0 / dt).map_err(err)?;
+    let clip = vec![(lo - i0, hi - i0); 2];
+    let mut table = Vec::new();
+    let mut doc = Map::new();
+    for (case, input) in &tests {
+        let mut per = Map::new();
+        let mut runs: Vec<(String, &str, Box<dyn Controller>, bool)> = vec![
+            (
+                "passive-off".into(),
+                "nonlinear",
+                Box::new(FixedCurrent::new("passive-off", &design, lo)),
+                false,
+            ),
+            (
+                "passive-on".into(),
+                "nonlinear",
+                Box::new(FixedCurrent::new("passive-on", &design, hi)),
+                false,
+            ),
+            (
+                "skyhook".into(),
+                "nonlinear",
+                Box::new(SkyhookOnOff::new(design.clone(), dt)),
+                false,
+            ),
+            (
+                "pdc".into(),
+                "nonlinear",
+                Box::new(
+                    PdcController::new(
+                        "pdc",
+                        design.clone(),
+                        ts.clone(),
+                        d.gains.clone(),
+                        dt,
+                        Some(clip.clone()),
+                    )
+                    .map_err(err)?,
+                ),
+                false,
+            ),
+            (
+                "pdc".into(),
+                "ts",
+                Box::new(
+                    PdcController::new(
+                        "pdc",
+                        design.clone(),
+                        ts.clone(),
+                        d.gains.clone(),
+                        dt,
+                        None,
+                    )
+                    .map_err(err)?,
+                ),
+                true,
+            ),
+        ];
+        for (label, plant, ctl, on_ts) in runs.iter_mut() {
+            let r = run(
+                &design,
+                on_ts.then_some(&ts),
+                ctl.as_mut(),
+                input,
+                v.duration,
+                v.output_rate,
+                weights,
+            )
+            .map_err(err)?;
+            let clip_fraction = r
+                .report
+                .iter()
+                .find(|(k, _)| k == "clip_fraction")
+                .map(|x| x.1);
+            let key = format!("{label}@{plant}");
+            per.insert(
+                key.clone(),
+                json!({
+                    "rms.body.heave_acc": r.rms[0], "rms.body.pitch_acc": r.rms[1],
+                    "rms.front.travel": r.rms[2], "rms.rear.travel": r.rms[3],
+                    "attenuation": r.attenuation, "clip_fraction": clip_fraction,
+                }),
+            );
+            table.push(vec![
+                case.clone(),
+                label.clone(),
+                plant.to_string(),
+                format!("{:.4}", r.rms[0]),
+                format!("{:.4}", r.rms[1]),
+                format!("{:.5}", r.rms[2]),
+                format!("{:.5}", r.rms[3]),
+                format!("{:.2}", r.attenuation),
+                clip_fraction.map_or("".into(), |c| format!("{:.3}", c)),
+            ]);
+        }
+        doc.insert(case.clone(), Value::Object(per));
+    }
+    let gamma = d.gamma;
+    doc.insert("gamma".into(), json!(gamma));
+    let headers = [
+        "case",
+        "controller",
+        "plant",
+        "rms.body.heave_acc",
+        "rms.body.pitch_acc",
+        "rms.front.travel",
+        "rms.rear.travel",
+        "attenuation",
+        "clip_fraction",
+    ];
+    let mut csv_text = headers.join(",") + "\n";
+    for r in &table {
+        csv_text.push_str(&r.join(","));
+        csv_text.push('\n');
+    }
+    stage.write("closed_loop.csv", csv_text)?;
+    stage.write("closed_loop.json", json(&Value::Object(doc)))?;
+    let blocks = vec![
+        Block::Paragraph(l.spec.description.clone().unwrap_or_default()),
+        Block::KeyValues(vec![
+            ("problem".into(), syn.problem.clone()),
+            (
+                "status".into(),
+                format!(
+                    "{} (solver {})",
+                    d.status.as_str(),
+                    d.solver_status.as_str()
+                ),
+            ),
+            ("gamma".into(), gamma.map_or("—".into(), num)),
+            (
+                "LMIs".into(),
+                format!(
+                    "{} LMIs, {} variables, largest eigenvalue {:.3e} (must be < 0)",
+                    d.n_lmis, d.n_vars, worst
+                ),
+            ),
+            (
+                "solve".into(),
+                format!("{} iterations, {:.3} s", d.iterations, d.solve_time),
+            ),
+            ("generated".into(), crate::commands::run::timestamp()),
+        ]),
+        Block::Heading("Closed loop".into()),
+        Block::Table {
+            headers: headers.iter().map(|s| s.to_string()).collect(),
+            rows: table.clone(),
+        },
+    ];
+    stage.write(
+        "report.html",
+        render_html(
+            &format!(
+                "ridelab ts synthesize: {}",
+                l.spec.name.clone().unwrap_or_else(|| f.clone())
+            ),
+            &blocks,
+        ),
+    )?;
+    let dir = stage.commit()?;
+    println!(
+        "{}: γ = {}, {} LMIs, largest eigenvalue {:.3e}",
+        d.status.as_str(),
+        gamma.map_or("—".into(), num),
+        d.n_lmis,
+        worst
+    );
+    for r in &table {
+        println!("{}", r.join("  "));
+    }
+    println!("wrote {}", dir.display());
+    Ok(())
+}

@@ -1,0 +1,252 @@
+//! `ridelab ts build | validate | synthesize` end to end on studies/halfcar-mr-ts/model.toml
+//! (docs/outputs.md): files and names, the exactness bar of issue 4 (1e-6 of each state's
+//! peak), the paper variant reported separately, located errors for bad models, and (with
+//! the `lmi` feature) the synthesised controller re-checked from controller.json.
+#![allow(clippy::unwrap_used)]
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const MODEL: &str = "studies/halfcar-mr-ts/model.toml";
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn ridelab(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ridelab"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .unwrap()
+}
+
+fn out_dir(test: &str) -> String {
+    let p = std::env::temp_dir().join(format!("ridelab-ts-{}-{test}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&p);
+    p.display().to_string()
+}
+
+fn ok(o: &Output) -> String {
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8(o.stdout.clone()).unwrap()
+}
+
+fn read_json(p: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+}
+
+#[test]
+fn ts_build_writes_sixteen_rules() {
+    let out = out_dir("build");
+    ok(&ridelab(&["ts", "build", MODEL, "--out", &out]));
+    let v = read_json(&Path::new(&out).join("ts_model.json"));
+    assert_eq!(v["rules"].as_array().unwrap().len(), 16);
+    let names: Vec<&str> = v["premises"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "front.force_per_amp",
+            "front.epsilon",
+            "rear.force_per_amp",
+            "rear.epsilon"
+        ]
+    );
+    for p in v["premises"].as_array().unwrap() {
+        assert!(p["min"].as_f64().unwrap() < p["max"].as_f64().unwrap());
+    }
+    // The Bouc-Wen premise cannot be positive when γ ≥ |β|: the sector stops at 0.
+    assert_eq!(v["premises"][1]["max"].as_f64(), Some(0.0));
+}
+
+#[test]
+fn ts_validate_meets_the_exactness_bar_and_reports_the_paper_variant() {
+    let out = out_dir("validate");
+    ok(&ridelab(&["ts", "validate", MODEL, "--out", &out]));
+    let dir = Path::new(&out);
+    let v = read_json(&dir.join("validation.json"));
+    for case in ["bump", "sine"] {
+        let per = v[case].as_object().unwrap();
+        assert_eq!(per.len(), 14, "12 states and 2 accelerations");
+        for (state, e) in per {
+            let rel = e["max_rel_error"].as_f64().unwrap();
+            assert!(rel <= 1e-6, "{case} {state}: {rel:e}");
+            assert!(e["peak"].as_f64().unwrap() > 0.0, "{case} {state}");
+        }
+        let header = std::fs::read_to_string(dir.join(format!("validation-{case}.csv")))
+            .unwrap()
+            .lines()
+            .next()
+            .unwrap()
+            .to_string();
+        assert!(header.starts_with("t,nonlinear.body.heave,"), "{header}");
+        assert!(header.contains(",ts.front.current_offset,"), "{header}");
+        assert!(dir.join(format!("plots/validation-{case}.svg")).exists());
+        // The paper variant (no coil lag, changed constants) is reported on its own and
+        // its error is not at integrator level.
+        let paper = v[format!("{case}-paper")].as_object().unwrap();
+        assert_eq!(paper.len(), 12, "10 states and 2 accelerations");
+        let worst = paper
+            .values()
+            .map(|e| e["max_rel_error"].as_f64().unwrap())
+            .fold(0.0, f64::max);
+        assert!(worst > 1e-3, "{case}-paper: {worst:e}");
+    }
+    let exits = read_json(&dir.join("sector_exits.json"));
+    assert_eq!(exits["bump"].as_array().unwrap().len(), 0);
+    assert!(dir.join("report.html").exists());
+}
+
+/// Bad models get one located message naming the file and the key path.
+#[test]
+fn bad_t_s_models_are_rejected_with_located_messages() {
+    let text = std::fs::read_to_string(root().join(MODEL)).unwrap();
+    let cases = [
+        (
+            text.replace(
+                "margin = 0.25",
+                "margin = 0.25\ngiven = { \"front.epsilon\" = [0.0, -10.0] }",
+            ),
+            "bounds.given.\"front.epsilon\": must be [min, max] with min < max",
+        ),
+        (
+            text.replace(
+                "margin = 0.25",
+                "margin = 0.25\ngiven = { \"front.speed\" = [0.0, 1.0] }",
+            ),
+            "bounds.given.\"front.speed\": unknown premise; allowed: front.force_per_amp",
+        ),
+        (
+            text.replace("type = \"halfcar-mr\"", "type = \"quarter-mr\""),
+            "model.type: unknown model `quarter-mr`; allowed: halfcar-mr",
+        ),
+        (
+            text.replace("premises = \"force-per-ampere\"", "premises = \"voltage\""),
+            "model.premises: unknown premise set `voltage`",
+        ),
+        (
+            text.replace("[model]", "[model]\ncurrent_range = [1.75, 0.18]"),
+            "model.current_range: must be [min, max] A with 0 ≤ min < max",
+        ),
+        (
+            text.replace("width = 0.25", "width = -0.25"),
+            "tests[0].width",
+        ),
+    ];
+    let dir = std::env::temp_dir().join(format!("ridelab-ts-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (k, (t, want)) in cases.iter().enumerate() {
+        let f = dir.join(format!("bad{k}.toml"));
+        std::fs::write(&f, t).unwrap();
+        let out = dir.join(format!("out{k}"));
+        let o = ridelab(&[
+            "ts",
+            "validate",
+            f.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "case {k} accepted");
+        assert!(err.contains(want), "case {k}: {err}");
+        assert!(
+            err.contains(&format!("bad{k}.toml")),
+            "case {k} names the file: {err}"
+        );
+        assert!(!err.contains("panicked"), "{err}");
+        assert!(!out.exists(), "case {k}: no partial output");
+    }
+}
+
+/// Issue 4's Must-show for synthesis: X and K_i from controller.json satisfy the stated LMIs
+/// (eigenvalues rebuilt here from the file), and the unclipped T-S closed loop attains an
+/// attenuation no worse than γ on both inputs.
+#[cfg(feature = "lmi")]
+#[test]
+fn ts_synthesize_returns_a_verified_controller() {
+    use nalgebra::DMatrix;
+    use ridelab::fuzzy::halfcar_mr::HalfCarMr;
+    use ridelab::fuzzy::takagi_sugeno::build;
+    use ridelab::fuzzy::ts_spec::{override_bounds, parse};
+    use ridelab::lmi::pdc::check;
+    use ridelab::lmi::{PdcProblem, PdcSpec, Performance, SdpSettings};
+    let out = out_dir("synth");
+    ok(&ridelab(&["ts", "synthesize", MODEL, "--out", &out]));
+    let dir = Path::new(&out);
+    let c = read_json(&dir.join("controller.json"));
+    assert_eq!(c["status"], "feasible");
+    let gamma = c["gamma"].as_f64().unwrap();
+    let mat = |v: &Value| {
+        let rows: Vec<Vec<f64>> = serde_json::from_value(v.clone()).unwrap();
+        let (r, k) = (rows.len(), rows[0].len());
+        DMatrix::from_row_iterator(r, k, rows.into_iter().flatten())
+    };
+    let x = mat(&c["X"]);
+    let gains: Vec<DMatrix<f64>> = c["gains"].as_array().unwrap().iter().map(mat).collect();
+    assert_eq!(gains.len(), 16);
+    assert_eq!(gains[0].shape(), (2, 12));
+    // The design model from the same file, with the premise sectors controller.json lists.
+    let spec = parse(ridelab::scenario::read_tree(&root().join(MODEL)).unwrap()).unwrap();
+    let base = spec.base_model().unwrap();
+    let mut bounds = base.bounds;
+    for (j, p) in c["premises"].as_array().unwrap().iter().enumerate() {
+        bounds[j] = (p["min"].as_f64().unwrap(), p["max"].as_f64().unwrap());
+    }
+    let design = HalfCarMr { bounds, ..base };
+    let _ = override_bounds;
+    let ts = build(&design).unwrap();
+    let outputs: Vec<(String, f64)> = c["performance"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| {
+            (
+                p["output"].as_str().unwrap().to_string(),
+                p["weight"].as_f64().unwrap(),
+            )
+        })
+        .collect();
+    let pdc = PdcSpec {
+        problem: PdcProblem::Hinf,
+        decay_rate: c["decay_rate"].as_f64().unwrap(),
+        performance: Some(Performance::from_outputs(&design, &ts, &outputs).unwrap()),
+        input_bound: None,
+        margin: None,
+        state_scale: None,
+        settings: SdpSettings::default(),
+    };
+    let m: Vec<DMatrix<f64>> = gains.iter().map(|k| k * &x).collect();
+    let checks = check(&ts, &pdc, &x, &m, Some(gamma));
+    assert_eq!(checks.len(), 17);
+    for ch in &checks {
+        assert!(
+            ch.max_eigenvalue < 0.0,
+            "{}: {:e}",
+            ch.name,
+            ch.max_eigenvalue
+        );
+    }
+    let cl = read_json(&dir.join("closed_loop.json"));
+    for case in ["bump", "sine"] {
+        let att = cl[case]["pdc@ts"]["attenuation"].as_f64().unwrap();
+        assert!(att <= gamma, "{case}: attenuation {att} > γ {gamma}");
+        assert_eq!(cl[case]["pdc@ts"]["clip_fraction"].as_f64(), Some(0.0));
+        for label in [
+            "passive-off@nonlinear",
+            "passive-on@nonlinear",
+            "skyhook@nonlinear",
+            "pdc@nonlinear",
+        ] {
+            assert!(
+                cl[case][label]["rms.body.heave_acc"].as_f64().unwrap() > 0.0,
+                "{case} {label}"
+            );
+        }
+    }
+}

@@ -1,0 +1,145 @@
+//! The LMI layer against an independent SDP solver: every case of
+//! tests/fixtures/lmi/lmi_cases.json (cvxpy 1.9.3 + CVXOPT 1.3.3, cross-checked with SCS;
+//! script and pinned versions beside it) solved by `lmi::synthesize` (Clarabel). The
+//! optimal value (tr X or γ) and the status must agree; gains are not unique, so ours are
+//! checked by the eigenvalues of every LMI instead.
+#![cfg(feature = "lmi")]
+
+use nalgebra::DMatrix;
+use ridelab::fuzzy::takagi_sugeno::{Premise, Rule, TsSystem};
+use ridelab::lmi::pdc::{InputBound, PdcStatus};
+use ridelab::lmi::{synthesize, PdcProblem, PdcSpec, Performance, SdpSettings};
+use serde_json::Value;
+
+fn mat(v: &Value) -> DMatrix<f64> {
+    let rows: Vec<Vec<f64>> = serde_json::from_value(v.clone()).expect("matrix rows");
+    let (r, c) = (rows.len(), rows.first().map_or(0, |x| x.len()));
+    DMatrix::from_row_iterator(r, c, rows.into_iter().flatten())
+}
+
+fn mats(v: &Value) -> Vec<DMatrix<f64>> {
+    v.as_array()
+        .expect("list of matrices")
+        .iter()
+        .map(mat)
+        .collect()
+}
+
+/// A T-S system with the fixture's vertex matrices (premise names are placeholders; the
+/// LMIs only see the rules).
+fn system(case: &Value) -> TsSystem {
+    let a = mats(&case["A"]);
+    let b = mats(&case["B"]);
+    let (n, m) = (a[0].nrows(), b[0].ncols());
+    let e = if case["E"].is_null() {
+        vec![DMatrix::zeros(n, 1); a.len()]
+    } else {
+        mats(&case["E"])
+    };
+    let nw = e[0].ncols();
+    TsSystem {
+        states: (0..n).map(|k| format!("x{k}")).collect(),
+        inputs: (0..m).map(|k| format!("u{k}")).collect(),
+        disturbances: (0..nw).map(|k| format!("w{k}")).collect(),
+        premises: vec![Premise {
+            name: "p".into(),
+            min: 0.0,
+            max: 1.0,
+        }],
+        rules: a
+            .into_iter()
+            .zip(b)
+            .zip(e)
+            .map(|((a, b), e)| Rule {
+                vertex: vec![0],
+                a,
+                b,
+                e,
+            })
+            .collect(),
+    }
+}
+
+#[test]
+fn clarabel_matches_cvxopt_on_every_fixture_case() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/lmi/lmi_cases.json"
+    ))
+    .expect("fixture");
+    let doc: Value = serde_json::from_str(&text).expect("json");
+    let cases = doc["cases"].as_array().expect("cases");
+    assert!(cases.len() >= 8);
+    for case in cases {
+        let name = case["name"].as_str().expect("name");
+        let ts = system(case);
+        let hinf = case["problem"] == "hinf";
+        let performance = hinf.then(|| Performance {
+            names: (0..mat(&case["C"][0]).nrows())
+                .map(|k| format!("z{k}"))
+                .collect(),
+            c: mats(&case["C"]),
+            d: mats(&case["D"]),
+            f: mats(&case["F"]),
+        });
+        let input_bound = case["input_limit"].as_f64().map(|limit| InputBound {
+            limit,
+            points: serde_json::from_value(case["points"].clone()).expect("points"),
+        });
+        let spec = PdcSpec {
+            problem: if hinf {
+                PdcProblem::Hinf
+            } else {
+                PdcProblem::Stabilisation
+            },
+            decay_rate: case["alpha"].as_f64().expect("alpha"),
+            performance,
+            input_bound,
+            margin: None,
+            state_scale: None,
+            settings: SdpSettings::default(),
+        };
+        let d = synthesize(&ts, &spec).expect("synthesize");
+        match case["status"].as_str().expect("status") {
+            "infeasible" => {
+                assert_eq!(d.status, PdcStatus::Infeasible, "{name}");
+                assert!(d.gains.is_empty(), "{name}: no controller when infeasible");
+            }
+            _ => {
+                assert_eq!(
+                    d.status,
+                    PdcStatus::Feasible,
+                    "{name}: {:?}",
+                    d.solver_status
+                );
+                let want = case["objective"].as_f64().expect("objective");
+                let got = if hinf {
+                    d.gamma.expect("gamma")
+                } else {
+                    d.x.as_ref().expect("X").trace()
+                };
+                assert!(
+                    (got - want).abs() <= 1e-4 * want.abs(),
+                    "{name}: ours {got}, CVXOPT {want}"
+                );
+                // Our own gains satisfy every LMI strictly (independent eigenvalue check).
+                assert!(d.checks.iter().all(|c| c.holds()), "{name}");
+                // X P = I, K_j = M_j X⁻¹ reproduces the closed-loop vertex Hurwitz property.
+                let (x, p) = (d.x.as_ref().expect("X"), d.p.as_ref().expect("P"));
+                assert!((x * p - DMatrix::identity(x.nrows(), x.nrows())).amax() < 1e-8);
+                for (i, rule) in ts.rules.iter().enumerate() {
+                    let g = &rule.a + &rule.b * &d.gains[i];
+                    let max_re = g
+                        .complex_eigenvalues()
+                        .iter()
+                        .map(|c| c.re)
+                        .fold(f64::NEG_INFINITY, f64::max);
+                    assert!(
+                        max_re < -spec.decay_rate + 1e-6,
+                        "{name} rule {i}: {max_re}"
+                    );
+                }
+            }
+        }
+    }
+}
