@@ -250,3 +250,70 @@ fn ts_synthesize_returns_a_verified_controller() {
         }
     }
 }
+
+const AFFINE: &str = "studies/ts-affine-example/model.toml";
+
+/// A T-S model written in the TOML file: 4 rules, exact inside its sectors, and (with
+/// `lmi`) a PDC law under which V = xᵀPx decays at least like e^{−2αt} on both models.
+#[test]
+fn affine_model_written_in_toml_builds_and_validates() {
+    let out = out_dir("affine-build");
+    ok(&ridelab(&["ts", "build", AFFINE, "--out", &out]));
+    let v = read_json(&Path::new(&out).join("ts_model.json"));
+    assert_eq!(v["rules"].as_array().unwrap().len(), 4);
+    // Rule 0b11: x² and |v| at their maxima: ∂v̇/∂x = 1 − 4, ∂v̇/∂v = −0.1·3.
+    assert_eq!(v["rules"][3]["A"][1][0].as_f64(), Some(-3.0));
+    assert!((v["rules"][3]["A"][1][1].as_f64().unwrap() + 0.3).abs() < 1e-15);
+    let out = out_dir("affine-validate");
+    ok(&ridelab(&["ts", "validate", AFFINE, "--out", &out]));
+    let v = read_json(&Path::new(&out).join("validation.json"));
+    for case in ["right", "left-moving"] {
+        for (state, e) in v[case].as_object().unwrap() {
+            let rel = e["max_rel_error"].as_f64().unwrap();
+            assert!(rel <= 1e-6, "{case} {state}: {rel:e}");
+        }
+    }
+    // A premise naming an unknown state is a located error.
+    let text = std::fs::read_to_string(root().join(AFFINE)).unwrap();
+    let bad = text.replace("product = [\"x\", \"x\"]", "product = [\"x\", \"y\"]");
+    let dir = std::env::temp_dir().join(format!("ridelab-ts-affine-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("bad.toml");
+    std::fs::write(&f, bad).unwrap();
+    let o = ridelab(&[
+        "ts",
+        "build",
+        f.to_str().unwrap(),
+        "--out",
+        dir.join("o").to_str().unwrap(),
+    ]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        e.contains("model.premise[0].product[1]: unknown state or input `y`; allowed: x, v, u"),
+        "{e}"
+    );
+}
+
+#[cfg(feature = "lmi")]
+#[test]
+fn affine_model_gets_a_pdc_law_that_meets_its_decay_bound() {
+    let out = out_dir("affine-synth");
+    ok(&ridelab(&["ts", "synthesize", AFFINE, "--out", &out]));
+    let c = read_json(&Path::new(&out).join("controller.json"));
+    assert_eq!(c["status"], "feasible");
+    assert_eq!(c["gains"].as_array().unwrap().len(), 4);
+    let cl = read_json(&Path::new(&out).join("closed_loop.json"));
+    for case in ["right", "left-moving"] {
+        for run in ["pdc@ts", "pdc@nonlinear"] {
+            let r = &cl[case][run];
+            assert!(
+                r["largest_V_over_bound"].as_f64().unwrap() <= 1.0 + 1e-6,
+                "{case} {run}"
+            );
+            // Input-bound points: the initial states lie in the ellipsoid xᵀPx ≤ 1.
+            assert!(r["V0"].as_f64().unwrap() <= 1.0 + 1e-6, "{case} {run}");
+            assert!(r["V_end"].as_f64().unwrap() < 1e-3 * r["V0"].as_f64().unwrap());
+        }
+    }
+}

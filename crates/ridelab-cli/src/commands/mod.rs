@@ -10,4 +10,5 @@ pub mod run;
 pub mod sweep;
 pub mod train;
 pub mod ts;
+pub mod ts_affine;
 pub mod ts_synthesize;

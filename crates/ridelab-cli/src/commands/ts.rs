@@ -22,10 +22,18 @@ pub(crate) struct Loaded {
     pub ts: TsSystem,
 }
 
-pub(crate) fn load(file: &Path) -> CliResult<Loaded> {
+/// The file's name (for messages) and its parsed study spec.
+pub(crate) fn parse_file(file: &Path) -> CliResult<(String, TsStudySpec)> {
     let f = file.display().to_string();
     let err = |e: ridelab::Error| CliError::new(&f, e);
     let spec = parse(read_tree(file).map_err(err)?).map_err(err)?;
+    Ok((f, spec))
+}
+
+/// A half-car study with its validated sectors and T-S model.
+pub(crate) fn load(file: &Path) -> CliResult<Loaded> {
+    let (f, spec) = parse_file(file)?;
+    let err = |e: ridelab::Error| CliError::new(&f, e);
     let model = spec.model().map_err(err)?;
     let ts = build_ts(&model).map_err(err)?;
     Ok(Loaded {
@@ -37,21 +45,24 @@ pub(crate) fn load(file: &Path) -> CliResult<Loaded> {
 }
 
 pub fn build(file: &Path, out: &Path, force: bool) -> CliResult<()> {
-    let l = load(file)?;
+    let (f, spec) = parse_file(file)?;
+    let err = |e: ridelab::Error| CliError::new(&f, e);
+    let model = spec.study_model().map_err(err)?;
+    let ts = build_ts(model.as_ts_model()).map_err(err)?;
     let stage = Staging::new(out, force)?;
-    stage.write("ts_model.json", json(&l.ts.to_json()))?;
+    stage.write("ts_model.json", json(&ts.to_json()))?;
     let dir = stage.commit()?;
     println!(
         "{} rules over {} premises; wrote {}",
-        l.ts.rules.len(),
-        l.ts.premises.len(),
+        ts.rules.len(),
+        ts.premises.len(),
         dir.join("ts_model.json").display()
     );
     Ok(())
 }
 
 /// Error statistics of one channel (validation.json).
-fn errors(nl: &[f64], ts: &[f64]) -> Value {
+pub(crate) fn errors(nl: &[f64], ts: &[f64]) -> Value {
     let peak = nl.iter().fold(0.0f64, |a, v| a.max(v.abs()));
     let n = nl.len().max(1) as f64;
     let (mut max, mut ss) = (0.0f64, 0.0);
@@ -94,6 +105,10 @@ fn figure(case: &str, run: &ValidationRun) -> Figure {
 }
 
 pub fn validate(file: &Path, out: &Path, force: bool) -> CliResult<()> {
+    let (f, spec) = parse_file(file)?;
+    if spec.model_type().map_err(|e| CliError::new(&f, e))? == "affine" {
+        return super::ts_affine::validate(&f, &spec, out, force);
+    }
     let l = load(file)?;
     let err = |e: ridelab::Error| CliError::new(&l.file, e);
     let paper = l.spec.paper_model(&l.model).map_err(err)?;

@@ -3,12 +3,11 @@
 //! applies) and on the nonlinear model (commands clipped to the current range), compared
 //! with passive-off, passive-on and skyhook on every test input.
 
-use super::ts::load;
+use super::ts::{load, parse_file};
 use crate::error::{CliError, CliResult};
 use crate::output::{json, num, Staging};
 use crate::report::{render_html, Block};
 use ridelab::control::{Controller, PdcController};
-use ridelab::fuzzy::halfcar_mr::HalfCarMr;
 use ridelab::fuzzy::takagi_sugeno::build as build_ts;
 use ridelab::fuzzy::ts_closed_loop::{run, FixedCurrent, SkyhookOnOff, CHANNELS};
 use ridelab::fuzzy::ts_spec::override_bounds;
@@ -21,6 +20,10 @@ use serde_json::{json, Map, Value};
 use std::path::Path;
 
 pub fn synthesize(file: &Path, out: &Path, force: bool) -> CliResult<()> {
+    let (f, spec) = parse_file(file)?;
+    if spec.model_type().map_err(|e| CliError::new(&f, e))? == "affine" {
+        return super::ts_affine::synthesize(&f, &spec, out, force);
+    }
     let l = load(file)?;
     let f = l.file.clone();
     let err = |e: Error| CliError::new(&f, e);
@@ -60,16 +63,14 @@ pub fn synthesize(file: &Path, out: &Path, force: bool) -> CliResult<()> {
     }
     // The design model: the validated sectors, with `design_bounds` replacing some.
     let names = l.model.premise_names();
-    let design = HalfCarMr {
-        bounds: override_bounds(
-            &names,
-            l.model.bounds,
-            &syn.design_bounds,
-            "synthesis.design_bounds",
-        )
-        .map_err(err)?,
-        ..l.model.clone()
-    };
+    let mut design = l.model.clone();
+    override_bounds(
+        &names,
+        &mut design.bounds,
+        &syn.design_bounds,
+        "synthesis.design_bounds",
+    )
+    .map_err(err)?;
     let ts = build_ts(&design).map_err(err)?;
     let outputs: Vec<(String, f64)> = syn
         .performance

@@ -104,6 +104,7 @@
 //! (A duplicate term name is a duplicate TOML key, which the TOML parser rejects with
 //! its line and column.)
 
+pub mod affine_model;
 pub mod halfcar_mr;
 pub mod halfcar_mr_paper;
 pub mod mamdani;

@@ -3,6 +3,7 @@
 //! optional paper variant and the synthesis. Every error names its key path
 //! (docs/scenarios.md, "T-S models").
 
+use super::affine_model::{AffineModel, AffineSpec};
 use super::halfcar_mr::{HalfCarMr, PremiseSet};
 use super::halfcar_mr_paper::HalfCarMrPaper;
 use super::takagi_sugeno::TsModel;
@@ -19,7 +20,8 @@ pub struct TsStudySpec {
     pub name: Option<String>,
     #[serde(default)]
     pub description: Option<String>,
-    pub model: ModelSpec,
+    /// `halfcar-mr` ([`ModelSpec`]) or `affine` ([`AffineSpec`]), told apart by `type`.
+    pub model: toml::Value,
     #[serde(default)]
     pub bounds: BoundsSpec,
     pub tests: Vec<TestSpec>,
@@ -29,6 +31,22 @@ pub struct TsStudySpec {
     pub paper_variant: Option<PaperSpec>,
     #[serde(default)]
     pub synthesis: Option<SynthesisSpec>,
+}
+
+/// A study's model: the shipped half car, or one written in the file.
+#[derive(Debug, Clone)]
+pub enum StudyModel {
+    HalfCar(HalfCarMr),
+    Affine(AffineModel),
+}
+
+impl StudyModel {
+    pub fn as_ts_model(&self) -> &dyn TsModel {
+        match self {
+            StudyModel::HalfCar(m) => m,
+            StudyModel::Affine(m) => m,
+        }
+    }
 }
 
 /// `[model]`: `type = "halfcar-mr"`, `preset = "study002-substitute"`, and any parameter.
@@ -99,6 +117,8 @@ pub struct TestSpec {
     pub amplitude: Option<f64>,
     pub frequency: Option<f64>,
     pub delay: Option<f64>,
+    /// Initial state of a free response (`type = "initial"`, affine models).
+    pub x0: Option<Vec<f64>>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -154,6 +174,13 @@ pub struct SynthesisSpec {
     /// Controller sample rate in Hz (default 1000).
     #[serde(default)]
     pub sample_rate: Option<f64>,
+    /// Typical magnitude of each state, for scaling the LMIs (affine models; the half car
+    /// uses its envelope peaks).
+    #[serde(default)]
+    pub state_scale: Option<Vec<f64>>,
+    /// |u| bound of `input_bound` for affine models (the half car uses its current range).
+    #[serde(default)]
+    pub input_limit: Option<f64>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -170,14 +197,78 @@ fn one() -> f64 {
 
 impl TsStudySpec {
     /// The shipped model named by `[model]` with its overrides, premise sectors not yet set.
+    /// `model.type`.
+    pub fn model_type(&self) -> Result<String> {
+        match self.model.get("type").and_then(|t| t.as_str()) {
+            Some(t @ ("halfcar-mr" | "affine")) => Ok(t.to_string()),
+            Some(other) => Err(Error::invalid(
+                "model.type",
+                format!("unknown model `{other}`; allowed: halfcar-mr, affine"),
+            )),
+            None => Err(Error::invalid(
+                "model.type",
+                "is required; allowed: halfcar-mr, affine",
+            )),
+        }
+    }
+
+    /// The model of the study, with its sectors set.
+    pub fn study_model(&self) -> Result<StudyModel> {
+        match self.model_type()?.as_str() {
+            "affine" => Ok(StudyModel::Affine(self.affine_model()?)),
+            _ => Ok(StudyModel::HalfCar(self.model()?)),
+        }
+    }
+
+    /// The affine model written in `[model]` (sectors as written).
+    pub fn affine_model(&self) -> Result<AffineModel> {
+        let spec: AffineSpec = crate::scenario::deserialize_located(self.model.clone())
+            .map_err(|e| prefixed(e, "model"))?;
+        AffineModel::from_spec(&spec)
+    }
+
+    /// Initial-state tests of an affine model: (name, x0).
+    pub fn initial_tests(&self, n_states: usize) -> Result<Vec<(String, Vec<f64>)>> {
+        if self.tests.is_empty() {
+            return Err(Error::invalid("tests", "needs at least one test input"));
+        }
+        let mut out = Vec::new();
+        for (k, t) in self.tests.iter().enumerate() {
+            let p = format!("tests[{k}]");
+            check_test_name(&p, &t.name, &out)?;
+            if t.kind != "initial" {
+                return Err(Error::invalid(
+                    format!("{p}.type"),
+                    format!(
+                        "unknown test `{}` for an affine model; allowed: initial",
+                        t.kind
+                    ),
+                ));
+            }
+            let x0 =
+                t.x0.clone()
+                    .ok_or_else(|| Error::invalid(format!("{p}.x0"), "is required"))?;
+            if x0.len() != n_states || x0.iter().any(|v| !v.is_finite()) {
+                return Err(Error::invalid(
+                    format!("{p}.x0"),
+                    format!("must have {n_states} finite entries (one per state)"),
+                ));
+            }
+            out.push((t.name.clone(), x0));
+        }
+        Ok(out)
+    }
+
     pub fn base_model(&self) -> Result<HalfCarMr> {
-        let m = &self.model;
-        if m.kind != "halfcar-mr" {
+        if self.model_type()? != "halfcar-mr" {
             return Err(Error::invalid(
                 "model.type",
-                format!("unknown model `{}`; allowed: halfcar-mr", m.kind),
+                "this needs the shipped half car; allowed: halfcar-mr",
             ));
         }
+        let m: ModelSpec = crate::scenario::deserialize_located(self.model.clone())
+            .map_err(|e| prefixed(e, "model"))?;
+        let m = &m;
         let mut h = match m.preset.as_deref().unwrap_or("study002-substitute") {
             "study002-substitute" => HalfCarMr::study002_substitute(),
             other => {
@@ -339,7 +430,7 @@ impl TsStudySpec {
         let env = envelope_bounds(&m, &m, &inputs, v.duration, self.bounds.margin)?;
         m.bounds = [env[0], env[1], env[2], env[3]];
         let names = m.premise_names();
-        m.bounds = override_bounds(&names, m.bounds, &self.bounds.given, "bounds.given")?;
+        override_bounds(&names, &mut m.bounds, &self.bounds.given, "bounds.given")?;
         Ok(m)
     }
 
@@ -376,13 +467,49 @@ impl TsStudySpec {
     }
 }
 
+/// A test name names output files: letters, digits, '-', '_', unique.
+fn check_test_name<T>(p: &str, name: &str, seen: &[(String, T)]) -> Result<()> {
+    if name.is_empty()
+        || !name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+    {
+        return Err(Error::invalid(
+            format!("{p}.name"),
+            "must be non-empty letters, digits, '-' or '_' (it names output files)",
+        ));
+    }
+    if seen.iter().any(|(n, _)| n == name) {
+        return Err(Error::invalid(
+            format!("{p}.name"),
+            format!("`{name}` is used twice"),
+        ));
+    }
+    Ok(())
+}
+
+/// Prefixes the key path of a located error (`model.` + path).
+fn prefixed(e: Error, prefix: &str) -> Error {
+    match e {
+        Error::Invalid { path, message } => Error::invalid(
+            if path.is_empty() {
+                prefix.to_string()
+            } else {
+                format!("{prefix}.{path}")
+            },
+            message,
+        ),
+        other => other,
+    }
+}
+
 /// Replaces sectors by premise name; unknown names and min ≥ max are located errors.
 pub fn override_bounds(
-    names: &[&str; 4],
-    mut bounds: [(f64, f64); 4],
+    names: &[&str],
+    bounds: &mut [(f64, f64)],
     given: &BTreeMap<String, [f64; 2]>,
     path: &str,
-) -> Result<[(f64, f64); 4]> {
+) -> Result<()> {
     for (name, [lo, hi]) in given {
         let Some(j) = names.iter().position(|n| n == name) else {
             return Err(Error::invalid(
@@ -398,7 +525,7 @@ pub fn override_bounds(
         }
         bounds[j] = (*lo, *hi);
     }
-    Ok(bounds)
+    Ok(())
 }
 
 /// Parses a study file's tree (after `scenario::read_tree`).

@@ -263,13 +263,7 @@ pub fn validate_design(
         for (j, v) in theta.iter().enumerate() {
             premises[j].push(*v);
         }
-        for e in ts.memberships(&theta).1 {
-            match exits.iter_mut().find(|(_, x)| x.premise == e.premise) {
-                Some((_, x)) if e.by > x.by => *x = e,
-                Some(_) => {}
-                None => exits.push((t, e)),
-            }
-        }
+        note_exits(ts, t, &theta, &mut exits);
     }
     Ok(ValidationRun {
         t: nl.t,
@@ -280,6 +274,17 @@ pub fn validate_design(
         premises,
         exits,
     })
+}
+
+/// Keeps, per premise, the first time it left its sector and its largest distance outside.
+fn note_exits(ts: &TsSystem, t: f64, theta: &[f64], exits: &mut Vec<(f64, SectorExit)>) {
+    for e in ts.memberships(theta).1 {
+        match exits.iter_mut().find(|(_, x)| x.premise == e.premise) {
+            Some((_, x)) if e.by > x.by => *x = e,
+            Some(_) => {}
+            None => exits.push((t, e)),
+        }
+    }
 }
 
 /// Premise sectors of `design` from the envelope of nonlinear runs of `model` on `inputs`:
@@ -321,4 +326,103 @@ pub fn envelope_bounds(
             )
         })
         .collect())
+}
+
+/// ẋ = f(x) from x₀, recorded at `output_rate` (DOPRI5, rtol 1e-10, atol 1e-13).
+struct Free<'a> {
+    f: &'a (dyn Fn(&[f64]) -> Vec<f64> + Sync),
+    x0: &'a [f64],
+    names: Vec<String>,
+    channels: Vec<Channel>,
+}
+
+impl Plant for Free<'_> {
+    fn state_names(&self) -> &[String] {
+        &self.names
+    }
+    fn n_commands(&self) -> usize {
+        0
+    }
+    fn initial_state(&self) -> Vec<f64> {
+        self.x0.to_vec()
+    }
+    fn rhs(&self, _t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) {
+        dx.copy_from_slice(&(self.f)(x));
+    }
+    fn channels(&self) -> &[Channel] {
+        &self.channels
+    }
+    fn outputs(&self, _t: f64, x: &[f64], _u: &[f64], y: &mut [f64]) {
+        y.copy_from_slice(x);
+    }
+    fn breakpoints(&self, _t0: f64, _t1: f64) -> Vec<f64> {
+        Vec::new()
+    }
+}
+
+/// Free response ẋ = f(x) from `x0` (states recorded as channels).
+pub fn free_response(
+    f: &(dyn Fn(&[f64]) -> Vec<f64> + Sync),
+    names: &[String],
+    x0: &[f64],
+    duration: f64,
+    output_rate: f64,
+) -> Result<crate::sim::Recording> {
+    let plant = Free {
+        f,
+        x0,
+        names: names.to_vec(),
+        channels: names
+            .iter()
+            .map(|n| Channel::new(n.clone(), "", ""))
+            .collect(),
+    };
+    let settings = RunSettings {
+        duration,
+        output_rate,
+        method: Method::Dopri5(Dopri5Settings {
+            rtol: 1e-10,
+            atol: 1e-13,
+            max_step: duration / 100.0,
+        }),
+    };
+    Runner::run(&plant, &mut Passive, &settings)
+}
+
+/// A model written as `AffineModel` against its T-S model: free responses from `x0` with
+/// u = 0, w = 0, compared state by state; sector exits along the nonlinear motion.
+pub fn validate_affine(
+    model: &super::affine_model::AffineModel,
+    ts: &TsSystem,
+    x0: &[f64],
+    duration: f64,
+    output_rate: f64,
+) -> Result<ValidationRun> {
+    let names = model.states();
+    let (m, nw) = (model.inputs().len(), model.disturbances().len());
+    let (u, w) = (vec![0.0; m], vec![0.0; nw]);
+    let nl_f = |x: &[f64]| model.rhs(x, &u, &w);
+    let ts_f = |x: &[f64]| ts.rhs(&model.premise_values(x, &u), x, &u, &w);
+    let nl = free_response(&nl_f, &names, x0, duration, output_rate)?;
+    let tr = free_response(&ts_f, &names, x0, duration, output_rate)?;
+    let premise_names: Vec<String> = model.premises().into_iter().map(|p| p.name).collect();
+    let mut premises = vec![Vec::with_capacity(nl.t.len()); premise_names.len()];
+    let mut exits: Vec<(f64, SectorExit)> = Vec::new();
+    for (k, &t) in nl.t.iter().enumerate() {
+        let x: Vec<f64> = nl.data.iter().map(|c| c[k]).collect();
+        let theta = model.premise_values(&x, &u);
+        for (j, v) in theta.iter().enumerate() {
+            premises[j].push(*v);
+        }
+        note_exits(ts, t, &theta, &mut exits);
+    }
+    Ok(ValidationRun {
+        t: nl.t,
+        names,
+        nonlinear: nl.data,
+        ts: tr.data,
+        premise_names,
+        premises,
+        exits,
+    })
 }

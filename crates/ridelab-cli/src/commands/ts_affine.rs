@@ -1,0 +1,344 @@
+//! `ridelab ts validate | synthesize` for a model written in the study file
+//! (`[model] type = "affine"`, fuzzy/affine_model.rs): free responses from the tests'
+//! initial states, and a PDC design whose closed loop is checked against its Lyapunov
+//! decay bound V(x(t)) ≤ e^{−2αt} V(x(0)) along the T-S and the nonlinear motion.
+
+use super::ts::errors;
+use crate::error::{CliError, CliResult};
+use crate::figures::write_figure;
+use crate::output::{csv, json, num, Staging};
+use crate::report::{render_html, Block, Figure, PlotSpec, Series};
+use nalgebra::{DMatrix, DVector};
+use ridelab::fuzzy::affine_model::AffineModel;
+use ridelab::fuzzy::takagi_sugeno::{build as build_ts, TsModel, TsSystem};
+use ridelab::fuzzy::ts_spec::{override_bounds, TsStudySpec};
+use ridelab::fuzzy::ts_validation::{free_response, validate_affine};
+use ridelab::linalg::matrix_rows;
+use ridelab::lmi::pdc::{InputBound, PdcStatus};
+use ridelab::lmi::{synthesize as solve, PdcProblem, PdcSpec, Performance, SdpSettings};
+use ridelab::Error;
+use serde_json::{json, Map, Value};
+use std::path::Path;
+
+fn states_figure(title: &str, t: &[f64], names: &[String], runs: &[(&str, &[Vec<f64>])]) -> Figure {
+    Figure {
+        title: title.to_string(),
+        panels: names
+            .iter()
+            .enumerate()
+            .take(6)
+            .map(|(k, n)| {
+                let mut p = PlotSpec::new(n.clone(), "time [s]", n.clone());
+                p.series = runs
+                    .iter()
+                    .map(|(label, d)| Series::new(*label, t.to_vec(), d[k].clone()))
+                    .collect();
+                p
+            })
+            .collect(),
+    }
+}
+
+pub fn validate(f: &str, spec: &TsStudySpec, out: &Path, force: bool) -> CliResult<()> {
+    let err = |e: Error| CliError::new(f, e);
+    let model = spec.affine_model().map_err(err)?;
+    let ts = build_ts(&model).map_err(err)?;
+    let v = &spec.validation;
+    ridelab::error::require_positive("validation.duration", v.duration).map_err(err)?;
+    ridelab::error::require_positive("validation.output_rate", v.output_rate).map_err(err)?;
+    let tests = spec.initial_tests(model.states().len()).map_err(err)?;
+    let stage = Staging::new(out, force)?;
+    let (mut doc, mut exits, mut rows) = (Map::new(), Map::new(), Vec::new());
+    let mut blocks = vec![Block::Paragraph(
+        spec.description.clone().unwrap_or_default(),
+    )];
+    for (case, x0) in &tests {
+        let run = validate_affine(&model, &ts, x0, v.duration, v.output_rate).map_err(err)?;
+        let mut header = vec!["t".to_string()];
+        header.extend(run.names.iter().map(|n| format!("nonlinear.{n}")));
+        header.extend(run.names.iter().map(|n| format!("ts.{n}")));
+        let mut cols: Vec<Vec<Option<f64>>> = vec![run.t.iter().map(|x| Some(*x)).collect()];
+        for d in run.nonlinear.iter().chain(&run.ts) {
+            cols.push(d.iter().map(|x| x.is_finite().then_some(*x)).collect());
+        }
+        stage.write(&format!("validation-{case}.csv"), csv(&header, &cols))?;
+        let mut per = Map::new();
+        let mut worst = 0.0f64;
+        for (k, n) in run.names.iter().enumerate() {
+            let e = errors(&run.nonlinear[k], &run.ts[k]);
+            worst = worst.max(e["max_rel_error"].as_f64().unwrap_or(f64::INFINITY));
+            per.insert(n.clone(), e);
+        }
+        doc.insert(case.clone(), Value::Object(per));
+        exits.insert(
+            case.clone(),
+            Value::Array(
+                run.exits
+                    .iter()
+                    .map(|(t, e)| json!({"premise": e.premise, "first_exit_t": t, "largest_value": e.value, "largest_distance": e.by}))
+                    .collect(),
+            ),
+        );
+        let outside = if run.exits.is_empty() {
+            "none".to_string()
+        } else {
+            run.exits
+                .iter()
+                .map(|(t, e)| format!("{} at {:.3} s (by {:.4e})", e.premise, t, e.by))
+                .collect::<Vec<_>>()
+                .join("; ")
+        };
+        rows.push(vec![case.clone(), format!("{worst:.3e}"), outside]);
+        let fig = states_figure(
+            &format!("{case}: nonlinear and T-S models"),
+            &run.t,
+            &run.names,
+            &[("nonlinear", &run.nonlinear), ("T-S", &run.ts)],
+        );
+        let svg = write_figure(&stage, &format!("validation-{case}"), &fig)?;
+        blocks.push(Block::Heading(format!("Case {case}")));
+        blocks.push(Block::Svg(svg));
+    }
+    stage.write("validation.json", json(&Value::Object(doc)))?;
+    stage.write("sector_exits.json", json(&Value::Object(exits)))?;
+    blocks.insert(
+        1,
+        Block::Table {
+            headers: vec![
+                "case".into(),
+                "largest error / peak".into(),
+                "premises outside their sectors".into(),
+            ],
+            rows: rows.clone(),
+        },
+    );
+    let title = spec.name.clone().unwrap_or_else(|| f.to_string());
+    stage.write(
+        "report.html",
+        render_html(&format!("ridelab ts validate: {title}"), &blocks),
+    )?;
+    let dir = stage.commit()?;
+    for r in &rows {
+        println!(
+            "{}: largest error / peak {}; outside sectors: {}",
+            r[0], r[1], r[2]
+        );
+    }
+    println!("wrote {}", dir.display());
+    Ok(())
+}
+
+/// V(x) = xᵀ P x along a closed-loop run; the largest V(t) / (e^{−2αt} V(0)).
+fn decay_ratio(t: &[f64], data: &[Vec<f64>], p: &DMatrix<f64>, alpha: f64) -> (f64, f64, f64) {
+    let v = |k: usize| {
+        let x = DVector::from_iterator(data.len(), data.iter().map(|c| c[k]));
+        (x.transpose() * p * &x)[(0, 0)]
+    };
+    let v0 = v(0);
+    let mut worst = 0.0f64;
+    for (k, &tk) in t.iter().enumerate() {
+        worst = worst.max(v(k) / (v0 * (-2.0 * alpha * tk).exp()).max(1e-300));
+    }
+    (v0, v(t.len() - 1), worst)
+}
+
+pub fn synthesize(f: &str, spec: &TsStudySpec, out: &Path, force: bool) -> CliResult<()> {
+    let err = |e: Error| CliError::new(f, e);
+    let Some(syn) = spec.synthesis.clone() else {
+        return Err(err(Error::invalid(
+            "synthesis",
+            "is required for `ts synthesize`",
+        )));
+    };
+    let problem = match syn.problem.as_str() {
+        "hinf" => PdcProblem::Hinf,
+        "stabilisation" | "stabilization" => PdcProblem::Stabilisation,
+        other => {
+            return Err(err(Error::invalid(
+                "synthesis.problem",
+                format!("unknown problem `{other}`; allowed: hinf, stabilisation"),
+            )))
+        }
+    };
+    let mut model: AffineModel = spec.affine_model().map_err(err)?;
+    let names: Vec<String> = model
+        .premise_names()
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let name_refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
+    let mut bounds = model.bounds();
+    override_bounds(
+        &name_refs,
+        &mut bounds,
+        &syn.design_bounds,
+        "synthesis.design_bounds",
+    )
+    .map_err(err)?;
+    model.set_bounds(&bounds);
+    let ts: TsSystem = build_ts(&model).map_err(err)?;
+    let n = model.states().len();
+    let tests = spec.initial_tests(n).map_err(err)?;
+    let outputs: Vec<(String, f64)> = syn
+        .performance
+        .iter()
+        .map(|p| (p.output.clone(), p.weight))
+        .collect();
+    let performance = if outputs.is_empty() {
+        None
+    } else {
+        Some(Performance::from_outputs(&model, &ts, &outputs).map_err(err)?)
+    };
+    let input_bound = if syn.input_bound {
+        let limit = syn.input_limit.ok_or_else(|| {
+            err(Error::invalid(
+                "synthesis.input_limit",
+                "is required with input_bound = true for an affine model",
+            ))
+        })?;
+        Some(InputBound {
+            limit,
+            points: tests.iter().map(|t| t.1.clone()).collect(),
+        })
+    } else {
+        None
+    };
+    let pdc = PdcSpec {
+        problem,
+        decay_rate: syn.decay_rate,
+        performance,
+        input_bound,
+        margin: None,
+        state_scale: syn.state_scale.clone(),
+        settings: SdpSettings::default(),
+    };
+    let d = solve(&ts, &pdc).map_err(err)?;
+    let worst = d
+        .checks
+        .iter()
+        .map(|c| c.max_eigenvalue)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let mats = |m: &Option<DMatrix<f64>>| m.as_ref().map(matrix_rows);
+    let controller = json!({
+        "states": ts.states, "inputs": ts.inputs,
+        "gains": d.gains.iter().map(matrix_rows).collect::<Vec<_>>(),
+        "X": mats(&d.x), "P": mats(&d.p), "gamma": d.gamma,
+        "status": d.status.as_str(), "solver_status": d.solver_status.as_str(),
+        "problem": syn.problem, "decay_rate": syn.decay_rate,
+        "performance": outputs.iter().map(|(n, w)| json!({"output": n, "weight": w})).collect::<Vec<_>>(),
+        "input_bound": if syn.input_bound { syn.input_limit } else { None },
+        "premises": ts.premises.iter().map(|p| json!({"name": p.name, "min": p.min, "max": p.max})).collect::<Vec<_>>(),
+        "lmis": d.n_lmis, "variables": d.n_vars,
+        "largest_lmi_eigenvalue": if d.checks.is_empty() { None } else { Some(worst) },
+        "iterations": d.iterations, "solve_time": d.solve_time,
+    });
+    let stage = Staging::new(out, force)?;
+    stage.write("controller.json", json(&controller))?;
+    if d.status != PdcStatus::Feasible {
+        stage.commit()?;
+        return Err(err(Error::invalid(
+            "synthesis",
+            format!(
+                "no controller: {} (solver: {}); controller.json records the status",
+                d.status.as_str(),
+                d.solver_status.as_str()
+            ),
+        )));
+    }
+    let p = d.p.clone().unwrap_or_else(|| DMatrix::identity(n, n));
+    let alpha = syn.decay_rate;
+    let law = |x: &[f64]| -> Vec<f64> {
+        let (h, _) = ts.memberships(&model.premise_values(x, &[]));
+        let xv = DVector::from_column_slice(x);
+        let mut u = DVector::zeros(ts.inputs.len());
+        for (hj, k) in h.iter().zip(&d.gains) {
+            u += k * &xv * *hj;
+        }
+        u.iter().copied().collect()
+    };
+    let nw = model.disturbances().len();
+    let w = vec![0.0; nw];
+    let v = &spec.validation;
+    let mut doc = Map::new();
+    let mut rows = Vec::new();
+    for (case, x0) in &tests {
+        let mut per = Map::new();
+        let ts_f = |x: &[f64]| {
+            let u = law(x);
+            ts.rhs(&model.premise_values(x, &u), x, &u, &w)
+        };
+        let nl_f = |x: &[f64]| model.rhs(x, &law(x), &w);
+        for (label, fun) in [
+            ("pdc@ts", &ts_f as &(dyn Fn(&[f64]) -> Vec<f64> + Sync)),
+            ("pdc@nonlinear", &nl_f),
+        ] {
+            let rec =
+                free_response(fun, &model.states(), x0, v.duration, v.output_rate).map_err(err)?;
+            let (v0, vt, ratio) = decay_ratio(&rec.t, &rec.data, &p, alpha);
+            per.insert(
+                label.into(),
+                json!({"V0": v0, "V_end": vt, "largest_V_over_bound": ratio}),
+            );
+            rows.push(vec![
+                case.clone(),
+                label.to_string(),
+                format!("{v0:.4e}"),
+                format!("{vt:.4e}"),
+                format!("{ratio:.6}"),
+            ]);
+        }
+        doc.insert(case.clone(), Value::Object(per));
+    }
+    doc.insert("gamma".into(), json!(d.gamma));
+    doc.insert("decay_rate".into(), json!(alpha));
+    stage.write("closed_loop.json", json(&Value::Object(doc)))?;
+    let title = spec.name.clone().unwrap_or_else(|| f.to_string());
+    let blocks = vec![
+        Block::Paragraph(spec.description.clone().unwrap_or_default()),
+        Block::KeyValues(vec![
+            (
+                "status".into(),
+                format!(
+                    "{} (solver {})",
+                    d.status.as_str(),
+                    d.solver_status.as_str()
+                ),
+            ),
+            ("gamma".into(), d.gamma.map_or("—".into(), num)),
+            (
+                "LMIs".into(),
+                format!(
+                    "{} LMIs, largest eigenvalue {:.3e} (must be < 0)",
+                    d.n_lmis, worst
+                ),
+            ),
+        ]),
+        Block::Heading("Closed loop: V(x(t)) against e^(−2αt) V(x(0))".into()),
+        Block::Table {
+            headers: vec![
+                "case".into(),
+                "run".into(),
+                "V(0)".into(),
+                "V(end)".into(),
+                "largest V / bound (≤ 1)".into(),
+            ],
+            rows: rows.clone(),
+        },
+    ];
+    stage.write(
+        "report.html",
+        render_html(&format!("ridelab ts synthesize: {title}"), &blocks),
+    )?;
+    let dir = stage.commit()?;
+    println!(
+        "{}: {} LMIs, largest eigenvalue {:.3e}",
+        d.status.as_str(),
+        d.n_lmis,
+        worst
+    );
+    for r in &rows {
+        println!("{}", r.join("  "));
+    }
+    println!("wrote {}", dir.display());
+    Ok(())
+}
