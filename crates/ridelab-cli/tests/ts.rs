@@ -138,6 +138,14 @@ fn bad_t_s_models_are_rejected_with_located_messages() {
             text.replace("width = 0.25", "width = -0.25"),
             "tests[0].width",
         ),
+        (
+            text.replace("name = \"sine\"", "name = \"bump-paper\""),
+            "tests[1].name: `bump-paper` is reserved",
+        ),
+        (
+            text.replace("output_rate = 500.0", "output_rate = 1.0"),
+            "validation.output_rate: gives 5 samples over the duration; allowed: 10 to 10⁷",
+        ),
     ];
     let dir = std::env::temp_dir().join(format!("ridelab-ts-bad-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -165,22 +173,22 @@ fn bad_t_s_models_are_rejected_with_located_messages() {
 }
 
 /// Issue 4's Must-show for synthesis: X and K_i from controller.json satisfy the stated LMIs
-/// (eigenvalues rebuilt here from the file), and the unclipped T-S closed loop attains an
-/// attenuation no worse than γ on both inputs.
+/// (each Ψ_ii rebuilt here from the vertex matrices, with the performance rows written out
+/// by hand), every closed-loop vertex has H∞ norm ≤ γ (frequency sweep), and the unclipped
+/// T-S closed loop attains an attenuation no worse than γ on both inputs.
 #[cfg(feature = "lmi")]
 #[test]
 fn ts_synthesize_returns_a_verified_controller() {
-    use nalgebra::DMatrix;
+    use nalgebra::{Complex, DMatrix};
     use ridelab::fuzzy::halfcar_mr::HalfCarMr;
     use ridelab::fuzzy::takagi_sugeno::build;
-    use ridelab::fuzzy::ts_spec::{override_bounds, parse};
-    use ridelab::lmi::pdc::check;
-    use ridelab::lmi::{PdcProblem, PdcSpec, Performance, SdpSettings};
+    use ridelab::fuzzy::ts_spec::parse;
     let out = out_dir("synth");
     ok(&ridelab(&["ts", "synthesize", MODEL, "--out", &out]));
     let dir = Path::new(&out);
     let c = read_json(&dir.join("controller.json"));
     assert_eq!(c["status"], "feasible");
+    assert_eq!(c["problem"], "hinf");
     let gamma = c["gamma"].as_f64().unwrap();
     let mat = |v: &Value| {
         let rows: Vec<Vec<f64>> = serde_json::from_value(v.clone()).unwrap();
@@ -191,7 +199,7 @@ fn ts_synthesize_returns_a_verified_controller() {
     let gains: Vec<DMatrix<f64>> = c["gains"].as_array().unwrap().iter().map(mat).collect();
     assert_eq!(gains.len(), 16);
     assert_eq!(gains[0].shape(), (2, 12));
-    // The design model from the same file, with the premise sectors controller.json lists.
+    // The vertex systems at the design sectors controller.json lists.
     let spec = parse(ridelab::scenario::read_tree(&root().join(MODEL)).unwrap()).unwrap();
     let base = spec.base_model().unwrap();
     let mut bounds = base.bounds;
@@ -199,55 +207,81 @@ fn ts_synthesize_returns_a_verified_controller() {
         bounds[j] = (p["min"].as_f64().unwrap(), p["max"].as_f64().unwrap());
     }
     let design = HalfCarMr { bounds, ..base };
-    let _ = override_bounds;
     let ts = build(&design).unwrap();
-    let outputs: Vec<(String, f64)> = c["performance"]
+    // z = (z̈, θ̈, 10 Δ_f, 10 Δ_r): the acceleration rows of A_i and the travel forms.
+    let weights: Vec<f64> = c["performance"]
         .as_array()
         .unwrap()
         .iter()
-        .map(|p| {
-            (
-                p["output"].as_str().unwrap().to_string(),
-                p["weight"].as_f64().unwrap(),
-            )
-        })
+        .map(|p| p["weight"].as_f64().unwrap())
         .collect();
-    let pdc = PdcSpec {
-        problem: PdcProblem::Hinf,
-        decay_rate: c["decay_rate"].as_f64().unwrap(),
-        performance: Some(Performance::from_outputs(&design, &ts, &outputs).unwrap()),
-        input_bound: None,
-        margin: None,
-        state_scale: None,
-        settings: SdpSettings::default(),
+    assert_eq!(weights, [1.0, 1.0, 10.0, 10.0]);
+    let perf_c = |a: &DMatrix<f64>| {
+        let mut cz = DMatrix::zeros(4, 12);
+        for k in 0..12 {
+            cz[(0, k)] = a[(4, k)];
+            cz[(1, k)] = a[(5, k)];
+        }
+        cz[(2, 0)] = 10.0;
+        cz[(2, 1)] = 10.0 * design.a;
+        cz[(2, 2)] = -10.0;
+        cz[(3, 0)] = 10.0;
+        cz[(3, 1)] = -10.0 * design.b;
+        cz[(3, 3)] = -10.0;
+        cz
     };
-    let m: Vec<DMatrix<f64>> = gains.iter().map(|k| k * &x).collect();
-    let checks = check(&ts, &pdc, &x, &m, Some(gamma));
-    assert_eq!(checks.len(), 17);
-    for ch in &checks {
-        assert!(
-            ch.max_eigenvalue < 0.0,
-            "{}: {:e}",
-            ch.name,
-            ch.max_eigenvalue
-        );
+    let lam_x = x.clone().symmetric_eigenvalues().min();
+    assert!(lam_x > 0.0, "X must be positive definite: {lam_x:e}");
+    for (i, r) in ts.rules.iter().enumerate() {
+        // B is the same in every rule, so the diagonal blocks are the whole condition.
+        assert_eq!(r.b, ts.rules[0].b);
+        let m = &gains[i] * &x;
+        let q = &r.a * &x + &r.b * &m;
+        let cz = perf_c(&r.a) * &x; // D_i = row of B = 0 for these outputs
+        let mut psi = DMatrix::zeros(18, 18);
+        psi.view_mut((0, 0), (12, 12))
+            .copy_from(&(&q + q.transpose()));
+        psi.view_mut((0, 12), (12, 2)).copy_from(&r.e);
+        psi.view_mut((12, 0), (2, 12)).copy_from(&r.e.transpose());
+        psi.view_mut((0, 14), (12, 4)).copy_from(&cz.transpose());
+        psi.view_mut((14, 0), (4, 12)).copy_from(&cz);
+        for k in 12..18 {
+            psi[(k, k)] = -gamma;
+        }
+        let top = psi.symmetric_eigenvalues().max();
+        assert!(top < 0.0, "Ψ_{i}{i}: largest eigenvalue {top:e}");
+        // The closed-loop vertex (A_i + B K_i, E, C_i) has H∞ norm ≤ γ: σ_max over a sweep.
+        let acl = &r.a + &r.b * &gains[i];
+        let cc = perf_c(&r.a);
+        let mut peak = 0.0f64;
+        for k in 0..=300 {
+            let w = 10f64.powf(-1.0 + 5.0 * k as f64 / 300.0); // 0.1 to 10⁴ rad/s
+            let jw = DMatrix::<Complex<f64>>::from_fn(12, 12, |p, q| {
+                let d = if p == q {
+                    Complex::new(0.0, w)
+                } else {
+                    Complex::new(0.0, 0.0)
+                };
+                d - Complex::new(acl[(p, q)], 0.0)
+            });
+            let e = r.e.map(|v| Complex::new(v, 0.0));
+            let g = cc.map(|v| Complex::new(v, 0.0)) * jw.lu().solve(&e).unwrap();
+            peak = peak.max(g.singular_values().max());
+        }
+        assert!(peak <= gamma, "vertex {i}: H∞ norm ≥ {peak} > γ {gamma}");
     }
     let cl = read_json(&dir.join("closed_loop.json"));
     for case in ["bump", "sine"] {
         let att = cl[case]["pdc@ts"]["attenuation"].as_f64().unwrap();
         assert!(att <= gamma, "{case}: attenuation {att} > γ {gamma}");
-        assert_eq!(cl[case]["pdc@ts"]["clip_fraction"].as_f64(), Some(0.0));
-        for label in [
-            "passive-off@nonlinear",
-            "passive-on@nonlinear",
-            "skyhook@nonlinear",
-            "pdc@nonlinear",
-        ] {
-            assert!(
-                cl[case][label]["rms.body.heave_acc"].as_f64().unwrap() > 0.0,
-                "{case} {label}"
-            );
-        }
+        let clip = cl[case]["pdc@nonlinear"]["clip_fraction"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&clip), "{case}: clip fraction {clip}");
+        // A stiffer damper passes more of the road to the body: passive-on above passive-off.
+        let acc = |k: &str| cl[case][k]["rms.body.heave_acc"].as_f64().unwrap();
+        assert!(
+            acc("passive-on@nonlinear") > acc("passive-off@nonlinear"),
+            "{case}"
+        );
     }
 }
 

@@ -100,6 +100,32 @@ fn clarabel_matches_cvxopt_on_every_fixture_case() {
             settings: SdpSettings::default(),
         };
         let d = synthesize(&ts, &spec).expect("synthesize");
+        // The same problem solved in scaled coordinates (the path `ts synthesize` takes):
+        // the same status and the same optimum (γ or tr X). The strictness margin acts in the
+        // solved coordinates, so it is set small here (1e-7) for the optima to coincide.
+        let n = ts.states.len();
+        let scaled = PdcSpec {
+            state_scale: Some((0..n).map(|k| [0.1, 7.0, 0.5, 3.0][k % 4]).collect()),
+            margin: Some(1e-7),
+            ..spec.clone()
+        };
+        let ds = synthesize(&ts, &scaled).expect("synthesize scaled");
+        if case["status"] == "infeasible" {
+            assert_eq!(ds.status, PdcStatus::Infeasible, "{name} (scaled)");
+        } else {
+            assert_eq!(ds.status, PdcStatus::Feasible, "{name} (scaled)");
+            assert!(ds.checks.iter().all(|c| c.holds()), "{name} (scaled)");
+            let got = if hinf {
+                ds.gamma.expect("γ")
+            } else {
+                ds.x.as_ref().expect("X").trace()
+            };
+            let want = case["objective"].as_f64().expect("objective");
+            assert!(
+                (got - want).abs() <= 1e-4 * want,
+                "{name} scaled: {got} vs {want}"
+            );
+        }
         match case["status"].as_str().expect("status") {
             "infeasible" => {
                 assert_eq!(d.status, PdcStatus::Infeasible, "{name}");

@@ -44,8 +44,7 @@ pub fn validate(f: &str, spec: &TsStudySpec, out: &Path, force: bool) -> CliResu
     let model = spec.affine_model().map_err(err)?;
     let ts = build_ts(&model).map_err(err)?;
     let v = &spec.validation;
-    ridelab::error::require_positive("validation.duration", v.duration).map_err(err)?;
-    ridelab::error::require_positive("validation.output_rate", v.output_rate).map_err(err)?;
+    spec.check_validation().map_err(err)?;
     let tests = spec.initial_tests(model.states().len()).map_err(err)?;
     let stage = Staging::new(out, force)?;
     let (mut doc, mut exits, mut rows) = (Map::new(), Map::new(), Vec::new());
@@ -161,6 +160,15 @@ pub fn synthesize(f: &str, spec: &TsStudySpec, out: &Path, force: bool) -> CliRe
         }
     };
     let mut model: AffineModel = spec.affine_model().map_err(err)?;
+    spec.check_validation().map_err(err)?;
+    if let Some((j, u)) = model.premise_on_input() {
+        return Err(err(Error::invalid(
+            format!("model.premise[{j}].product"),
+            format!(
+                "uses the input `{u}`; a PDC law u = Σ h_j K_j x needs premises of the state only"
+            ),
+        )));
+    }
     let names: Vec<String> = model
         .premise_names()
         .iter()
@@ -308,7 +316,7 @@ pub fn synthesize(f: &str, spec: &TsStudySpec, out: &Path, force: bool) -> CliRe
             (
                 "LMIs".into(),
                 format!(
-                    "{} LMIs, largest eigenvalue {:.3e} (must be < 0)",
+                    "{} LMIs, largest eigenvalue {:.3e} (strict blocks must be < 0)",
                     d.n_lmis, worst
                 ),
             ),

@@ -43,6 +43,17 @@ pub fn synthesize(file: &Path, out: &Path, force: bool) -> CliResult<()> {
             )))
         }
     };
+    let rate = syn.sample_rate.unwrap_or(1000.0);
+    let duration = l.spec.validation.duration;
+    if !(rate.is_finite() && rate * duration >= 10.0 && rate <= 1e6) {
+        return Err(err(Error::invalid(
+            "synthesis.sample_rate",
+            format!(
+                "must give at least 10 samples over the {duration} s run and at most 10⁶ Hz, got {rate}"
+            ),
+        )));
+    }
+    let dt = 1.0 / rate;
     // Closed-loop attenuation is measured on the recorded channels, so the performance
     // outputs must be among them.
     let mut weights = [0.0; 4];
@@ -92,7 +103,11 @@ pub fn synthesize(file: &Path, out: &Path, force: bool) -> CliResult<()> {
             *p = r.nonlinear[k].iter().fold(*p, |a, x| a.max(x.abs()));
         }
     }
-    let peaks: Vec<f64> = peaks.iter().map(|p| p.max(1e-9)).collect();
+    // A state the tests never move keeps its own unit as scale.
+    let peaks: Vec<f64> = peaks
+        .iter()
+        .map(|&p| if p > 1e-12 { p } else { 1.0 })
+        .collect();
     let (lo, hi) = design.current_range;
     let i0 = design.nominal_current;
     let limit = (hi - i0).min(i0 - lo);
@@ -156,8 +171,6 @@ pub fn synthesize(file: &Path, out: &Path, force: bool) -> CliResult<()> {
         )));
     }
     // Closed loops.
-    let dt = 1.0 / syn.sample_rate.unwrap_or(1000.0);
-    ridelab::error::require_positive("synthesis.sample_rate", 1.0 / dt).map_err(err)?;
     let clip = vec![(lo - i0, hi - i0); 2];
     let mut table = Vec::new();
     let mut doc = Map::new();
@@ -193,6 +206,7 @@ pub fn synthesize(file: &Path, out: &Path, force: bool) -> CliResult<()> {
                         d.gains.clone(),
                         dt,
                         Some(clip.clone()),
+                        true,
                     )
                     .map_err(err)?,
                 ),
@@ -208,7 +222,8 @@ pub fn synthesize(file: &Path, out: &Path, force: bool) -> CliResult<()> {
                         ts.clone(),
                         d.gains.clone(),
                         dt,
-                        None,
+                        Some(clip.clone()),
+                        false,
                     )
                     .map_err(err)?,
                 ),
@@ -248,7 +263,7 @@ pub fn synthesize(file: &Path, out: &Path, force: bool) -> CliResult<()> {
                 format!("{:.4}", r.rms[1]),
                 format!("{:.5}", r.rms[2]),
                 format!("{:.5}", r.rms[3]),
-                format!("{:.2}", r.attenuation),
+                r.attenuation.map_or("".into(), |a| format!("{a:.2}")),
                 clip_fraction.map_or("".into(), |c| format!("{:.3}", c)),
             ]);
         }
@@ -290,7 +305,7 @@ pub fn synthesize(file: &Path, out: &Path, force: bool) -> CliResult<()> {
             (
                 "LMIs".into(),
                 format!(
-                    "{} LMIs, {} variables, largest eigenvalue {:.3e} (must be < 0)",
+                    "{} LMIs, {} variables, largest eigenvalue {:.3e} (strict blocks must be < 0)",
                     d.n_lmis, d.n_vars, worst
                 ),
             ),

@@ -1,6 +1,7 @@
 //! The PDC state-feedback law of a T-S model, u = Σ_j h_j(θ) K_j x (Tanaka & Wang 2001,
 //! §2.3), as a sampled controller on the true state, with optional clipping of each command
-//! to its range (the MR damper's current range). It counts how often it clipped.
+//! to its range (the MR damper's current range). It counts how often the law left the
+//! range (clipped or not).
 
 use super::{Controller, Measurement};
 use crate::error::{Error, Result};
@@ -14,8 +15,10 @@ pub struct PdcController<M: TsModel + Send> {
     ts: TsSystem,
     gains: Vec<DMatrix<f64>>,
     sample_time: f64,
-    /// Per-command [lo, hi], or `None` for the unclipped law.
-    clip: Option<Vec<(f64, f64)>>,
+    /// Per-command [lo, hi] the commands are counted against, or `None`.
+    range: Option<Vec<(f64, f64)>>,
+    /// Clamp the commands to `range` (the semi-active damper), or only count.
+    clip: bool,
     samples: usize,
     clipped: usize,
 }
@@ -28,7 +31,8 @@ impl<M: TsModel + Send> PdcController<M> {
         ts: TsSystem,
         gains: Vec<DMatrix<f64>>,
         sample_time: f64,
-        clip: Option<Vec<(f64, f64)>>,
+        range: Option<Vec<(f64, f64)>>,
+        clip: bool,
     ) -> Result<Self> {
         let (n, m) = (ts.states.len(), ts.inputs.len());
         if gains.len() != ts.rules.len() || gains.iter().any(|k| k.shape() != (m, n)) {
@@ -38,12 +42,23 @@ impl<M: TsModel + Send> PdcController<M> {
             ));
         }
         crate::error::require_positive("sample_time", sample_time)?;
+        if range.as_ref().is_some_and(|r| {
+            r.len() != m
+                || r.iter()
+                    .any(|(lo, hi)| lo.is_nan() || hi.is_nan() || lo > hi)
+        }) {
+            return Err(Error::invalid(
+                "range",
+                format!("needs {m} intervals [lo, hi] with lo ≤ hi"),
+            ));
+        }
         Ok(PdcController {
             name: name.to_string(),
             model,
             ts,
             gains,
             sample_time,
+            range,
             clip,
             samples: 0,
             clipped: 0,
@@ -62,7 +77,8 @@ impl<M: TsModel + Send> PdcController<M> {
         }
         u.iter().copied().collect()
     }
-    /// Fraction of samples at which some command was clipped.
+    /// Fraction of samples at which some command of the law left its range (and was
+    /// clamped, when clipping).
     pub fn clip_fraction(&self) -> f64 {
         self.clipped as f64 / self.samples.max(1) as f64
     }
@@ -92,11 +108,15 @@ impl<M: TsModel + Send> Controller for PdcController<M> {
         self.samples += 1;
         let mut hit = false;
         for (k, (c, v)) in commands.iter_mut().zip(u).enumerate() {
-            *c = match &self.clip {
+            *c = match &self.range {
                 Some(r) => {
                     let (lo, hi) = r[k];
                     hit |= v < lo || v > hi;
-                    v.clamp(lo, hi)
+                    if self.clip {
+                        v.clamp(lo, hi)
+                    } else {
+                        v
+                    }
                 }
                 None => v,
             };

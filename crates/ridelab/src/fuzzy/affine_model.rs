@@ -203,6 +203,17 @@ impl AffineModel {
         })
     }
 
+    /// The first premise factor that is an input, as (premise, input name): a PDC law
+    /// u = Σ h_j(θ) K_j x needs premises of the state only.
+    pub fn premise_on_input(&self) -> Option<(usize, String)> {
+        let n = self.states.len();
+        self.factors.iter().enumerate().find_map(|(j, fs)| {
+            fs.iter()
+                .find(|f| f.index >= n)
+                .map(|f| (j, self.inputs[f.index - n].clone()))
+        })
+    }
+
     /// The sectors, in premise order.
     pub fn bounds(&self) -> Vec<(f64, f64)> {
         self.premises.iter().map(|p| (p.min, p.max)).collect()

@@ -324,9 +324,10 @@ impl HalfCarMr {
     /// a = b = 1.1 m, m_u = 50 kg, k_s = 18 kN/m, k_t = 180 kN/m; its 120 N·s/m tyre damping
     /// is dropped, as in study 000's model) and the substitute
     /// Bouc-Wen damper of tests/fixtures/mr (c = 800 + 1800 i N·s/m, k = 300 + 600 i N/m,
-    /// α = 8000 + 40000 i N/m, γ = β = 3·10⁵ m⁻², δ = 60, η = 100 s⁻¹). Current sectors are
-    /// the command range [0.18, 1.75] A; the ε sectors ±3000 s⁻¹ are a starting point, to be
-    /// replaced by `ts_validation::envelope_bounds`.
+    /// α = 8000 + 40000 i N/m, γ = β = 3·10⁵ m⁻², δ = 60, η = 100 s⁻¹), current range
+    /// [0.18, 1.75] A with i₀ = 0.965 A, force-per-ampere premises. The sectors given here
+    /// (ρ ±2000 N/A, ε ∈ [−8000, 0] s⁻¹) are a starting point, to be replaced by
+    /// `ts_validation::envelope_bounds`.
     pub fn study002_substitute() -> Self {
         Self {
             body_mass: 600.0,

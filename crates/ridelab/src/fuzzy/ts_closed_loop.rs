@@ -144,8 +144,8 @@ pub struct ClosedLoopRun {
     /// r.m.s. of each of the first four channels (m/s², rad/s², m, m).
     pub rms: [f64; 4],
     /// sqrt(∫|z|² / ∫|w|²) with z = weights ⊙ (heave acc, pitch acc, travel f, travel r)
-    /// and w = (road front, road rear).
-    pub attenuation: f64,
+    /// and w = (road front, road rear); `None` when ∫|w|² = 0.
+    pub attenuation: Option<f64>,
     pub report: Vec<(String, f64)>,
 }
 
@@ -193,7 +193,7 @@ pub fn run(
         t: rec.t,
         data: rec.data,
         rms,
-        attenuation: (zz / ww.max(1e-300)).sqrt(),
+        attenuation: (ww > 0.0).then(|| (zz / ww).sqrt()),
         report: controller.report(),
     })
 }

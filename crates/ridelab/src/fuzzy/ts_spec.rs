@@ -1,7 +1,7 @@
 //! A T-S study file (`ridelab ts build | validate | synthesize MODEL.toml`): a shipped model
 //! picked by name with parameter overrides, the test inputs, how the sectors are set, the
 //! optional paper variant and the synthesis. Every error names its key path
-//! (docs/scenarios.md, "T-S models").
+//! (docs/takagi-sugeno.md, "Study file").
 
 use super::affine_model::{AffineModel, AffineSpec};
 use super::halfcar_mr::{HalfCarMr, PremiseSet};
@@ -365,23 +365,7 @@ impl TsStudySpec {
         let mut out: Vec<(String, TestInput)> = Vec::new();
         for (k, t) in self.tests.iter().enumerate() {
             let p = format!("tests[{k}]");
-            if t.name.is_empty()
-                || !t
-                    .name
-                    .chars()
-                    .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
-            {
-                return Err(Error::invalid(
-                    format!("{p}.name"),
-                    "must be non-empty letters, digits, '-' or '_' (it names output files)",
-                ));
-            }
-            if out.iter().any(|(n, _)| n == &t.name) {
-                return Err(Error::invalid(
-                    format!("{p}.name"),
-                    format!("`{}` is used twice", t.name),
-                ));
-            }
+            check_test_name(&p, &t.name, &out)?;
             let need = |key: &str, v: Option<f64>| -> Result<f64> {
                 let v = v.ok_or_else(|| Error::invalid(format!("{p}.{key}"), "is required"))?;
                 if !v.is_finite() {
@@ -416,14 +400,31 @@ impl TsStudySpec {
         Ok(out)
     }
 
+    /// `[validation]`: a positive duration ≤ 10⁴ s and between 10 and 10⁷ samples.
+    pub fn check_validation(&self) -> Result<()> {
+        let v = &self.validation;
+        require_positive("validation.duration", v.duration)?;
+        require_positive("validation.output_rate", v.output_rate)?;
+        if v.duration > 1e4 {
+            return Err(Error::invalid("validation.duration", "at most 10000 s"));
+        }
+        let samples = v.duration * v.output_rate;
+        if !(10.0..=1e7).contains(&samples) {
+            return Err(Error::invalid(
+                "validation.output_rate",
+                format!("gives {samples:.0} samples over the duration; allowed: 10 to 10⁷"),
+            ));
+        }
+        Ok(())
+    }
+
     /// The model with its sectors: the envelope of the nonlinear runs on the tests, widened
     /// by `bounds.margin`, then `bounds.given` by name.
     pub fn model(&self) -> Result<HalfCarMr> {
         let mut m = self.base_model()?;
         let inputs: Vec<TestInput> = self.test_inputs()?.into_iter().map(|t| t.1).collect();
         let v = &self.validation;
-        require_positive("validation.duration", v.duration)?;
-        require_positive("validation.output_rate", v.output_rate)?;
+        self.check_validation()?;
         if !(self.bounds.margin.is_finite() && self.bounds.margin >= 0.0) {
             return Err(Error::invalid("bounds.margin", "must be finite and ≥ 0"));
         }
@@ -467,8 +468,15 @@ impl TsStudySpec {
     }
 }
 
-/// A test name names output files: letters, digits, '-', '_', unique.
+/// A test name names output files: letters, digits, '-', '_', unique, and none of the
+/// names the outputs use themselves (`gamma`, `decay_rate`, `<case>-paper`).
 fn check_test_name<T>(p: &str, name: &str, seen: &[(String, T)]) -> Result<()> {
+    if name == "gamma" || name == "decay_rate" || name.ends_with("-paper") {
+        return Err(Error::invalid(
+            format!("{p}.name"),
+            format!("`{name}` is reserved (gamma, decay_rate, *-paper name outputs)"),
+        ));
+    }
     if name.is_empty()
         || !name
             .chars()

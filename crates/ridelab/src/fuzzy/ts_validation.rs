@@ -318,12 +318,12 @@ pub fn envelope_bounds(
     }
     Ok((0..np)
         .map(|j| {
-            let r = (hi[j] - lo[j]).max(1e-9);
+            // A premise that never moves still gets a sector of nonzero width.
+            let floor = 1e-6 * lo[j].abs().max(hi[j].abs()).max(1.0);
+            let r = (hi[j] - lo[j]).max(floor);
             let (pmin, pmax) = design.premise_range(j);
-            (
-                (lo[j] - margin * r).max(pmin),
-                (hi[j] + margin * r).min(pmax),
-            )
+            let w = (margin * r).max(floor);
+            ((lo[j] - w).max(pmin), (hi[j] + w).min(pmax))
         })
         .collect())
 }

@@ -5,8 +5,8 @@
 //! law u = Σ h_j K_j x. Decision variables X = Xᵀ ≻ 0 (n×n) and M_j (m×n); K_j = M_j X⁻¹,
 //! P = X⁻¹, V(x) = xᵀ P x. With Υ_ij = He(A_i X + B_i M_j) + 2αX:
 //!
-//! * stabilisation with decay rate α: X ⪰ I (the conditions are homogeneous in (X, M), so
-//!   this only fixes the scale), Υ_ii ⪯ −μI, Υ_ij + Υ_ji ⪯ −2μI (i < j); minimise tr X.
+//! * stabilisation with decay rate α: X ⪰ I (the Lyapunov conditions are homogeneous in
+//!   (X, M), so without an input bound this only fixes the scale; with one it is a choice), Υ_ii ⪯ −μI, Υ_ij + Υ_ji ⪯ −2μI (i < j); minimise tr X.
 //!   Then V̇ ≤ −2αV along every blend of the rules: |x(t)| decays at least like e^{−αt}.
 //! * H∞ attenuation: X ⪰ μI, Ψ_ii ⪯ −μI, Ψ_ij + Ψ_ji ⪯ −2μI (i < j), minimise γ, with
 //!   Ψ_ij = [[Υ_ij, E_i, (C_i X + D_i M_j)ᵀ], [E_iᵀ, −γI, F_iᵀ], [C_i X + D_i M_j, F_i, −γI]].
@@ -55,6 +55,12 @@ impl Performance {
         let r = ts.rules.len();
         let mut rows = Vec::new();
         for (k, (name, w)) in outputs.iter().enumerate() {
+            if outputs[..k].iter().any(|(n, _)| n == name) {
+                return Err(Error::invalid(
+                    format!("synthesis.performance[{k}].output"),
+                    format!("`{name}` is listed twice; give it one weight"),
+                ));
+            }
             let Some(row) = model.output(name) else {
                 return Err(Error::invalid(
                     format!("synthesis.performance[{k}].output"),
@@ -117,10 +123,12 @@ pub struct PdcSpec {
     /// Strictness margin μ; `None` for 1e-6 · max |A_i| (of the scaled problem).
     pub margin: Option<f64>,
     /// Typical magnitude of each state (its unit), or `None`. The LMIs are solved for
-    /// x̃ = T⁻¹x with T = diag(scale) and mapped back (X = T X̃ T, M_j = M̃_j T), which
-    /// leaves the problem unchanged but keeps a model whose states differ by orders of
-    /// magnitude (metres, amperes, a Bouc-Wen variable) solvable. The independent check
-    /// uses the original matrices.
+    /// x̃ = T⁻¹x with T = diag(scale) and mapped back (X = T X̃ T, M_j = M̃_j T), which keeps
+    /// a model whose states differ by orders of magnitude (metres, amperes, a Bouc-Wen
+    /// variable) solvable. Every LMI is congruence-invariant and the normalisation and
+    /// objective are written for the original X (X̃ ⪰ T⁻², tr X = Σ s_k² X̃_kk), so the
+    /// scaled problem is the same problem. The independent check uses the original
+    /// matrices.
     pub state_scale: Option<Vec<f64>>,
     pub settings: SdpSettings,
 }
@@ -330,6 +338,13 @@ fn default_margin(ts: &TsSystem) -> f64 {
 
 /// Builds the SDP of `spec` for `ts` (see the module docs for the LMIs).
 pub fn build_sdp(ts: &TsSystem, spec: &PdcSpec) -> Result<Sdp> {
+    build_sdp_in(ts, spec, &vec![1.0; ts.states.len()])
+}
+
+/// The SDP in coordinates x̃ = T⁻¹x with T = diag(`scale`), with the stabilisation
+/// normalisation and objective written for the *original* X = T X̃ T (X ⪰ I ⇔
+/// X̃ ⪰ T⁻², tr X = Σ s_k² X̃_kk), so the scaled problem is the same problem.
+fn build_sdp_in(ts: &TsSystem, spec: &PdcSpec, scale: &[f64]) -> Result<Sdp> {
     validate(ts, spec)?;
     let (n, m, r) = (ts.states.len(), ts.inputs.len(), ts.rules.len());
     let hinf = spec.problem == PdcProblem::Hinf;
@@ -386,11 +401,14 @@ pub fn build_sdp(ts: &TsSystem, spec: &PdcSpec) -> Result<Sdp> {
             f: f.add(&scaled_identity(size, None, k * mu)),
         });
     }
-    // X ⪰ I (stabilisation: scale) or X ⪰ μI (H∞: strictly positive).
-    let floor = if hinf { mu } else { 1.0 };
+    // X ⪰ I (stabilisation: scale) or X ⪰ μI (H∞: strictly positive), in x̃ coordinates.
+    let floor = DMatrix::from_diagonal(&nalgebra::DVector::from_iterator(
+        n,
+        scale.iter().map(|s| if hinf { mu } else { 1.0 / (s * s) }),
+    ));
     lmis.push(Lmi {
         name: "X".into(),
-        f: scaled_identity(n, None, floor).add_scaled(&x, -1.0),
+        f: MatExpr::from_const(&floor).add_scaled(&x, -1.0),
     });
     if let Some(ib) = &spec.input_bound {
         let lim = MatExpr::from_const(&DMatrix::identity(m, m).scale(ib.limit * ib.limit));
@@ -425,11 +443,11 @@ pub fn build_sdp(ts: &TsSystem, spec: &PdcSpec) -> Result<Sdp> {
     match lay.gamma {
         Some(g) => objective[g] = 1.0,
         None => {
-            // tr X: the diagonal variables of the upper triangle by columns.
+            // tr X = Σ s_c² X̃_cc: the diagonal variables of the upper triangle by columns.
             let mut k = 0;
-            for c in 0..n {
+            for (c, s) in scale.iter().enumerate() {
                 k += c;
-                objective[k] = 1.0;
+                objective[k] = s * s;
                 k += 1;
             }
         }
@@ -562,7 +580,8 @@ pub fn synthesize(ts: &TsSystem, spec: &PdcSpec) -> Result<PdcDesign> {
         Some(sc) => scaled(ts, spec, sc),
         None => (ts.clone(), spec.clone()),
     };
-    let sdp = build_sdp(&ts_s, &spec_s)?;
+    let ones = vec![1.0; ts.states.len()];
+    let sdp = build_sdp_in(&ts_s, &spec_s, spec.state_scale.as_deref().unwrap_or(&ones))?;
     let sol = sdp.solve(&spec.settings)?;
     let (n, m, r) = (ts.states.len(), ts.inputs.len(), ts.rules.len());
     let lay = Layout::new(n, m, r, spec.problem == PdcProblem::Hinf);

@@ -34,6 +34,9 @@ pub enum SdpStatus {
     Solved,
     AlmostSolved,
     Infeasible,
+    /// A certificate of infeasibility at reduced accuracy: not proof enough to say
+    /// "infeasible", so the PDC layer reports the solver as having failed.
+    AlmostInfeasible,
     Unbounded,
     MaxIterations,
     NumericalError,
@@ -49,6 +52,7 @@ impl SdpStatus {
             SdpStatus::Solved => "solved",
             SdpStatus::AlmostSolved => "almost_solved",
             SdpStatus::Infeasible => "infeasible",
+            SdpStatus::AlmostInfeasible => "almost_infeasible",
             SdpStatus::Unbounded => "unbounded",
             SdpStatus::MaxIterations => "max_iterations",
             SdpStatus::NumericalError => "numerical_error",
@@ -185,9 +189,8 @@ impl Sdp {
         let status = match sol.status {
             SolverStatus::Solved => SdpStatus::Solved,
             SolverStatus::AlmostSolved => SdpStatus::AlmostSolved,
-            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
-                SdpStatus::Infeasible
-            }
+            SolverStatus::PrimalInfeasible => SdpStatus::Infeasible,
+            SolverStatus::AlmostPrimalInfeasible => SdpStatus::AlmostInfeasible,
             SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => {
                 SdpStatus::Unbounded
             }
