@@ -116,6 +116,9 @@ enum TsCommand {
         out: PathBuf,
         #[arg(long)]
         force: bool,
+        /// Override a value of the study file, e.g. --set bounds.margin=0.1
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        set: Vec<String>,
     },
     /// Nonlinear and T-S models side by side on the test inputs: validation-<case>.csv,
     /// validation.json, plots, report.html.
@@ -125,6 +128,8 @@ enum TsCommand {
         out: PathBuf,
         #[arg(long)]
         force: bool,
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        set: Vec<String>,
     },
     /// PDC controller by LMIs (needs the `lmi` feature): controller.json, closed_loop.csv,
     /// closed_loop.json, report.html.
@@ -134,6 +139,9 @@ enum TsCommand {
         out: PathBuf,
         #[arg(long)]
         force: bool,
+        /// e.g. --set synthesis.problem=\"stabilisation\" --set synthesis.decay_rate=0.5
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        set: Vec<String>,
     },
 }
 
@@ -244,13 +252,24 @@ fn main() -> ExitCode {
         Command::Compare { study, out, force } => commands::compare::cmd(&study, &out, force),
         Command::Sweep { sweep, out, force } => commands::sweep::cmd(&sweep, &out, force),
         Command::Ts { command } => match command {
-            TsCommand::Build { model, out, force } => commands::ts::build(&model, &out, force),
-            TsCommand::Validate { model, out, force } => {
-                commands::ts::validate(&model, &out, force)
-            }
-            TsCommand::Synthesize { model, out, force } => {
-                commands::ts::synthesize(&model, &out, force)
-            }
+            TsCommand::Build {
+                model,
+                out,
+                force,
+                set,
+            } => parse_sets(&set).and_then(|s| commands::ts::build(&model, &out, force, &s)),
+            TsCommand::Validate {
+                model,
+                out,
+                force,
+                set,
+            } => parse_sets(&set).and_then(|s| commands::ts::validate(&model, &out, force, &s)),
+            TsCommand::Synthesize {
+                model,
+                out,
+                force,
+                set,
+            } => parse_sets(&set).and_then(|s| commands::ts::synthesize(&model, &out, force, &s)),
         },
         Command::Characterize { damper, out, force } => {
             commands::characterize::cmd(&damper, &out, force)

@@ -97,6 +97,8 @@ fn clarabel_matches_cvxopt_on_every_fixture_case() {
             input_bound,
             margin: None,
             state_scale: None,
+            fixed_gamma: None,
+            refine_gamma: false,
             settings: SdpSettings::default(),
         };
         let d = synthesize(&ts, &spec).expect("synthesize");
@@ -106,6 +108,8 @@ fn clarabel_matches_cvxopt_on_every_fixture_case() {
         let n = ts.states.len();
         let scaled = PdcSpec {
             state_scale: Some((0..n).map(|k| [0.1, 7.0, 0.5, 3.0][k % 4]).collect()),
+            fixed_gamma: None,
+            refine_gamma: true,
             margin: Some(1e-7),
             ..spec.clone()
         };
@@ -125,6 +129,13 @@ fn clarabel_matches_cvxopt_on_every_fixture_case() {
                 (got - want).abs() <= 1e-4 * want,
                 "{name} scaled: {got} vs {want}"
             );
+            // With refinement, the bracket [gamma_lower, gamma] holds the reference optimum.
+            if let Some(lo) = ds.gamma_lower {
+                assert!(
+                    lo <= want * (1.0 + 1e-4),
+                    "{name}: lower bound {lo} above {want}"
+                );
+            }
         }
         match case["status"].as_str().expect("status") {
             "infeasible" => {

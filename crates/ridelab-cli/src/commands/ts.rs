@@ -22,17 +22,24 @@ pub(crate) struct Loaded {
     pub ts: TsSystem,
 }
 
-/// The file's name (for messages) and its parsed study spec.
-pub(crate) fn parse_file(file: &Path) -> CliResult<(String, TsStudySpec)> {
+/// `--set PATH=VALUE` overrides, applied to the file's tree before it is read.
+pub type Overrides = [(String, toml::Value)];
+
+/// The file's name (for messages) and its parsed study spec, with the overrides applied.
+pub(crate) fn parse_file(file: &Path, sets: &Overrides) -> CliResult<(String, TsStudySpec)> {
     let f = file.display().to_string();
     let err = |e: ridelab::Error| CliError::new(&f, e);
-    let spec = parse(read_tree(file).map_err(err)?).map_err(err)?;
+    let mut tree = read_tree(file).map_err(err)?;
+    for (path, value) in sets {
+        ridelab::scenario::path::set(&mut tree, path, value.clone()).map_err(err)?;
+    }
+    let spec = parse(tree).map_err(err)?;
     Ok((f, spec))
 }
 
 /// A half-car study with its validated sectors and T-S model.
-pub(crate) fn load(file: &Path) -> CliResult<Loaded> {
-    let (f, spec) = parse_file(file)?;
+pub(crate) fn load(file: &Path, sets: &Overrides) -> CliResult<Loaded> {
+    let (f, spec) = parse_file(file, sets)?;
     let err = |e: ridelab::Error| CliError::new(&f, e);
     let model = spec.model().map_err(err)?;
     let ts = build_ts(&model).map_err(err)?;
@@ -44,8 +51,8 @@ pub(crate) fn load(file: &Path) -> CliResult<Loaded> {
     })
 }
 
-pub fn build(file: &Path, out: &Path, force: bool) -> CliResult<()> {
-    let (f, spec) = parse_file(file)?;
+pub fn build(file: &Path, out: &Path, force: bool, sets: &Overrides) -> CliResult<()> {
+    let (f, spec) = parse_file(file, sets)?;
     let err = |e: ridelab::Error| CliError::new(&f, e);
     let model = spec.study_model().map_err(err)?;
     let ts = build_ts(model.as_ts_model()).map_err(err)?;
@@ -104,12 +111,12 @@ fn figure(case: &str, run: &ValidationRun) -> Figure {
     }
 }
 
-pub fn validate(file: &Path, out: &Path, force: bool) -> CliResult<()> {
-    let (f, spec) = parse_file(file)?;
+pub fn validate(file: &Path, out: &Path, force: bool, sets: &Overrides) -> CliResult<()> {
+    let (f, spec) = parse_file(file, sets)?;
     if spec.model_type().map_err(|e| CliError::new(&f, e))? == "affine" {
         return super::ts_affine::validate(&f, &spec, out, force);
     }
-    let l = load(file)?;
+    let l = load(file, sets)?;
     let err = |e: ridelab::Error| CliError::new(&l.file, e);
     let paper = l.spec.paper_model(&l.model).map_err(err)?;
     let paper_ts = match &paper {

@@ -218,6 +218,8 @@ pub fn synthesize(f: &str, spec: &TsStudySpec, out: &Path, force: bool) -> CliRe
         input_bound,
         margin: None,
         state_scale: syn.state_scale.clone(),
+        fixed_gamma: None,
+        refine_gamma: syn.refine_gamma.unwrap_or(true),
         settings: SdpSettings::default(),
     };
     let d = solve(&ts, &pdc).map_err(err)?;
@@ -238,6 +240,9 @@ pub fn synthesize(f: &str, spec: &TsStudySpec, out: &Path, force: bool) -> CliRe
         "premises": ts.premises.iter().map(|p| json!({"name": p.name, "min": p.min, "max": p.max})).collect::<Vec<_>>(),
         "lmis": d.n_lmis, "variables": d.n_vars,
         "largest_lmi_eigenvalue": if d.checks.is_empty() { None } else { Some(worst) },
+        "gamma_lower": d.gamma_lower,
+        "refinement_solves": d.refinement_solves,
+        "margin": d.margin,
         "iterations": d.iterations, "solve_time": d.solve_time,
     });
     let stage = Staging::new(out, force)?;

@@ -3,7 +3,7 @@
 //! applies) and on the nonlinear model (commands clipped to the current range), compared
 //! with passive-off, passive-on and skyhook on every test input.
 
-use super::ts::{load, parse_file};
+use super::ts::{load, parse_file, Overrides};
 use crate::error::{CliError, CliResult};
 use crate::output::{json, num, Staging};
 use crate::report::{render_html, Block};
@@ -19,12 +19,12 @@ use ridelab::Error;
 use serde_json::{json, Map, Value};
 use std::path::Path;
 
-pub fn synthesize(file: &Path, out: &Path, force: bool) -> CliResult<()> {
-    let (f, spec) = parse_file(file)?;
+pub fn synthesize(file: &Path, out: &Path, force: bool, sets: &Overrides) -> CliResult<()> {
+    let (f, spec) = parse_file(file, sets)?;
     if spec.model_type().map_err(|e| CliError::new(&f, e))? == "affine" {
         return super::ts_affine::synthesize(&f, &spec, out, force);
     }
-    let l = load(file)?;
+    let l = load(file, sets)?;
     let f = l.file.clone();
     let err = |e: Error| CliError::new(&f, e);
     let Some(syn) = l.spec.synthesis.clone() else {
@@ -128,6 +128,8 @@ pub fn synthesize(file: &Path, out: &Path, force: bool) -> CliResult<()> {
         input_bound,
         margin: None,
         state_scale: Some(peaks.clone()),
+        fixed_gamma: None,
+        refine_gamma: syn.refine_gamma.unwrap_or(true),
         settings: SdpSettings::default(),
     };
     let d = solve(&ts, &spec).map_err(err)?;
@@ -154,6 +156,9 @@ pub fn synthesize(file: &Path, out: &Path, force: bool) -> CliResult<()> {
         "lmis": d.n_lmis,
         "variables": d.n_vars,
         "largest_lmi_eigenvalue": if d.checks.is_empty() { None } else { Some(worst) },
+        "gamma_lower": d.gamma_lower,
+        "refinement_solves": d.refinement_solves,
+        "margin": d.margin,
         "iterations": d.iterations,
         "solve_time": d.solve_time,
     });

@@ -57,7 +57,6 @@ impl Plant for Loop<'_> {
         let w = self.input.road(t);
         let i0 = self.model.nominal_current;
         y.copy_from_slice(&[dx[4], dx[5], d[0].0, d[1].0, x[10] + i0, x[11] + i0, w[0]]);
-        let _ = w[1];
     }
     fn breakpoints(&self, t0: f64, t1: f64) -> Vec<f64> {
         self.input

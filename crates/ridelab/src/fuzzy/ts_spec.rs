@@ -178,6 +178,9 @@ pub struct SynthesisSpec {
     /// uses its envelope peaks).
     #[serde(default)]
     pub state_scale: Option<Vec<f64>>,
+    /// H∞: tighten γ by bisection on fixed-γ feasibility (default true).
+    #[serde(default)]
+    pub refine_gamma: Option<bool>,
     /// |u| bound of `input_bound` for affine models (the half car uses its current range).
     #[serde(default)]
     pub input_limit: Option<f64>,

@@ -16,8 +16,9 @@
 //!   every j and [[1, x_kᵀ], [x_k, X]] ⪰ 0 for given points x_k: on the ellipsoid
 //!   {xᵀ P x ≤ 1}, which then holds every x_k, |K_j x| ≤ μ_u.
 //!
-//! μ is a small strictness margin (absolute; default 1e-6 of the largest |A_i| entry), so a
-//! solution satisfies the strict inequalities, which [`check`] verifies independently with
+//! μ is a small strictness margin (absolute; by default the smallest of 1e-9, 1e-7, 1e-5 of
+//! the largest |A_i| entry whose solution verifies), so a solution satisfies the strict
+//! inequalities, which [`check`] verifies independently with
 //! the eigenvalues of each block rebuilt from the returned matrices.
 
 use super::affine::{full_var, scaled_identity, sym_var, MatExpr};
@@ -120,8 +121,14 @@ pub struct PdcSpec {
     pub decay_rate: f64,
     pub performance: Option<Performance>,
     pub input_bound: Option<InputBound>,
-    /// Strictness margin μ; `None` for 1e-6 · max |A_i| (of the scaled problem).
+    /// Strictness margin μ; `None` tries 1e-9, 1e-7, 1e-5 · max |A_i| (of the scaled
+    /// problem) and keeps the first solution that verifies.
     pub margin: Option<f64>,
+    /// H∞ only: test this γ (feasibility, minimising nothing) instead of minimising γ.
+    pub fixed_gamma: Option<f64>,
+    /// H∞ only: tighten the minimised γ by bisection on fixed-γ feasibility (see
+    /// [`synthesize`]).
+    pub refine_gamma: bool,
     /// Typical magnitude of each state (its unit), or `None`. The LMIs are solved for
     /// x̃ = T⁻¹x with T = diag(scale) and mapped back (X = T X̃ T, M_j = M̃_j T), which keeps
     /// a model whose states differ by orders of magnitude (metres, amperes, a Bouc-Wen
@@ -171,6 +178,12 @@ pub struct PdcDesign {
     pub n_vars: usize,
     pub iterations: u32,
     pub solve_time: f64,
+    /// The strictness margin μ the accepted solve used (in the solved coordinates).
+    pub margin: f64,
+    /// H∞ refinement: the largest γ proven infeasible (the optimum lies in
+    /// [gamma_lower, gamma]), and how many fixed-γ solves it took.
+    pub gamma_lower: Option<f64>,
+    pub refinement_solves: usize,
 }
 
 /// Whether there is a controller.
@@ -348,7 +361,7 @@ fn build_sdp_in(ts: &TsSystem, spec: &PdcSpec, scale: &[f64]) -> Result<Sdp> {
     validate(ts, spec)?;
     let (n, m, r) = (ts.states.len(), ts.inputs.len(), ts.rules.len());
     let hinf = spec.problem == PdcProblem::Hinf;
-    let lay = Layout::new(n, m, r, hinf);
+    let lay = Layout::new(n, m, r, hinf && spec.fixed_gamma.is_none());
     let mu = spec.margin.unwrap_or_else(|| default_margin(ts));
     let x = lay.x();
     let ms: Vec<MatExpr> = (0..r).map(|j| lay.mj(j)).collect();
@@ -368,7 +381,8 @@ fn build_sdp_in(ts: &TsSystem, spec: &PdcSpec, scale: &[f64]) -> Result<Sdp> {
     let mut lmis = Vec::new();
     let psi = |i: usize, j: usize| -> MatExpr {
         let perf = spec.performance.as_ref().expect("validated");
-        let g = lay.gamma.expect("H∞ layout");
+        let g = lay.gamma;
+        let fixed = spec.fixed_gamma.unwrap_or(0.0);
         let nw = ts.disturbances.len();
         let nz = perf.names.len();
         let cz = MatExpr::left_mul(&perf.c[i], &x).add(&MatExpr::left_mul(&perf.d[i], &ms[j]));
@@ -376,8 +390,8 @@ fn build_sdp_in(ts: &TsSystem, spec: &PdcSpec, scale: &[f64]) -> Result<Sdp> {
         let f = MatExpr::from_const(&perf.f[i]);
         let up = upsilon(i, j);
         let (et, ft, czt) = (e.transpose(), f.transpose(), cz.transpose());
-        let gw = scaled_identity(nw, Some(g), -1.0);
-        let gz = scaled_identity(nz, Some(g), -1.0);
+        let gw = scaled_identity(nw, g, if g.is_some() { -1.0 } else { -fixed });
+        let gz = scaled_identity(nz, g, if g.is_some() { -1.0 } else { -fixed });
         MatExpr::blocks(
             &[n, nw, nz],
             &[n, nw, nz],
@@ -440,9 +454,11 @@ fn build_sdp_in(ts: &TsSystem, spec: &PdcSpec, scale: &[f64]) -> Result<Sdp> {
         }
     }
     let mut objective = vec![0.0; lay.total];
-    match lay.gamma {
-        Some(g) => objective[g] = 1.0,
-        None => {
+    match (lay.gamma, hinf) {
+        (Some(g), _) => objective[g] = 1.0,
+        // A fixed γ: a feasibility problem (its solution sits inside, not on the boundary).
+        (None, true) => {}
+        (None, false) => {
             // tr X = Σ s_c² X̃_cc: the diagonal variables of the upper triangle by columns.
             let mut k = 0;
             for (c, s) in scale.iter().enumerate() {
@@ -575,16 +591,109 @@ fn scaled(ts: &TsSystem, spec: &PdcSpec, sc: &[f64]) -> (TsSystem, PdcSpec) {
 /// Builds, solves and verifies. Infeasibility, solver failure and a failed check are
 /// statuses with no gains; only errors in the spec or model are `Err`.
 pub fn synthesize(ts: &TsSystem, spec: &PdcSpec) -> Result<PdcDesign> {
+    let d = synthesize_at_margins(ts, spec)?;
+    if spec.problem != PdcProblem::Hinf || spec.fixed_gamma.is_some() || !spec.refine_gamma {
+        return Ok(d);
+    }
+    refine_gamma(ts, spec, d)
+}
+
+/// H∞: the minimising solve can stop far above the optimum on badly conditioned models
+/// (γ should scale exactly with the output weights; on the study half car weights ×0.01
+/// gave 2.4·10⁴ instead of ≤ 10²), while feasibility at a fixed γ is well posed. So γ is
+/// bisected (geometric mean) between a proven-infeasible `lo` and the best verified `hi`
+/// until hi/lo ≤ 1.01 or 16 solves; only verified designs are kept, and `gamma_lower`
+/// is set only from proofs of infeasibility.
+fn refine_gamma(ts: &TsSystem, spec: &PdcSpec, first: PdcDesign) -> Result<PdcDesign> {
+    let Some(mut hi) = first.gamma.filter(|_| first.status == PdcStatus::Feasible) else {
+        return Ok(first);
+    };
+    let mut best = first;
+    let mut lo = 0.0f64;
+    let mut solves = 0;
+    while solves < 16 && (lo == 0.0 || hi / lo > 1.01) {
+        let mid = if lo == 0.0 {
+            hi / 4.0
+        } else {
+            (lo * hi).sqrt()
+        };
+        let attempt = PdcSpec {
+            fixed_gamma: Some(mid),
+            ..spec.clone()
+        };
+        let d = synthesize_at_margins(ts, &attempt)?;
+        solves += 1;
+        match d.status {
+            PdcStatus::Feasible => {
+                hi = mid;
+                let (iterations, solve_time) = (best.iterations, best.solve_time);
+                best = d;
+                best.iterations += iterations;
+                best.solve_time += solve_time;
+            }
+            PdcStatus::Infeasible => {
+                lo = mid;
+                best.iterations += d.iterations;
+                best.solve_time += d.solve_time;
+            }
+            // No certificate either way: stop rather than claim a bound.
+            _ => break,
+        }
+        if lo == 0.0 && hi < 1e-12 {
+            break;
+        }
+    }
+    best.gamma_lower = (lo > 0.0).then_some(lo);
+    best.refinement_solves = solves;
+    Ok(best)
+}
+
+/// One synthesis with the margin ladder (see [`PdcSpec::margin`]).
+fn synthesize_at_margins(ts: &TsSystem, spec: &PdcSpec) -> Result<PdcDesign> {
     validate(ts, spec)?;
     let (ts_s, spec_s) = match &spec.state_scale {
         Some(sc) => scaled(ts, spec, sc),
         None => (ts.clone(), spec.clone()),
     };
+    if spec.margin.is_some() {
+        return synthesize_once(ts, spec, &ts_s, &spec_s);
+    }
+    // An absolute margin distorts the optimum when the natural scale of X is small, so try
+    // the smallest first and keep the first design that verifies (1e-9, 1e-7, 1e-5 of the
+    // largest |Ã| entry). Infeasibility is final: a larger margin only shrinks the set.
+    let base = default_margin(&ts_s) / 1e-6;
+    let mut last = None;
+    for rel in [1e-9, 1e-7, 1e-5] {
+        let attempt = PdcSpec {
+            margin: Some(rel * base),
+            ..spec_s.clone()
+        };
+        let d = synthesize_once(ts, spec, &ts_s, &attempt)?;
+        if matches!(d.status, PdcStatus::Feasible | PdcStatus::Infeasible) {
+            return Ok(d);
+        }
+        last = Some(d);
+    }
+    Ok(last.expect("three attempts"))
+}
+
+/// One solve of the (scaled) problem `spec_s` and its verification against `ts`, `spec`.
+fn synthesize_once(
+    ts: &TsSystem,
+    spec: &PdcSpec,
+    ts_s: &TsSystem,
+    spec_s: &PdcSpec,
+) -> Result<PdcDesign> {
     let ones = vec![1.0; ts.states.len()];
-    let sdp = build_sdp_in(&ts_s, &spec_s, spec.state_scale.as_deref().unwrap_or(&ones))?;
+    let sdp = build_sdp_in(ts_s, spec_s, spec.state_scale.as_deref().unwrap_or(&ones))?;
     let sol = sdp.solve(&spec.settings)?;
     let (n, m, r) = (ts.states.len(), ts.inputs.len(), ts.rules.len());
-    let lay = Layout::new(n, m, r, spec.problem == PdcProblem::Hinf);
+    let lay = Layout::new(
+        n,
+        m,
+        r,
+        spec.problem == PdcProblem::Hinf && spec.fixed_gamma.is_none(),
+    );
     let mut design = PdcDesign {
         status: PdcStatus::SolverFailed,
         solver_status: sol.status,
@@ -598,6 +707,9 @@ pub fn synthesize(ts: &TsSystem, spec: &PdcSpec) -> Result<PdcDesign> {
         n_vars: sdp.n_vars,
         iterations: sol.iterations,
         solve_time: sol.solve_time,
+        margin: spec_s.margin.unwrap_or_else(|| default_margin(ts_s)),
+        gamma_lower: None,
+        refinement_solves: 0,
     };
     if sol.status == SdpStatus::Infeasible {
         design.status = PdcStatus::Infeasible;
@@ -612,7 +724,7 @@ pub fn synthesize(ts: &TsSystem, spec: &PdcSpec) -> Result<PdcDesign> {
         x = &t * x * &t;
         ms = ms.iter().map(|mj| mj * &t).collect();
     }
-    let gamma = lay.gamma.map(|g| sol.v[g]);
+    let gamma = lay.gamma.map(|g| sol.v[g]).or(spec.fixed_gamma);
     let checks = check(ts, spec, &x, &ms, gamma);
     design.checks = checks;
     design.objective = Some(sol.objective);
