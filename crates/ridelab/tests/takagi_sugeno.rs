@@ -128,12 +128,40 @@ fn ts_and_nonlinear_responses_agree_on_the_bump_and_the_sine() {
     };
     let ts_n = build(&narrow).expect("build");
     let run = validate(&narrow, &ts_n, &inputs[0], 5.0, 500.0).expect("validate");
+    let (t_exit, exit) = run
+        .exits
+        .iter()
+        .find(|(_, e)| e.premise == "front.epsilon")
+        .expect("front.epsilon leaves the halved sector");
+    // The same, worked from the recorded nonlinear states: ε_f = −γ|Δ̇_f||z_f| − βΔ̇_f z_f,
+    // Δ̇_f = ż + aθ̇ − ż_uf; the first sample below the sector and the largest distance.
+    let lo = narrow.bounds[1].0;
+    let col = |name: &str| {
+        let k = run.names.iter().position(|n| n == name).expect("channel");
+        &run.nonlinear[k]
+    };
+    let (zd, thd, wd, zf) = (
+        col("body.heave_vel"),
+        col("body.pitch_vel"),
+        col("front.wheel_vel"),
+        col("front.damper.z"),
+    );
+    let mut first = None;
+    let mut largest = 0.0f64;
+    for k in 0..run.t.len() {
+        let v = zd[k] + narrow.a * thd[k] - wd[k];
+        let eps = -narrow.gamma * v.abs() * zf[k].abs() - narrow.beta * v * zf[k];
+        if eps < lo {
+            first.get_or_insert(run.t[k]);
+            largest = largest.max(lo - eps);
+        }
+    }
+    assert_eq!(Some(*t_exit), first, "first exit time");
+    assert!(*t_exit > 0.5, "after the bump reaches the front wheel");
     assert!(
-        run.exits
-            .iter()
-            .any(|(t, e)| e.premise == "front.epsilon" && *t > 0.5 && e.by > 0.0),
-        "{:?}",
-        run.exits
+        (exit.by - largest).abs() <= 1e-9 * largest,
+        "largest distance {} vs {largest}",
+        exit.by
     );
 }
 
@@ -200,15 +228,30 @@ fn ts_model_json_follows_the_output_contract() {
             );
         }
         // The JSON carries the rule's matrices exactly (round trip through text).
-        for row in 0..12 {
-            for col in 0..12 {
-                assert_eq!(
-                    r["A"][row][col].as_f64().expect("ts_model.json layout"),
-                    ts.rules[i].a[(row, col)] + 0.0
-                );
+        for (key, m) in [
+            ("A", &ts.rules[i].a),
+            ("B", &ts.rules[i].b),
+            ("E", &ts.rules[i].e),
+        ] {
+            for row in 0..m.nrows() {
+                for col in 0..m.ncols() {
+                    assert_eq!(
+                        r[key][row][col].as_f64().expect("ts_model.json layout"),
+                        m[(row, col)] + 0.0,
+                        "rule {i} {key}[{row}][{col}]"
+                    );
+                }
             }
         }
     }
+    // B: the coils, η on the current rows; E: the tyres, k_t/m_u on the wheel rows.
+    let (b, e) = (&rules[5]["B"], &rules[5]["E"]);
+    assert_eq!(b[10][0].as_f64(), Some(m.eta));
+    assert_eq!(b[11][1].as_f64(), Some(m.eta));
+    assert_eq!(b[4][0].as_f64(), Some(0.0));
+    assert_eq!(e[6][0].as_f64(), Some(m.tire[0] / m.wheel_mass[0]));
+    assert_eq!(e[7][1].as_f64(), Some(m.tire[1] / m.wheel_mass[1]));
+    assert_eq!(e[4][0].as_f64(), Some(0.0));
     let a = |rule: usize, r: usize, c: usize| {
         rules[rule]["A"][r][c]
             .as_f64()

@@ -84,6 +84,119 @@ pub(crate) fn errors(nl: &[f64], ts: &[f64]) -> Value {
            "max_rel_error": rel(max), "rms_rel_error": rel(rms)})
 }
 
+/// What `ts validate` writes per case (`validation-<case>.csv`) and collects for
+/// `validation.json`, `sector_exits.json` and the report's summary table.
+#[derive(Default)]
+pub(crate) struct ValidationOutputs {
+    doc: Map<String, Value>,
+    exits: Map<String, Value>,
+    /// case, largest error / peak, premises outside their sectors
+    pub rows: Vec<Vec<String>>,
+}
+
+impl ValidationOutputs {
+    pub fn add(&mut self, stage: &Staging, case: &str, run: &ValidationRun) -> CliResult<()> {
+        let mut header = vec!["t".to_string()];
+        header.extend(run.names.iter().map(|n| format!("nonlinear.{n}")));
+        header.extend(run.names.iter().map(|n| format!("ts.{n}")));
+        let mut cols: Vec<Vec<Option<f64>>> = vec![run.t.iter().map(|v| Some(*v)).collect()];
+        for d in run.nonlinear.iter().chain(&run.ts) {
+            cols.push(d.iter().map(|v| v.is_finite().then_some(*v)).collect());
+        }
+        stage.write(&format!("validation-{case}.csv"), csv(&header, &cols))?;
+        let mut per = Map::new();
+        let mut worst = 0.0f64;
+        for (k, n) in run.names.iter().enumerate() {
+            let e = errors(&run.nonlinear[k], &run.ts[k]);
+            worst = worst.max(e["max_rel_error"].as_f64().unwrap_or(f64::INFINITY));
+            per.insert(n.clone(), e);
+        }
+        self.doc.insert(case.to_string(), Value::Object(per));
+        self.exits.insert(
+            case.to_string(),
+            Value::Array(
+                run.exits
+                    .iter()
+                    .map(|(t, e)| json!({"premise": e.premise, "first_exit_t": t, "largest_value": e.value, "largest_distance": e.by}))
+                    .collect(),
+            ),
+        );
+        let outside = if run.exits.is_empty() {
+            "none".to_string()
+        } else {
+            run.exits
+                .iter()
+                .map(|(t, e)| format!("{} at {:.3} s (by {:.4e})", e.premise, t, e.by))
+                .collect::<Vec<_>>()
+                .join("; ")
+        };
+        self.rows
+            .push(vec![case.to_string(), format!("{worst:.3e}"), outside]);
+        Ok(())
+    }
+
+    /// Writes `validation.json` and `sector_exits.json`.
+    pub fn write(&self, stage: &Staging) -> CliResult<()> {
+        stage.write("validation.json", json(&Value::Object(self.doc.clone())))?;
+        stage.write(
+            "sector_exits.json",
+            json(&Value::Object(self.exits.clone())),
+        )
+    }
+}
+
+/// `synthesis.problem`.
+pub(crate) fn problem(name: &str) -> ridelab::Result<ridelab::lmi::PdcProblem> {
+    use ridelab::lmi::PdcProblem;
+    match name {
+        "hinf" => Ok(PdcProblem::Hinf),
+        "stabilisation" | "stabilization" => Ok(PdcProblem::Stabilisation),
+        other => Err(ridelab::Error::invalid(
+            "synthesis.problem",
+            format!("unknown problem `{other}`; allowed: hinf, stabilisation"),
+        )),
+    }
+}
+
+/// The `controller.json` document (docs/outputs.md) of a design.
+pub(crate) fn controller_json(
+    ts: &TsSystem,
+    d: &ridelab::lmi::PdcDesign,
+    syn: &ridelab::fuzzy::ts_spec::SynthesisSpec,
+    input_limit: Option<f64>,
+) -> Value {
+    use ridelab::linalg::matrix_rows;
+    let worst = d
+        .checks
+        .iter()
+        .map(|c| c.max_eigenvalue)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let mats = |m: &Option<nalgebra::DMatrix<f64>>| m.as_ref().map(matrix_rows);
+    json!({
+        "states": ts.states,
+        "inputs": ts.inputs,
+        "gains": d.gains.iter().map(matrix_rows).collect::<Vec<_>>(),
+        "X": mats(&d.x),
+        "P": mats(&d.p),
+        "gamma": d.gamma,
+        "status": d.status.as_str(),
+        "solver_status": d.solver_status.as_str(),
+        "problem": syn.problem,
+        "decay_rate": syn.decay_rate,
+        "performance": syn.performance.iter().map(|p| json!({"output": p.output, "weight": p.weight})).collect::<Vec<_>>(),
+        "input_bound": input_limit,
+        "premises": ts.premises.iter().map(|p| json!({"name": p.name, "min": p.min, "max": p.max})).collect::<Vec<_>>(),
+        "lmis": d.n_lmis,
+        "variables": d.n_vars,
+        "largest_lmi_eigenvalue": if d.checks.is_empty() { None } else { Some(worst) },
+        "gamma_lower": d.gamma_lower,
+        "refinement_solves": d.refinement_solves,
+        "margin": d.margin,
+        "iterations": d.iterations,
+        "solve_time": d.solve_time,
+    })
+}
+
 /// The six variables of the paper's Figures 4–6, nonlinear against T-S.
 fn figure(case: &str, run: &ValidationRun) -> Figure {
     let panels = [
@@ -138,57 +251,18 @@ pub fn validate(file: &Path, out: &Path, force: bool, sets: &Overrides) -> CliRe
     }
     let wall = t0.elapsed().as_secs_f64();
     let stage = Staging::new(out, force)?;
-    let mut doc = Map::new();
-    let mut exits = Map::new();
+    let mut outputs = ValidationOutputs::default();
     let mut blocks = vec![Block::Paragraph(
         l.spec.description.clone().unwrap_or_default(),
     )];
-    let mut rows = Vec::new();
     for (case, run) in &runs {
-        let mut header = vec!["t".to_string()];
-        header.extend(run.names.iter().map(|n| format!("nonlinear.{n}")));
-        header.extend(run.names.iter().map(|n| format!("ts.{n}")));
-        let mut cols: Vec<Vec<Option<f64>>> = vec![run.t.iter().map(|v| Some(*v)).collect()];
-        for d in run.nonlinear.iter().chain(&run.ts) {
-            cols.push(d.iter().map(|v| v.is_finite().then_some(*v)).collect());
-        }
-        stage.write(&format!("validation-{case}.csv"), csv(&header, &cols))?;
-        let mut per = Map::new();
-        let mut worst = 0.0f64;
-        for (k, n) in run.names.iter().enumerate() {
-            let e = errors(&run.nonlinear[k], &run.ts[k]);
-            worst = worst.max(e["max_rel_error"].as_f64().unwrap_or(f64::INFINITY));
-            per.insert(n.clone(), e);
-        }
-        doc.insert(case.clone(), Value::Object(per));
-        exits.insert(
-            case.clone(),
-            Value::Array(
-                run.exits
-                    .iter()
-                    .map(|(t, e)| json!({"premise": e.premise, "first_exit_t": t, "largest_value": e.value, "largest_distance": e.by}))
-                    .collect(),
-            ),
-        );
-        rows.push(vec![
-            case.clone(),
-            format!("{worst:.3e}"),
-            if run.exits.is_empty() {
-                "none".into()
-            } else {
-                run.exits
-                    .iter()
-                    .map(|(t, e)| format!("{} at {:.3} s (by {:.4e})", e.premise, t, e.by))
-                    .collect::<Vec<_>>()
-                    .join("; ")
-            },
-        ]);
+        outputs.add(&stage, case, run)?;
         let svg = write_figure(&stage, &format!("validation-{case}"), &figure(case, run))?;
         blocks.push(Block::Heading(format!("Case {case}")));
         blocks.push(Block::Svg(svg));
     }
-    stage.write("validation.json", json(&Value::Object(doc)))?;
-    stage.write("sector_exits.json", json(&Value::Object(exits)))?;
+    outputs.write(&stage)?;
+    let rows = outputs.rows.clone();
     let sim_time = v.duration * runs.len() as f64 * 2.0;
     blocks.insert(
         1,

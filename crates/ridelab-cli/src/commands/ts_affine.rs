@@ -3,19 +3,18 @@
 //! initial states, and a PDC design whose closed loop is checked against its Lyapunov
 //! decay bound V(x(t)) ≤ e^{−2αt} V(x(0)) along the T-S and the nonlinear motion.
 
-use super::ts::errors;
+use super::ts::{controller_json, problem, ValidationOutputs};
 use crate::error::{CliError, CliResult};
 use crate::figures::write_figure;
-use crate::output::{csv, json, num, Staging};
+use crate::output::{json, num, Staging};
 use crate::report::{render_html, Block, Figure, PlotSpec, Series};
 use nalgebra::{DMatrix, DVector};
 use ridelab::fuzzy::affine_model::AffineModel;
 use ridelab::fuzzy::takagi_sugeno::{build as build_ts, TsModel, TsSystem};
 use ridelab::fuzzy::ts_spec::{override_bounds, TsStudySpec};
 use ridelab::fuzzy::ts_validation::{free_response, validate_affine};
-use ridelab::linalg::matrix_rows;
 use ridelab::lmi::pdc::{InputBound, PdcStatus};
-use ridelab::lmi::{synthesize as solve, PdcProblem, PdcSpec, Performance, SdpSettings};
+use ridelab::lmi::{synthesize as solve, PdcSpec, Performance, SdpSettings};
 use ridelab::Error;
 use serde_json::{json, Map, Value};
 use std::path::Path;
@@ -47,47 +46,13 @@ pub fn validate(f: &str, spec: &TsStudySpec, out: &Path, force: bool) -> CliResu
     spec.check_validation().map_err(err)?;
     let tests = spec.initial_tests(model.states().len()).map_err(err)?;
     let stage = Staging::new(out, force)?;
-    let (mut doc, mut exits, mut rows) = (Map::new(), Map::new(), Vec::new());
+    let mut outputs = ValidationOutputs::default();
     let mut blocks = vec![Block::Paragraph(
         spec.description.clone().unwrap_or_default(),
     )];
     for (case, x0) in &tests {
         let run = validate_affine(&model, &ts, x0, v.duration, v.output_rate).map_err(err)?;
-        let mut header = vec!["t".to_string()];
-        header.extend(run.names.iter().map(|n| format!("nonlinear.{n}")));
-        header.extend(run.names.iter().map(|n| format!("ts.{n}")));
-        let mut cols: Vec<Vec<Option<f64>>> = vec![run.t.iter().map(|x| Some(*x)).collect()];
-        for d in run.nonlinear.iter().chain(&run.ts) {
-            cols.push(d.iter().map(|x| x.is_finite().then_some(*x)).collect());
-        }
-        stage.write(&format!("validation-{case}.csv"), csv(&header, &cols))?;
-        let mut per = Map::new();
-        let mut worst = 0.0f64;
-        for (k, n) in run.names.iter().enumerate() {
-            let e = errors(&run.nonlinear[k], &run.ts[k]);
-            worst = worst.max(e["max_rel_error"].as_f64().unwrap_or(f64::INFINITY));
-            per.insert(n.clone(), e);
-        }
-        doc.insert(case.clone(), Value::Object(per));
-        exits.insert(
-            case.clone(),
-            Value::Array(
-                run.exits
-                    .iter()
-                    .map(|(t, e)| json!({"premise": e.premise, "first_exit_t": t, "largest_value": e.value, "largest_distance": e.by}))
-                    .collect(),
-            ),
-        );
-        let outside = if run.exits.is_empty() {
-            "none".to_string()
-        } else {
-            run.exits
-                .iter()
-                .map(|(t, e)| format!("{} at {:.3} s (by {:.4e})", e.premise, t, e.by))
-                .collect::<Vec<_>>()
-                .join("; ")
-        };
-        rows.push(vec![case.clone(), format!("{worst:.3e}"), outside]);
+        outputs.add(&stage, case, &run)?;
         let fig = states_figure(
             &format!("{case}: nonlinear and T-S models"),
             &run.t,
@@ -98,8 +63,8 @@ pub fn validate(f: &str, spec: &TsStudySpec, out: &Path, force: bool) -> CliResu
         blocks.push(Block::Heading(format!("Case {case}")));
         blocks.push(Block::Svg(svg));
     }
-    stage.write("validation.json", json(&Value::Object(doc)))?;
-    stage.write("sector_exits.json", json(&Value::Object(exits)))?;
+    outputs.write(&stage)?;
+    let rows = outputs.rows.clone();
     blocks.insert(
         1,
         Block::Table {
@@ -149,16 +114,7 @@ pub fn synthesize(f: &str, spec: &TsStudySpec, out: &Path, force: bool) -> CliRe
             "is required for `ts synthesize`",
         )));
     };
-    let problem = match syn.problem.as_str() {
-        "hinf" => PdcProblem::Hinf,
-        "stabilisation" | "stabilization" => PdcProblem::Stabilisation,
-        other => {
-            return Err(err(Error::invalid(
-                "synthesis.problem",
-                format!("unknown problem `{other}`; allowed: hinf, stabilisation"),
-            )))
-        }
-    };
+    let problem = problem(&syn.problem).map_err(err)?;
     let mut model: AffineModel = spec.affine_model().map_err(err)?;
     spec.check_validation().map_err(err)?;
     if let Some((j, u)) = model.premise_on_input() {
@@ -228,23 +184,16 @@ pub fn synthesize(f: &str, spec: &TsStudySpec, out: &Path, force: bool) -> CliRe
         .iter()
         .map(|c| c.max_eigenvalue)
         .fold(f64::NEG_INFINITY, f64::max);
-    let mats = |m: &Option<DMatrix<f64>>| m.as_ref().map(matrix_rows);
-    let controller = json!({
-        "states": ts.states, "inputs": ts.inputs,
-        "gains": d.gains.iter().map(matrix_rows).collect::<Vec<_>>(),
-        "X": mats(&d.x), "P": mats(&d.p), "gamma": d.gamma,
-        "status": d.status.as_str(), "solver_status": d.solver_status.as_str(),
-        "problem": syn.problem, "decay_rate": syn.decay_rate,
-        "performance": outputs.iter().map(|(n, w)| json!({"output": n, "weight": w})).collect::<Vec<_>>(),
-        "input_bound": if syn.input_bound { syn.input_limit } else { None },
-        "premises": ts.premises.iter().map(|p| json!({"name": p.name, "min": p.min, "max": p.max})).collect::<Vec<_>>(),
-        "lmis": d.n_lmis, "variables": d.n_vars,
-        "largest_lmi_eigenvalue": if d.checks.is_empty() { None } else { Some(worst) },
-        "gamma_lower": d.gamma_lower,
-        "refinement_solves": d.refinement_solves,
-        "margin": d.margin,
-        "iterations": d.iterations, "solve_time": d.solve_time,
-    });
+    let controller = controller_json(
+        &ts,
+        &d,
+        &syn,
+        if syn.input_bound {
+            syn.input_limit
+        } else {
+            None
+        },
+    );
     let stage = Staging::new(out, force)?;
     stage.write("controller.json", json(&controller))?;
     if d.status != PdcStatus::Feasible {

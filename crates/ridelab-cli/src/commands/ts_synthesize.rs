@@ -3,7 +3,7 @@
 //! applies) and on the nonlinear model (commands clipped to the current range), compared
 //! with passive-off, passive-on and skyhook on every test input.
 
-use super::ts::{load, parse_file, Overrides};
+use super::ts::{controller_json, load, parse_file, problem, Overrides};
 use crate::error::{CliError, CliResult};
 use crate::output::{json, num, Staging};
 use crate::report::{render_html, Block};
@@ -12,9 +12,8 @@ use ridelab::fuzzy::takagi_sugeno::build as build_ts;
 use ridelab::fuzzy::ts_closed_loop::{run, FixedCurrent, SkyhookOnOff, CHANNELS};
 use ridelab::fuzzy::ts_spec::override_bounds;
 use ridelab::fuzzy::ts_validation::validate;
-use ridelab::linalg::matrix_rows;
 use ridelab::lmi::pdc::{InputBound, PdcStatus};
-use ridelab::lmi::{synthesize as solve, PdcProblem, PdcSpec, Performance, SdpSettings};
+use ridelab::lmi::{synthesize as solve, PdcSpec, Performance, SdpSettings};
 use ridelab::Error;
 use serde_json::{json, Map, Value};
 use std::path::Path;
@@ -33,16 +32,7 @@ pub fn synthesize(file: &Path, out: &Path, force: bool, sets: &Overrides) -> Cli
             "is required for `ts synthesize` (problem, performance, ...)",
         )));
     };
-    let problem = match syn.problem.as_str() {
-        "hinf" => PdcProblem::Hinf,
-        "stabilisation" | "stabilization" => PdcProblem::Stabilisation,
-        other => {
-            return Err(err(Error::invalid(
-                "synthesis.problem",
-                format!("unknown problem `{other}`; allowed: hinf, stabilisation"),
-            )))
-        }
-    };
+    let problem = problem(&syn.problem).map_err(err)?;
     let rate = syn.sample_rate.unwrap_or(1000.0);
     let duration = l.spec.validation.duration;
     if !(rate.is_finite() && rate * duration >= 10.0 && rate <= 1e6) {
@@ -138,30 +128,7 @@ pub fn synthesize(file: &Path, out: &Path, force: bool, sets: &Overrides) -> Cli
         .iter()
         .map(|c| c.max_eigenvalue)
         .fold(f64::NEG_INFINITY, f64::max);
-    let mats = |m: &Option<nalgebra::DMatrix<f64>>| m.as_ref().map(matrix_rows);
-    let controller = json!({
-        "states": ts.states,
-        "inputs": ts.inputs,
-        "gains": d.gains.iter().map(matrix_rows).collect::<Vec<_>>(),
-        "X": mats(&d.x),
-        "P": mats(&d.p),
-        "gamma": d.gamma,
-        "status": d.status.as_str(),
-        "solver_status": d.solver_status.as_str(),
-        "problem": syn.problem,
-        "decay_rate": syn.decay_rate,
-        "performance": outputs.iter().map(|(n, w)| json!({"output": n, "weight": w})).collect::<Vec<_>>(),
-        "input_bound": syn.input_bound.then_some(limit),
-        "premises": ts.premises.iter().map(|p| json!({"name": p.name, "min": p.min, "max": p.max})).collect::<Vec<_>>(),
-        "lmis": d.n_lmis,
-        "variables": d.n_vars,
-        "largest_lmi_eigenvalue": if d.checks.is_empty() { None } else { Some(worst) },
-        "gamma_lower": d.gamma_lower,
-        "refinement_solves": d.refinement_solves,
-        "margin": d.margin,
-        "iterations": d.iterations,
-        "solve_time": d.solve_time,
-    });
+    let controller = controller_json(&ts, &d, &syn, syn.input_bound.then_some(limit));
     let stage = Staging::new(out, force)?;
     stage.write("controller.json", json(&controller))?;
     if d.status != PdcStatus::Feasible {
