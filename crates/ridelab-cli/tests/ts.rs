@@ -351,3 +351,30 @@ fn affine_model_gets_a_pdc_law_that_meets_its_decay_bound() {
         }
     }
 }
+
+/// An infeasible design is reported as such, never as a controller: a decay rate above the
+/// slowest mode the current cannot reach (about 0.13 1/s) cannot be had.
+#[cfg(feature = "lmi")]
+#[test]
+fn infeasible_synthesis_is_a_status_not_a_controller() {
+    let out = out_dir("infeasible");
+    let o = ridelab(&[
+        "ts",
+        "synthesize",
+        MODEL,
+        "--out",
+        &out,
+        "--set",
+        "synthesis.problem=\"stabilisation\"",
+        "--set",
+        "synthesis.decay_rate=0.5",
+    ]);
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("synthesis: no controller: infeasible"), "{e}");
+    let c = read_json(&Path::new(&out).join("controller.json"));
+    assert_eq!(c["status"], "infeasible");
+    assert_eq!(c["gains"].as_array().unwrap().len(), 0);
+    assert!(c["X"].is_null() && c["P"].is_null());
+    assert!(!Path::new(&out).join("closed_loop.csv").exists());
+}

@@ -166,11 +166,6 @@ pub(crate) fn controller_json(
     input_limit: Option<f64>,
 ) -> Value {
     use ridelab::linalg::matrix_rows;
-    let worst = d
-        .checks
-        .iter()
-        .map(|c| c.max_eigenvalue)
-        .fold(f64::NEG_INFINITY, f64::max);
     let mats = |m: &Option<nalgebra::DMatrix<f64>>| m.as_ref().map(matrix_rows);
     json!({
         "states": ts.states,
@@ -188,13 +183,39 @@ pub(crate) fn controller_json(
         "premises": ts.premises.iter().map(|p| json!({"name": p.name, "min": p.min, "max": p.max})).collect::<Vec<_>>(),
         "lmis": d.n_lmis,
         "variables": d.n_vars,
-        "largest_lmi_eigenvalue": if d.checks.is_empty() { None } else { Some(worst) },
+        "largest_lmi_eigenvalue": d.largest_lmi_eigenvalue(),
         "gamma_lower": d.gamma_lower,
         "refinement_solves": d.refinement_solves,
         "margin": d.margin,
         "iterations": d.iterations,
         "solve_time": d.solve_time,
     })
+}
+
+/// Writes controller.json; when the design is not a verified controller, commits the output
+/// (controller.json records why) and returns the error that says so.
+pub(crate) fn write_controller(
+    stage: Staging,
+    file: &str,
+    controller: &Value,
+    d: &ridelab::lmi::PdcDesign,
+) -> CliResult<Staging> {
+    stage.write("controller.json", json(controller))?;
+    if d.status == ridelab::lmi::pdc::PdcStatus::Feasible {
+        return Ok(stage);
+    }
+    stage.commit()?;
+    Err(CliError::new(
+        file,
+        ridelab::Error::invalid(
+            "synthesis",
+            format!(
+                "no controller: {} (solver: {}); controller.json records the status",
+                d.status.as_str(),
+                d.solver_status.as_str()
+            ),
+        ),
+    ))
 }
 
 /// The six variables of the paper's Figures 4–6, nonlinear against T-S.

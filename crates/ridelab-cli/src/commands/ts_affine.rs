@@ -3,7 +3,7 @@
 //! initial states, and a PDC design whose closed loop is checked against its Lyapunov
 //! decay bound V(x(t)) ≤ e^{−2αt} V(x(0)) along the T-S and the nonlinear motion.
 
-use super::ts::{controller_json, problem, ValidationOutputs};
+use super::ts::{controller_json, problem, write_controller, ValidationOutputs};
 use crate::error::{CliError, CliResult};
 use crate::figures::write_figure;
 use crate::output::{json, num, Staging};
@@ -13,7 +13,7 @@ use ridelab::fuzzy::affine_model::AffineModel;
 use ridelab::fuzzy::takagi_sugeno::{build as build_ts, TsModel, TsSystem};
 use ridelab::fuzzy::ts_spec::{override_bounds, TsStudySpec};
 use ridelab::fuzzy::ts_validation::{free_response, validate_affine};
-use ridelab::lmi::pdc::{InputBound, PdcStatus};
+use ridelab::lmi::pdc::InputBound;
 use ridelab::lmi::{synthesize as solve, PdcSpec, Performance, SdpSettings};
 use ridelab::Error;
 use serde_json::{json, Map, Value};
@@ -179,11 +179,7 @@ pub fn synthesize(f: &str, spec: &TsStudySpec, out: &Path, force: bool) -> CliRe
         settings: SdpSettings::default(),
     };
     let d = solve(&ts, &pdc).map_err(err)?;
-    let worst = d
-        .checks
-        .iter()
-        .map(|c| c.max_eigenvalue)
-        .fold(f64::NEG_INFINITY, f64::max);
+    let worst = d.largest_lmi_eigenvalue().unwrap_or(f64::NAN);
     let controller = controller_json(
         &ts,
         &d,
@@ -194,19 +190,7 @@ pub fn synthesize(f: &str, spec: &TsStudySpec, out: &Path, force: bool) -> CliRe
             None
         },
     );
-    let stage = Staging::new(out, force)?;
-    stage.write("controller.json", json(&controller))?;
-    if d.status != PdcStatus::Feasible {
-        stage.commit()?;
-        return Err(err(Error::invalid(
-            "synthesis",
-            format!(
-                "no controller: {} (solver: {}); controller.json records the status",
-                d.status.as_str(),
-                d.solver_status.as_str()
-            ),
-        )));
-    }
+    let stage = write_controller(Staging::new(out, force)?, f, &controller, &d)?;
     let p = d.p.clone().unwrap_or_else(|| DMatrix::identity(n, n));
     let alpha = syn.decay_rate;
     let law = |x: &[f64]| -> Vec<f64> {

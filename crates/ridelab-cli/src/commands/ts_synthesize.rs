@@ -3,7 +3,7 @@
 //! applies) and on the nonlinear model (commands clipped to the current range), compared
 //! with passive-off, passive-on and skyhook on every test input.
 
-use super::ts::{controller_json, load, parse_file, problem, Overrides};
+use super::ts::{controller_json, load, parse_file, problem, write_controller, Overrides};
 use crate::error::{CliError, CliResult};
 use crate::output::{json, num, Staging};
 use crate::report::{render_html, Block};
@@ -12,7 +12,7 @@ use ridelab::fuzzy::takagi_sugeno::build as build_ts;
 use ridelab::fuzzy::ts_closed_loop::{run, FixedCurrent, SkyhookOnOff, CHANNELS};
 use ridelab::fuzzy::ts_spec::override_bounds;
 use ridelab::fuzzy::ts_validation::validate;
-use ridelab::lmi::pdc::{InputBound, PdcStatus};
+use ridelab::lmi::pdc::InputBound;
 use ridelab::lmi::{synthesize as solve, PdcSpec, Performance, SdpSettings};
 use ridelab::Error;
 use serde_json::{json, Map, Value};
@@ -123,25 +123,9 @@ pub fn synthesize(file: &Path, out: &Path, force: bool, sets: &Overrides) -> Cli
         settings: SdpSettings::default(),
     };
     let d = solve(&ts, &spec).map_err(err)?;
-    let worst = d
-        .checks
-        .iter()
-        .map(|c| c.max_eigenvalue)
-        .fold(f64::NEG_INFINITY, f64::max);
+    let worst = d.largest_lmi_eigenvalue().unwrap_or(f64::NAN);
     let controller = controller_json(&ts, &d, &syn, syn.input_bound.then_some(limit));
-    let stage = Staging::new(out, force)?;
-    stage.write("controller.json", json(&controller))?;
-    if d.status != PdcStatus::Feasible {
-        stage.commit()?;
-        return Err(err(Error::invalid(
-            "synthesis",
-            format!(
-                "no controller: {} (solver: {}); controller.json records the status",
-                d.status.as_str(),
-                d.solver_status.as_str()
-            ),
-        )));
-    }
+    let stage = write_controller(Staging::new(out, force)?, &f, &controller, &d)?;
     // Closed loops.
     let clip = vec![(lo - i0, hi - i0); 2];
     let mut table = Vec::new();

@@ -186,6 +186,16 @@ pub struct PdcDesign {
     pub refinement_solves: usize,
 }
 
+impl PdcDesign {
+    /// The largest eigenvalue over every checked LMI block ("⪯ 0" form), if any was checked.
+    pub fn largest_lmi_eigenvalue(&self) -> Option<f64> {
+        self.checks
+            .iter()
+            .map(|c| c.max_eigenvalue)
+            .reduce(f64::max)
+    }
+}
+
 /// Whether there is a controller.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum PdcStatus {
