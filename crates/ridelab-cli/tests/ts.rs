@@ -274,6 +274,18 @@ fn ts_synthesize_returns_a_verified_controller() {
     for case in ["bump", "sine"] {
         let att = cl[case]["pdc@ts"]["attenuation"].as_f64().unwrap();
         assert!(att <= gamma, "{case}: attenuation {att} > γ {gamma}");
+        let outside = cl[case]["pdc@nonlinear"]["outside_sectors_fraction"]
+            .as_f64()
+            .unwrap();
+        assert!((0.0..=1.0).contains(&outside), "{case}: {outside}");
+        // At rest ε = 0 lies outside the design sector (ε ≤ −20 1/s): reported, with its exit.
+        let exits = cl[case]["pdc@nonlinear"]["sector_exits"]
+            .as_array()
+            .unwrap();
+        assert!(
+            exits.iter().any(|e| e["premise"] == "front.epsilon"),
+            "{case}"
+        );
         let clip = cl[case]["pdc@nonlinear"]["clip_fraction"].as_f64().unwrap();
         assert!((0.0..=1.0).contains(&clip), "{case}: clip fraction {clip}");
         // A stiffer damper passes more of the road to the body: passive-on above passive-off.

@@ -9,7 +9,7 @@ use crate::output::{json, num, Staging};
 use crate::report::{render_html, Block};
 use ridelab::control::{Controller, PdcController};
 use ridelab::fuzzy::takagi_sugeno::build as build_ts;
-use ridelab::fuzzy::ts_closed_loop::{run, FixedCurrent, SkyhookOnOff, CHANNELS};
+use ridelab::fuzzy::ts_closed_loop::{run, Experiment, FixedCurrent, SkyhookOnOff, CHANNELS};
 use ridelab::fuzzy::ts_spec::override_bounds;
 use ridelab::fuzzy::ts_validation::validate;
 use ridelab::lmi::pdc::InputBound;
@@ -187,16 +187,13 @@ pub fn synthesize(file: &Path, out: &Path, force: bool, sets: &Overrides) -> Cli
             ),
         ];
         for (label, plant, ctl, on_ts) in runs.iter_mut() {
-            let r = run(
-                &design,
-                on_ts.then_some(&ts),
-                ctl.as_mut(),
+            let ex = Experiment {
                 input,
-                v.duration,
-                v.output_rate,
+                duration: v.duration,
+                output_rate: v.output_rate,
                 weights,
-            )
-            .map_err(err)?;
+            };
+            let r = run(&design, on_ts.then_some(&ts), &ts, ctl.as_mut(), &ex).map_err(err)?;
             let clip_fraction = r
                 .report
                 .iter()
@@ -209,6 +206,8 @@ pub fn synthesize(file: &Path, out: &Path, force: bool, sets: &Overrides) -> Cli
                     "rms.body.heave_acc": r.rms[0], "rms.body.pitch_acc": r.rms[1],
                     "rms.front.travel": r.rms[2], "rms.rear.travel": r.rms[3],
                     "attenuation": r.attenuation, "clip_fraction": clip_fraction,
+                    "outside_sectors_fraction": r.outside_fraction,
+                    "sector_exits": r.exits.iter().map(|(t, e)| json!({"premise": e.premise, "first_exit_t": t, "largest_value": e.value, "largest_distance": e.by})).collect::<Vec<_>>(),
                 }),
             );
             table.push(vec![
@@ -221,6 +220,7 @@ pub fn synthesize(file: &Path, out: &Path, force: bool, sets: &Overrides) -> Cli
                 format!("{:.5}", r.rms[3]),
                 r.attenuation.map_or("".into(), |a| format!("{a:.2}")),
                 clip_fraction.map_or("".into(), |c| format!("{:.3}", c)),
+                format!("{:.3}", r.outside_fraction),
             ]);
         }
         doc.insert(case.clone(), Value::Object(per));
@@ -237,6 +237,7 @@ pub fn synthesize(file: &Path, out: &Path, force: bool, sets: &Overrides) -> Cli
         "rms.rear.travel",
         "attenuation",
         "clip_fraction",
+        "outside_sectors",
     ];
     let mut csv_text = headers.join(",") + "\n";
     for r in &table {

@@ -56,7 +56,9 @@ impl Plant for Loop<'_> {
         let d = self.model.deflections(x);
         let w = self.input.road(t);
         let i0 = self.model.nominal_current;
-        y.copy_from_slice(&[dx[4], dx[5], d[0].0, d[1].0, x[10] + i0, x[11] + i0, w[0]]);
+        y[..7].copy_from_slice(&[dx[4], dx[5], d[0].0, d[1].0, x[10] + i0, x[11] + i0, w[0]]);
+        // The premises, for checking them against the design sectors.
+        y[7..].copy_from_slice(&self.model.premise_values(x, u));
     }
     fn breakpoints(&self, t0: f64, t1: f64) -> Vec<f64> {
         self.input
@@ -138,7 +140,7 @@ impl Controller for FixedCurrent {
 /// A closed-loop run and its figures of merit.
 pub struct ClosedLoopRun {
     pub t: Vec<f64>,
-    /// `data[k]` is channel `CHANNELS[k]`.
+    /// `data[k]` is channel `CHANNELS[k]`, then `premise.<name>` for the four premises.
     pub data: Vec<Vec<f64>>,
     /// r.m.s. of each of the first four channels (m/s², rad/s², m, m).
     pub rms: [f64; 4],
@@ -146,18 +148,40 @@ pub struct ClosedLoopRun {
     /// and w = (road front, road rear); `None` when ∫|w|² = 0.
     pub attenuation: Option<f64>,
     pub report: Vec<(String, f64)>,
+    /// Fraction of samples at which some premise was outside the sectors of `sectors`
+    /// (where the T-S model, and so the LMI guarantee, does not describe the motion).
+    pub outside_fraction: f64,
+    /// First exit time and largest exit of each premise that left its sector.
+    pub exits: Vec<(f64, super::takagi_sugeno::SectorExit)>,
 }
 
-/// Runs `controller` on the nonlinear model (`ts = None`) or on the T-S model.
+/// The experiment of a closed-loop run: the test input, its length, the output rate and
+/// the weights of z = (heave acc, pitch acc, travel f, travel r) for the attenuation.
+#[derive(Debug, Clone, Copy)]
+pub struct Experiment<'a> {
+    pub input: &'a TestInput,
+    /// s
+    pub duration: f64,
+    /// Hz
+    pub output_rate: f64,
+    pub weights: [f64; 4],
+}
+
+/// Runs `controller` on the nonlinear model (`ts = None`) or on the T-S model, checking the
+/// premises against the sectors of `sectors` along the way.
 pub fn run(
     model: &HalfCarMr,
     ts: Option<&TsSystem>,
+    sectors: &TsSystem,
     controller: &mut dyn Controller,
-    input: &TestInput,
-    duration: f64,
-    output_rate: f64,
-    weights: [f64; 4],
+    ex: &Experiment,
 ) -> Result<ClosedLoopRun> {
+    let Experiment {
+        input,
+        duration,
+        output_rate,
+        weights,
+    } = *ex;
     let plant = Loop {
         model,
         ts,
@@ -165,7 +189,9 @@ pub fn run(
         names: model.states(),
         channels: CHANNELS
             .iter()
-            .map(|n| Channel::new(n.to_string(), "", ""))
+            .map(|n| n.to_string())
+            .chain(model.premise_names().iter().map(|p| format!("premise.{p}")))
+            .map(|n| Channel::new(n, "", ""))
             .collect(),
     };
     let settings = RunSettings {
@@ -188,11 +214,22 @@ pub fn run(
         }
         ww += input.road(t).iter().map(|v| v * v).sum::<f64>();
     }
+    let mut outside = 0usize;
+    let mut exits = Vec::new();
+    for (k, &t) in rec.t.iter().enumerate() {
+        let theta: Vec<f64> = rec.data[7..].iter().map(|c| c[k]).collect();
+        let hit = !sectors.memberships(&theta).1.is_empty();
+        super::ts_validation::note_exits(sectors, t, &theta, &mut exits);
+        outside += usize::from(hit);
+    }
+    let outside_fraction = outside as f64 / rec.t.len().max(1) as f64;
     Ok(ClosedLoopRun {
         t: rec.t,
         data: rec.data,
         rms,
         attenuation: (ww > 0.0).then(|| (zz / ww).sqrt()),
         report: controller.report(),
+        outside_fraction,
+        exits,
     })
 }

@@ -277,7 +277,7 @@ pub fn validate_design(
 }
 
 /// Keeps, per premise, the first time it left its sector and its largest distance outside.
-fn note_exits(ts: &TsSystem, t: f64, theta: &[f64], exits: &mut Vec<(f64, SectorExit)>) {
+pub(crate) fn note_exits(ts: &TsSystem, t: f64, theta: &[f64], exits: &mut Vec<(f64, SectorExit)>) {
     for e in ts.memberships(theta).1 {
         match exits.iter_mut().find(|(_, x)| x.premise == e.premise) {
             Some((_, x)) if e.by > x.by => *x = e,
