@@ -101,6 +101,15 @@ pub fn synthesize(file: &Path, out: &Path, force: bool, sets: &Overrides) -> Cli
     let (lo, hi) = design.current_range;
     let i0 = design.nominal_current;
     let limit = (hi - i0).min(i0 - lo);
+    if syn.input_bound && limit <= 0.0 {
+        return Err(err(Error::invalid(
+            "model.nominal_current",
+            format!(
+                "is at an end of the current range [{lo}, {hi}] A, so input_bound leaves no \
+                 command; allowed: strictly inside the range"
+            ),
+        )));
+    }
     let input_bound = syn.input_bound.then(|| InputBound {
         limit,
         points: (0..12)
