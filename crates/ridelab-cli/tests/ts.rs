@@ -88,6 +88,7 @@ fn ts_validate_meets_the_exactness_bar_and_reports_the_paper_variant() {
         assert!(header.starts_with("t,nonlinear.body.heave,"), "{header}");
         assert!(header.contains(",ts.front.current_offset,"), "{header}");
         assert!(dir.join(format!("plots/validation-{case}.svg")).exists());
+        assert!(dir.join(format!("plots/premises-{case}.png")).exists());
         // The paper variant (no coil lag, changed constants) is reported on its own and
         // its error is not at integrator level.
         let paper = v[format!("{case}-paper")].as_object().unwrap();

@@ -218,6 +218,37 @@ pub(crate) fn write_controller(
     ))
 }
 
+/// Each premise along the nonlinear motion with its sector's ends (where the T-S model is
+/// exact).
+fn premise_figure(
+    case: &str,
+    run: &ValidationRun,
+    sectors: &[ridelab::fuzzy::takagi_sugeno::Premise],
+) -> Figure {
+    let (t0, t1) = (
+        run.t.first().copied().unwrap_or(0.0),
+        run.t.last().copied().unwrap_or(0.0),
+    );
+    Figure {
+        title: format!("{case}: premises and their sectors"),
+        panels: run
+            .premise_names
+            .iter()
+            .zip(&run.premises)
+            .zip(sectors)
+            .map(|((name, values), p)| {
+                let mut plot = PlotSpec::new(name.clone(), "time [s]", name.clone());
+                plot.series = vec![
+                    Series::new("along the motion", run.t.clone(), values.clone()),
+                    Series::new("sector min", vec![t0, t1], vec![p.min, p.min]),
+                    Series::new("sector max", vec![t0, t1], vec![p.max, p.max]),
+                ];
+                plot
+            })
+            .collect(),
+    }
+}
+
 /// The six variables of the paper's Figures 4–6, nonlinear against T-S.
 fn figure(case: &str, run: &ValidationRun) -> Figure {
     let panels = [
@@ -280,6 +311,17 @@ pub fn validate(file: &Path, out: &Path, force: bool, sets: &Overrides) -> CliRe
         outputs.add(&stage, case, run)?;
         let svg = write_figure(&stage, &format!("validation-{case}"), &figure(case, run))?;
         blocks.push(Block::Heading(format!("Case {case}")));
+        blocks.push(Block::Svg(svg));
+        let sectors = if case.ends_with("-paper") {
+            paper_ts.as_ref().map_or(&l.ts.premises, |t| &t.premises)
+        } else {
+            &l.ts.premises
+        };
+        let svg = write_figure(
+            &stage,
+            &format!("premises-{case}"),
+            &premise_figure(case, run, sectors),
+        )?;
         blocks.push(Block::Svg(svg));
     }
     outputs.write(&stage)?;
