@@ -6,7 +6,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use ridelab::fuzzy::halfcar_mr::HalfCarMr;
 use ridelab::fuzzy::takagi_sugeno::build;
-use ridelab::fuzzy::ts_validation::{validate, TestInput};
+use ridelab::fuzzy::ts_validation::{envelope_bounds, validate, TestInput};
 use std::hint::black_box;
 
 fn model() -> HalfCarMr {
@@ -38,6 +38,11 @@ fn ts(c: &mut Criterion) {
         t_rear: 3.0,
         width: 0.25,
     };
+    // The nonlinear model alone, 5 s on the bump (what bench/scipy/bench_ts_halfcar.py
+    // times with solve_ivp): envelope_bounds makes exactly one such run (1 kHz output).
+    g.bench_function("nonlinear_bump_5s", |b| {
+        b.iter(|| envelope_bounds(&m, &m, std::slice::from_ref(black_box(&bump)), 5.0, 0.25))
+    });
     g.bench_function("validate_bump_2x5s", |b| {
         b.iter(|| validate(&m, &sys, black_box(&bump), 5.0, 500.0).map(|r| r.t.len()))
     });
