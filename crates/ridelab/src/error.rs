@@ -30,6 +30,23 @@ pub enum Error {
 }
 
 impl Error {
+    /// The same error located under `prefix`: an `Invalid` path `p` becomes `prefix.p` (or
+    /// `prefix` when empty), so a table checked on its own reports where it sits in the
+    /// file. Other errors pass through.
+    pub fn within(self, prefix: &str) -> Self {
+        match self {
+            Error::Invalid { path, message } => Error::Invalid {
+                path: if path.is_empty() {
+                    prefix.to_string()
+                } else {
+                    format!("{prefix}.{path}")
+                },
+                message,
+            },
+            other => other,
+        }
+    }
+
     /// Shorthand for [`Error::Invalid`].
     pub fn invalid(path: impl Into<String>, message: impl Into<String>) -> Self {
         Error::Invalid {

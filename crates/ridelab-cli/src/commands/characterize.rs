@@ -59,20 +59,6 @@ struct SimSpec {
     max_step: Option<f64>,
 }
 
-fn prefixed(e: ridelab::Error, prefix: &str) -> ridelab::Error {
-    match e {
-        ridelab::Error::Invalid { path, message } => ridelab::Error::invalid(
-            if path.is_empty() {
-                prefix.to_string()
-            } else {
-                format!("{prefix}.{path}")
-            },
-            message,
-        ),
-        other => other,
-    }
-}
-
 pub fn cmd(file: &Path, out: &Path, force: bool) -> CliResult<()> {
     let f = file.display().to_string();
     let err = |e: ridelab::Error| CliError::new(&f, e);
@@ -86,7 +72,7 @@ pub fn cmd(file: &Path, out: &Path, force: bool) -> CliResult<()> {
     }
     expand_damper_table(&mut spec.damper, "damper").map_err(err)?;
     let dspec: DamperSpec =
-        deserialize_located(spec.damper.clone()).map_err(|e| err(prefixed(e, "damper")))?;
+        deserialize_located(spec.damper.clone()).map_err(|e| err(e.within("damper")))?;
     let damper = build::damper(&dspec, "damper").map_err(err)?;
     let unit = damper.command_unit().map_or("", |u| u.symbol());
     let t = &spec.test;

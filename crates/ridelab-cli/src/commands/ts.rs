@@ -91,7 +91,7 @@ pub(crate) struct ValidationOutputs {
     doc: Map<String, Value>,
     exits: Map<String, Value>,
     /// case, largest error / peak, premises outside their sectors
-    pub rows: Vec<Vec<String>>,
+    rows: Vec<Vec<String>>,
 }
 
 impl ValidationOutputs {
@@ -135,13 +135,41 @@ impl ValidationOutputs {
         Ok(())
     }
 
-    /// Writes `validation.json` and `sector_exits.json`.
-    pub fn write(&self, stage: &Staging) -> CliResult<()> {
-        stage.write("validation.json", json(&Value::Object(self.doc.clone())))?;
+    /// Writes `validation.json`, `sector_exits.json` and `report.html` (`blocks` with the
+    /// summary table inserted at `table_at`), commits the output and prints the summary.
+    pub fn finish(
+        self,
+        stage: Staging,
+        title: &str,
+        mut blocks: Vec<Block>,
+        table_at: usize,
+    ) -> CliResult<()> {
+        stage.write("validation.json", json(&Value::Object(self.doc)))?;
+        stage.write("sector_exits.json", json(&Value::Object(self.exits)))?;
+        blocks.insert(
+            table_at.min(blocks.len()),
+            Block::Table {
+                headers: vec![
+                    "case".into(),
+                    "largest error / peak".into(),
+                    "premises outside their sectors".into(),
+                ],
+                rows: self.rows.clone(),
+            },
+        );
         stage.write(
-            "sector_exits.json",
-            json(&Value::Object(self.exits.clone())),
-        )
+            "report.html",
+            render_html(&format!("ridelab ts validate: {title}"), &blocks),
+        )?;
+        let dir = stage.commit()?;
+        for r in &self.rows {
+            println!(
+                "{}: largest error / peak {}; outside sectors: {}",
+                r[0], r[1], r[2]
+            );
+        }
+        println!("wrote {}", dir.display());
+        Ok(())
     }
 }
 
@@ -324,8 +352,6 @@ pub fn validate(file: &Path, out: &Path, force: bool, sets: &Overrides) -> CliRe
         )?;
         blocks.push(Block::Svg(svg));
     }
-    outputs.write(&stage)?;
-    let rows = outputs.rows.clone();
     let sim_time = v.duration * runs.len() as f64 * 2.0;
     blocks.insert(
         1,
@@ -352,36 +378,8 @@ pub fn validate(file: &Path, out: &Path, force: bool, sets: &Overrides) -> CliRe
             ("generated".into(), crate::commands::run::timestamp()),
         ]),
     );
-    blocks.insert(
-        2,
-        Block::Table {
-            headers: vec![
-                "case".into(),
-                "largest error / peak".into(),
-                "premises outside their sectors".into(),
-            ],
-            rows: rows.clone(),
-        },
-    );
-    stage.write(
-        "report.html",
-        render_html(
-            &format!(
-                "ridelab ts validate: {}",
-                l.spec.name.clone().unwrap_or_else(|| l.file.clone())
-            ),
-            &blocks,
-        ),
-    )?;
-    let dir = stage.commit()?;
-    for r in &rows {
-        println!(
-            "{}: largest error / peak {}; outside sectors: {}",
-            r[0], r[1], r[2]
-        );
-    }
-    println!("wrote {}", dir.display());
-    Ok(())
+    let title = l.spec.name.clone().unwrap_or_else(|| l.file.clone());
+    outputs.finish(stage, &title, blocks, 2)
 }
 
 pub use super::ts_synthesize::synthesize;

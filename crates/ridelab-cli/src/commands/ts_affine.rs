@@ -14,7 +14,7 @@ use ridelab::fuzzy::takagi_sugeno::{build as build_ts, TsModel, TsSystem};
 use ridelab::fuzzy::ts_spec::{override_bounds, TsStudySpec};
 use ridelab::fuzzy::ts_validation::{free_response, validate_affine};
 use ridelab::lmi::pdc::InputBound;
-use ridelab::lmi::{synthesize as solve, PdcSpec, Performance, SdpSettings};
+use ridelab::lmi::{synthesize as solve, PdcSpec, SdpSettings};
 use ridelab::Error;
 use serde_json::{json, Map, Value};
 use std::path::Path;
@@ -63,33 +63,8 @@ pub fn validate(f: &str, spec: &TsStudySpec, out: &Path, force: bool) -> CliResu
         blocks.push(Block::Heading(format!("Case {case}")));
         blocks.push(Block::Svg(svg));
     }
-    outputs.write(&stage)?;
-    let rows = outputs.rows.clone();
-    blocks.insert(
-        1,
-        Block::Table {
-            headers: vec![
-                "case".into(),
-                "largest error / peak".into(),
-                "premises outside their sectors".into(),
-            ],
-            rows: rows.clone(),
-        },
-    );
     let title = spec.name.clone().unwrap_or_else(|| f.to_string());
-    stage.write(
-        "report.html",
-        render_html(&format!("ridelab ts validate: {title}"), &blocks),
-    )?;
-    let dir = stage.commit()?;
-    for r in &rows {
-        println!(
-            "{}: largest error / peak {}; outside sectors: {}",
-            r[0], r[1], r[2]
-        );
-    }
-    println!("wrote {}", dir.display());
-    Ok(())
+    outputs.finish(stage, &title, blocks, 1)
 }
 
 /// V(x) = xᵀ P x along a closed-loop run; the largest V(t) / (e^{−2αt} V(0)).
@@ -143,16 +118,7 @@ pub fn synthesize(f: &str, spec: &TsStudySpec, out: &Path, force: bool) -> CliRe
     let ts: TsSystem = build_ts(&model).map_err(err)?;
     let n = model.states().len();
     let tests = spec.initial_tests(n).map_err(err)?;
-    let outputs: Vec<(String, f64)> = syn
-        .performance
-        .iter()
-        .map(|p| (p.output.clone(), p.weight))
-        .collect();
-    let performance = if outputs.is_empty() {
-        None
-    } else {
-        Some(Performance::from_outputs(&model, &ts, &outputs).map_err(err)?)
-    };
+    let performance = syn.performance(&model, &ts).map_err(err)?;
     let input_bound = if syn.input_bound {
         let limit = syn.input_limit.ok_or_else(|| {
             err(Error::invalid(

@@ -13,7 +13,7 @@ use ridelab::fuzzy::ts_closed_loop::{run, Experiment, FixedCurrent, SkyhookOnOff
 use ridelab::fuzzy::ts_spec::override_bounds;
 use ridelab::fuzzy::ts_validation::validate;
 use ridelab::lmi::pdc::InputBound;
-use ridelab::lmi::{synthesize as solve, PdcSpec, Performance, SdpSettings};
+use ridelab::lmi::{synthesize as solve, PdcSpec, SdpSettings};
 use ridelab::Error;
 use serde_json::{json, Map, Value};
 use std::path::Path;
@@ -73,16 +73,7 @@ pub fn synthesize(file: &Path, out: &Path, force: bool, sets: &Overrides) -> Cli
     )
     .map_err(err)?;
     let ts = build_ts(&design).map_err(err)?;
-    let outputs: Vec<(String, f64)> = syn
-        .performance
-        .iter()
-        .map(|p| (p.output.clone(), p.weight))
-        .collect();
-    let performance = if outputs.is_empty() {
-        None
-    } else {
-        Some(Performance::from_outputs(&design, &ts, &outputs).map_err(err)?)
-    };
+    let performance = syn.performance(&design, &ts).map_err(err)?;
     // State scale and input-bound points: each state's peak over the passive test runs.
     let tests = l.spec.test_inputs().map_err(err)?;
     let v = &l.spec.validation;
@@ -139,6 +130,19 @@ pub fn synthesize(file: &Path, out: &Path, force: bool, sets: &Overrides) -> Cli
     let clip = vec![(lo - i0, hi - i0); 2];
     let mut table = Vec::new();
     let mut doc = Map::new();
+    // The PDC law, with the command range clamped (the damper) or only counted (T-S plant).
+    let pdc = |clamp: bool| {
+        PdcController::new(
+            "pdc",
+            design.clone(),
+            ts.clone(),
+            d.gains.clone(),
+            dt,
+            Some(clip.clone()),
+            clamp,
+        )
+        .map_err(err)
+    };
     for (case, input) in &tests {
         let mut per = Map::new();
         let mut runs: Vec<(String, &str, Box<dyn Controller>, bool)> = vec![
@@ -160,40 +164,8 @@ pub fn synthesize(file: &Path, out: &Path, force: bool, sets: &Overrides) -> Cli
                 Box::new(SkyhookOnOff::new(design.clone(), dt)),
                 false,
             ),
-            (
-                "pdc".into(),
-                "nonlinear",
-                Box::new(
-                    PdcController::new(
-                        "pdc",
-                        design.clone(),
-                        ts.clone(),
-                        d.gains.clone(),
-                        dt,
-                        Some(clip.clone()),
-                        true,
-                    )
-                    .map_err(err)?,
-                ),
-                false,
-            ),
-            (
-                "pdc".into(),
-                "ts",
-                Box::new(
-                    PdcController::new(
-                        "pdc",
-                        design.clone(),
-                        ts.clone(),
-                        d.gains.clone(),
-                        dt,
-                        Some(clip.clone()),
-                        false,
-                    )
-                    .map_err(err)?,
-                ),
-                true,
-            ),
+            ("pdc".into(), "nonlinear", Box::new(pdc(true)?), false),
+            ("pdc".into(), "ts", Box::new(pdc(false)?), true),
         ];
         for (label, plant, ctl, on_ts) in runs.iter_mut() {
             let ex = Experiment {

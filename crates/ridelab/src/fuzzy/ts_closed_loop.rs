@@ -214,15 +214,10 @@ pub fn run(
         }
         ww += input.road(t).iter().map(|v| v * v).sum::<f64>();
     }
-    let mut outside = 0usize;
-    let mut exits = Vec::new();
-    for (k, &t) in rec.t.iter().enumerate() {
-        let theta: Vec<f64> = rec.data[7..].iter().map(|c| c[k]).collect();
-        let hit = !sectors.memberships(&theta).1.is_empty();
-        super::ts_validation::note_exits(sectors, t, &theta, &mut exits);
-        outside += usize::from(hit);
-    }
-    let outside_fraction = outside as f64 / rec.t.len().max(1) as f64;
+    let trace = super::ts_validation::trace_premises(sectors, &rec.t, |k| {
+        rec.data[7..].iter().map(|c| c[k]).collect()
+    });
+    let outside_fraction = trace.outside_samples as f64 / rec.t.len().max(1) as f64;
     Ok(ClosedLoopRun {
         t: rec.t,
         data: rec.data,
@@ -230,6 +225,6 @@ pub fn run(
         attenuation: (ww > 0.0).then(|| (zz / ww).sqrt()),
         report: controller.report(),
         outside_fraction,
-        exits,
+        exits: trace.exits,
     })
 }

@@ -226,7 +226,7 @@ impl TsStudySpec {
     /// The affine model written in `[model]` (sectors as written).
     pub fn affine_model(&self) -> Result<AffineModel> {
         let spec: AffineSpec = crate::scenario::deserialize_located(self.model.clone())
-            .map_err(|e| prefixed(e, "model"))?;
+            .map_err(|e| e.within("model"))?;
         AffineModel::from_spec(&spec)
     }
 
@@ -270,7 +270,7 @@ impl TsStudySpec {
             ));
         }
         let m: ModelSpec = crate::scenario::deserialize_located(self.model.clone())
-            .map_err(|e| prefixed(e, "model"))?;
+            .map_err(|e| e.within("model"))?;
         let m = &m;
         let mut h = match m.preset.as_deref().unwrap_or("study002-substitute") {
             "study002-substitute" => HalfCarMr::study002_substitute(),
@@ -471,6 +471,25 @@ impl TsStudySpec {
     }
 }
 
+impl SynthesisSpec {
+    /// The weighted performance outputs of `model`, or `None` when none are listed.
+    pub fn performance(
+        &self,
+        model: &dyn TsModel,
+        ts: &super::takagi_sugeno::TsSystem,
+    ) -> Result<Option<crate::lmi::Performance>> {
+        if self.performance.is_empty() {
+            return Ok(None);
+        }
+        let outputs: Vec<(String, f64)> = self
+            .performance
+            .iter()
+            .map(|p| (p.output.clone(), p.weight))
+            .collect();
+        crate::lmi::Performance::from_outputs(model, ts, &outputs).map(Some)
+    }
+}
+
 /// A test name names output files: letters, digits, '-', '_', unique, and none of the
 /// names the outputs use themselves (`gamma`, `decay_rate`, `<case>-paper`).
 fn check_test_name<T>(p: &str, name: &str, seen: &[(String, T)]) -> Result<()> {
@@ -497,21 +516,6 @@ fn check_test_name<T>(p: &str, name: &str, seen: &[(String, T)]) -> Result<()> {
         ));
     }
     Ok(())
-}
-
-/// Prefixes the key path of a located error (`model.` + path).
-fn prefixed(e: Error, prefix: &str) -> Error {
-    match e {
-        Error::Invalid { path, message } => Error::invalid(
-            if path.is_empty() {
-                prefix.to_string()
-            } else {
-                format!("{prefix}.{path}")
-            },
-            message,
-        ),
-        other => other,
-    }
 }
 
 /// Replaces sectors by premise name; unknown names and min ≥ max are located errors.

@@ -201,15 +201,7 @@ fn simulate(
         .iter()
         .map(|n| Channel::new(n.clone(), "", ""))
         .collect();
-    let settings = RunSettings {
-        duration,
-        output_rate,
-        method: Method::Dopri5(Dopri5Settings {
-            rtol: 1e-10,
-            atol: 1e-13,
-            max_step: 0.005,
-        }),
-    };
+    let settings = reference_settings(duration, output_rate, 0.005);
     let plant = Ode {
         model,
         design,
@@ -255,36 +247,58 @@ pub fn validate_design(
     let nonlinear: Vec<Vec<f64>> = names.iter().map(|n| col(&nl, n)).collect();
     let tsd: Vec<Vec<f64>> = names.iter().map(|n| col(&tsr, n)).collect();
     let premise_names: Vec<String> = design.premises().into_iter().map(|p| p.name).collect();
-    let mut premises = vec![Vec::with_capacity(nl.t.len()); premise_names.len()];
-    let mut exits: Vec<(f64, SectorExit)> = Vec::new();
-    for (k, &t) in nl.t.iter().enumerate() {
+    let trace = trace_premises(ts, &nl.t, |k| {
         let x: Vec<f64> = (0..nd).map(|j| nl.data[j][k]).collect();
-        let theta = design.premise_values(&x, &command(model, t));
-        for (j, v) in theta.iter().enumerate() {
-            premises[j].push(*v);
-        }
-        note_exits(ts, t, &theta, &mut exits);
-    }
+        design.premise_values(&x, &command(model, nl.t[k]))
+    });
     Ok(ValidationRun {
         t: nl.t,
         names,
         nonlinear,
         ts: tsd,
         premise_names,
-        premises,
-        exits,
+        premises: trace.values,
+        exits: trace.exits,
     })
 }
 
-/// Keeps, per premise, the first time it left its sector and its largest distance outside.
-pub(crate) fn note_exits(ts: &TsSystem, t: f64, theta: &[f64], exits: &mut Vec<(f64, SectorExit)>) {
-    for e in ts.memberships(theta).1 {
-        match exits.iter_mut().find(|(_, x)| x.premise == e.premise) {
-            Some((_, x)) if e.by > x.by => *x = e,
-            Some(_) => {}
-            None => exits.push((t, e)),
+/// The premises along a recorded motion, checked against the sectors of a T-S model.
+pub(crate) struct PremiseTrace {
+    /// `values[j][k]`: premise j at sample k.
+    pub values: Vec<Vec<f64>>,
+    /// Per premise that left its sector: the first time, and its largest exit.
+    pub exits: Vec<(f64, SectorExit)>,
+    /// Samples at which some premise was outside.
+    pub outside_samples: usize,
+}
+
+/// Evaluates θ at every sample time (`theta_at(k)`) and checks it against `ts`'s sectors.
+pub(crate) fn trace_premises(
+    ts: &TsSystem,
+    t: &[f64],
+    theta_at: impl Fn(usize) -> Vec<f64>,
+) -> PremiseTrace {
+    let mut tr = PremiseTrace {
+        values: vec![Vec::with_capacity(t.len()); ts.premises.len()],
+        exits: Vec::new(),
+        outside_samples: 0,
+    };
+    for (k, &tk) in t.iter().enumerate() {
+        let theta = theta_at(k);
+        for (j, v) in theta.iter().enumerate() {
+            tr.values[j].push(*v);
+        }
+        let outside = ts.memberships(&theta).1;
+        tr.outside_samples += usize::from(!outside.is_empty());
+        for e in outside {
+            match tr.exits.iter_mut().find(|(_, x)| x.premise == e.premise) {
+                Some((_, x)) if e.by > x.by => *x = e,
+                Some(_) => {}
+                None => tr.exits.push((tk, e)),
+            }
         }
     }
+    tr
 }
 
 /// Premise sectors of `design` from the envelope of nonlinear runs of `model` on `inputs`:
@@ -377,16 +391,22 @@ pub fn free_response(
             .map(|n| Channel::new(n.clone(), "", ""))
             .collect(),
     };
-    let settings = RunSettings {
+    let settings = reference_settings(duration, output_rate, duration / 100.0);
+    Runner::run(&plant, &mut Passive, &settings)
+}
+
+/// The validation runs' integrator: DOPRI5 at rtol 1e-10, atol 1e-13, so that integration
+/// error sits far below the 1e-6 exactness bar the T-S comparison is held to.
+fn reference_settings(duration: f64, output_rate: f64, max_step: f64) -> RunSettings {
+    RunSettings {
         duration,
         output_rate,
         method: Method::Dopri5(Dopri5Settings {
             rtol: 1e-10,
             atol: 1e-13,
-            max_step: duration / 100.0,
+            max_step,
         }),
-    };
-    Runner::run(&plant, &mut Passive, &settings)
+    }
 }
 
 /// A model written as `AffineModel` against its T-S model: free responses from `x0` with
@@ -406,23 +426,17 @@ pub fn validate_affine(
     let nl = free_response(&nl_f, &names, x0, duration, output_rate)?;
     let tr = free_response(&ts_f, &names, x0, duration, output_rate)?;
     let premise_names: Vec<String> = model.premises().into_iter().map(|p| p.name).collect();
-    let mut premises = vec![Vec::with_capacity(nl.t.len()); premise_names.len()];
-    let mut exits: Vec<(f64, SectorExit)> = Vec::new();
-    for (k, &t) in nl.t.iter().enumerate() {
+    let trace = trace_premises(ts, &nl.t, |k| {
         let x: Vec<f64> = nl.data.iter().map(|c| c[k]).collect();
-        let theta = model.premise_values(&x, &u);
-        for (j, v) in theta.iter().enumerate() {
-            premises[j].push(*v);
-        }
-        note_exits(ts, t, &theta, &mut exits);
-    }
+        model.premise_values(&x, &u)
+    });
     Ok(ValidationRun {
         t: nl.t,
         names,
         nonlinear: nl.data,
         ts: tr.data,
         premise_names,
-        premises,
-        exits,
+        premises: trace.values,
+        exits: trace.exits,
     })
 }

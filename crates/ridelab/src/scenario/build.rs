@@ -27,21 +27,6 @@ use rand_core::SeedableRng;
 use std::path::Path;
 use std::sync::Arc;
 
-/// Prefixes the path of an `Invalid` error with `prefix.`.
-pub(crate) fn within(prefix: &str, e: Error) -> Error {
-    match e {
-        Error::Invalid { path, message } => Error::Invalid {
-            path: if path.is_empty() {
-                prefix.to_string()
-            } else {
-                format!("{prefix}.{path}")
-            },
-            message,
-        },
-        other => other,
-    }
-}
-
 fn positive_opt(path: &str, v: Option<f64>, what: &str) -> Result<f64> {
     match v {
         Some(x) => require_positive(path, x),
@@ -597,11 +582,11 @@ fn profile(
                 n_min: n_min.unwrap_or(d.n_min),
                 n_max: n_max.unwrap_or(d.n_max),
             };
-            set.validate().map_err(|e| within(path, e))?;
+            set.validate().map_err(|e| e.within(path))?;
             let fade = nonneg("fade_in", fade_in.unwrap_or(DEFAULT_FADE_IN))?;
             let inner = Box::new(
                 Iso8608Profile::generate(&set, range.0, range.1, rng)
-                    .map_err(|e| within(path, e))?,
+                    .map_err(|e| e.within(path))?,
             );
             if fade > 0.0 {
                 Box::new(FadeIn {
