@@ -33,6 +33,7 @@ import time
 import numpy as np
 import scipy
 from scipy.integrate import solve_ivp
+from bench_scipy import cpu_model  # same directory; shared with the vehicle benchmark
 
 # ---------------------------------------------------------------- parameters (SI)
 M, I = 600.0, 1050.0
@@ -180,17 +181,6 @@ def cross_check(Y):
         diff = np.max(np.abs(Y[:, k] - r))
         per_state[name] = (float(diff / peak) if peak > 0 else float(diff), float(peak), float(diff))
     return per_state
-
-
-def cpu_model():
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return None
 
 
 def main():
