@@ -3,6 +3,7 @@
 use clap::{Parser, Subcommand};
 use ridelab_cli::commands;
 use ridelab_cli::error::{CliError, CliResult};
+use ridelab_cli::output::{OutDir, Replace};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -18,11 +19,8 @@ enum Command {
     /// Run a scenario: timeseries.csv, channels.json, metrics.json, plots, report.html.
     Run {
         scenario: PathBuf,
-        /// Output directory (created; refused if non-empty unless --force).
-        #[arg(long)]
-        out: PathBuf,
-        #[arg(long)]
-        force: bool,
+        #[command(flatten)]
+        out: OutArgs,
         /// Override a scenario value by parameter path, e.g. --set vehicle.body.mass=350
         #[arg(long = "set", value_name = "PATH=VALUE")]
         set: Vec<String>,
@@ -39,10 +37,8 @@ enum Command {
     /// Frequency response of body acceleration, travel and tyre force to each road input.
     Freq {
         scenario: PathBuf,
-        #[arg(long)]
-        out: PathBuf,
-        #[arg(long)]
-        force: bool,
+        #[command(flatten)]
+        out: OutArgs,
         /// Lowest frequency in Hz.
         #[arg(long, default_value_t = 0.1)]
         from: f64,
@@ -58,18 +54,14 @@ enum Command {
     /// Run several configurations of a scenario and compare their metrics.
     Compare {
         study: PathBuf,
-        #[arg(long)]
-        out: PathBuf,
-        #[arg(long)]
-        force: bool,
+        #[command(flatten)]
+        out: OutArgs,
     },
     /// Force loops of a damper model under a sinusoidal stroke at several command levels.
     Characterize {
         damper: PathBuf,
-        #[arg(long)]
-        out: PathBuf,
-        #[arg(long)]
-        force: bool,
+        #[command(flatten)]
+        out: OutArgs,
     },
     /// Tune a controller's gains on simulation.
     Tune {
@@ -100,11 +92,37 @@ enum Command {
     /// Vary parameters (in parallel) and tabulate the metrics of every run.
     Sweep {
         sweep: PathBuf,
-        #[arg(long)]
-        out: PathBuf,
-        #[arg(long)]
-        force: bool,
+        #[command(flatten)]
+        out: OutArgs,
     },
+}
+
+/// Where a command writes, and what it may replace (docs/outputs.md, "Output directories").
+#[derive(clap::Args)]
+struct OutArgs {
+    /// Output directory: created, written complete or not at all, locked while the
+    /// command runs. Never `.`, an ancestor of the working directory or a directory that
+    /// holds the input file.
+    #[arg(long)]
+    out: PathBuf,
+    /// Replace an existing ridelab output directory (one with a .ridelab-output marker).
+    #[arg(long)]
+    force: bool,
+    /// With --force: also replace a non-empty directory that is not a ridelab output,
+    /// deleting everything in it.
+    #[arg(long, requires = "force")]
+    force_foreign: bool,
+}
+
+impl OutArgs {
+    /// The output directory of a command that reads `input`.
+    fn dir(&self, input: &std::path::Path) -> OutDir {
+        OutDir::new(
+            &self.out,
+            Replace::from_flags(self.force, self.force_foreign),
+            &[input],
+        )
+    }
 }
 
 #[derive(Subcommand)]
@@ -112,10 +130,8 @@ enum TsCommand {
     /// Vertex systems and premise sectors: ts_model.json.
     Build {
         model: PathBuf,
-        #[arg(long)]
-        out: PathBuf,
-        #[arg(long)]
-        force: bool,
+        #[command(flatten)]
+        out: OutArgs,
         /// Override a value of the study file, e.g. --set bounds.margin=0.1
         #[arg(long = "set", value_name = "PATH=VALUE")]
         set: Vec<String>,
@@ -124,10 +140,8 @@ enum TsCommand {
     /// validation.json, plots, report.html.
     Validate {
         model: PathBuf,
-        #[arg(long)]
-        out: PathBuf,
-        #[arg(long)]
-        force: bool,
+        #[command(flatten)]
+        out: OutArgs,
         #[arg(long = "set", value_name = "PATH=VALUE")]
         set: Vec<String>,
     },
@@ -135,10 +149,8 @@ enum TsCommand {
     /// closed_loop.json, report.html.
     Synthesize {
         model: PathBuf,
-        #[arg(long)]
-        out: PathBuf,
-        #[arg(long)]
-        force: bool,
+        #[command(flatten)]
+        out: OutArgs,
         /// e.g. --set synthesis.problem=\"stabilisation\" --set synthesis.decay_rate=0.5
         #[arg(long = "set", value_name = "PATH=VALUE")]
         set: Vec<String>,
@@ -150,10 +162,8 @@ enum TuneCommand {
     /// PID gains by Nelder–Mead on simulation; writes pid.json, tuning.csv.
     Pid {
         spec: PathBuf,
-        #[arg(long)]
-        out: PathBuf,
-        #[arg(long)]
-        force: bool,
+        #[command(flatten)]
+        out: OutArgs,
     },
 }
 
@@ -162,10 +172,8 @@ enum TrainCommand {
     /// An MLP controller by an evolution strategy; writes weights.json, training.csv.
     Nn {
         spec: PathBuf,
-        #[arg(long)]
-        out: PathBuf,
-        #[arg(long)]
-        force: bool,
+        #[command(flatten)]
+        out: OutArgs,
     },
 }
 
@@ -194,10 +202,8 @@ enum FisCommand {
     /// Write surface.csv (an N x N grid over both input universes) and surface plots.
     Surface {
         fis: PathBuf,
-        #[arg(long)]
-        out: PathBuf,
-        #[arg(long)]
-        force: bool,
+        #[command(flatten)]
+        out: OutArgs,
         /// Grid points per input.
         #[arg(long, default_value_t = 21)]
         points: usize,
@@ -227,76 +233,60 @@ fn parse_sets(sets: &[String]) -> CliResult<Vec<(String, toml::Value)>> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result = match cli.command {
-        Command::Run {
-            scenario,
-            out,
-            force,
-            set,
-        } => parse_sets(&set).and_then(|s| commands::run::cmd(&scenario, &out, force, &s)),
-        Command::Linear {
-            scenario,
-            json,
-            set,
-        } => parse_sets(&set).and_then(|s| commands::linear::cmd(&scenario, json, &s)),
-        Command::Freq {
-            scenario,
-            out,
-            force,
-            from,
-            to,
-            points,
-            set,
-        } => parse_sets(&set)
-            .and_then(|s| commands::freq::cmd(&scenario, &out, force, from, to, points, &s)),
-        Command::Compare { study, out, force } => commands::compare::cmd(&study, &out, force),
-        Command::Sweep { sweep, out, force } => commands::sweep::cmd(&sweep, &out, force),
-        Command::Ts { command } => match command {
-            TsCommand::Build {
-                model,
-                out,
-                force,
-                set,
-            } => parse_sets(&set).and_then(|s| commands::ts::build(&model, &out, force, &s)),
-            TsCommand::Validate {
-                model,
-                out,
-                force,
-                set,
-            } => parse_sets(&set).and_then(|s| commands::ts::validate(&model, &out, force, &s)),
-            TsCommand::Synthesize {
-                model,
-                out,
-                force,
-                set,
-            } => parse_sets(&set).and_then(|s| commands::ts::synthesize(&model, &out, force, &s)),
-        },
-        Command::Characterize { damper, out, force } => {
-            commands::characterize::cmd(&damper, &out, force)
-        }
-        Command::Tune { command } => match command {
-            TuneCommand::Pid { spec, out, force } => commands::train::pid(&spec, &out, force),
-        },
-        Command::Train { command } => match command {
-            TrainCommand::Nn { spec, out, force } => commands::train::nn(&spec, &out, force),
-        },
-        Command::Design { command } => match command {
-            DesignCommand::Lqr {
+    ridelab_cli::output::cleanup::install_signal_cleanup();
+    let result =
+        match cli.command {
+            Command::Run { scenario, out, set } => parse_sets(&set)
+                .and_then(|s| commands::run::cmd(&scenario, &out.dir(&scenario), &s)),
+            Command::Linear {
                 scenario,
                 json,
                 set,
-            } => parse_sets(&set).and_then(|s| commands::design::lqr(&scenario, json, &s)),
-        },
-        Command::Fis { command } => match command {
-            FisCommand::Eval { fis, input } => commands::fis::eval(&fis, &input),
-            FisCommand::Surface {
-                fis,
+            } => parse_sets(&set).and_then(|s| commands::linear::cmd(&scenario, json, &s)),
+            Command::Freq {
+                scenario,
                 out,
-                force,
+                from,
+                to,
                 points,
-            } => commands::fis::surface(&fis, &out, force, points),
-        },
-    };
+                set,
+            } => parse_sets(&set).and_then(|s| {
+                commands::freq::cmd(&scenario, &out.dir(&scenario), from, to, points, &s)
+            }),
+            Command::Compare { study, out } => commands::compare::cmd(&study, &out.dir(&study)),
+            Command::Sweep { sweep, out } => commands::sweep::cmd(&sweep, &out.dir(&sweep)),
+            Command::Ts { command } => match command {
+                TsCommand::Build { model, out, set } => {
+                    parse_sets(&set).and_then(|s| commands::ts::build(&model, &out.dir(&model), &s))
+                }
+                TsCommand::Validate { model, out, set } => parse_sets(&set)
+                    .and_then(|s| commands::ts::validate(&model, &out.dir(&model), &s)),
+                TsCommand::Synthesize { model, out, set } => parse_sets(&set)
+                    .and_then(|s| commands::ts::synthesize(&model, &out.dir(&model), &s)),
+            },
+            Command::Characterize { damper, out } => {
+                commands::characterize::cmd(&damper, &out.dir(&damper))
+            }
+            Command::Tune { command } => match command {
+                TuneCommand::Pid { spec, out } => commands::train::pid(&spec, &out.dir(&spec)),
+            },
+            Command::Train { command } => match command {
+                TrainCommand::Nn { spec, out } => commands::train::nn(&spec, &out.dir(&spec)),
+            },
+            Command::Design { command } => match command {
+                DesignCommand::Lqr {
+                    scenario,
+                    json,
+                    set,
+                } => parse_sets(&set).and_then(|s| commands::design::lqr(&scenario, json, &s)),
+            },
+            Command::Fis { command } => match command {
+                FisCommand::Eval { fis, input } => commands::fis::eval(&fis, &input),
+                FisCommand::Surface { fis, out, points } => {
+                    commands::fis::surface(&fis, &out.dir(&fis), points)
+                }
+            },
+        };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

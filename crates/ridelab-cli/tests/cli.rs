@@ -324,12 +324,22 @@ fn existing_output_directory_is_refused_without_force() {
     assert!(!out.join("timeseries.csv").exists());
     assert_eq!(dir.entries(), vec!["out".to_string()], "leftovers");
 
-    ok(&run_scenario(BUMP_HOLE, &out, &["--force"]), "run --force");
+    // --force alone replaces only ridelab outputs; this one is the user's.
+    let o = run_scenario(BUMP_HOLE, &out, &["--force"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("--force-foreign"), "{}", stderr(&o));
+    assert!(out.join("keep.txt").exists(), "--force removed user data");
+    ok(
+        &run_scenario(BUMP_HOLE, &out, &["--force", "--force-foreign"]),
+        "run --force --force-foreign",
+    );
     assert!(out.join("timeseries.csv").exists());
     assert!(
         !out.join("keep.txt").exists(),
-        "--force replaces the directory"
+        "--force --force-foreign replaces the directory"
     );
+    // Now a ridelab output: --force alone replaces it.
+    ok(&run_scenario(BUMP_HOLE, &out, &["--force"]), "run --force");
     assert_eq!(dir.entries(), vec!["out".to_string()], "leftovers");
 
     // An existing empty directory is fine without --force.
@@ -403,14 +413,15 @@ fn failed_run_leaves_no_output() {
         vec!["huge-force.toml".to_string()],
         "leftovers (e.g. .out.partial-*)"
     );
-    // An existing directory is kept as it was when --force was given but the run failed.
-    std::fs::create_dir_all(&out).unwrap();
-    std::fs::write(out.join("keep.txt"), "previous results").unwrap();
+    // An existing output is kept as it was when --force was given but the run failed.
+    ok(&run_scenario(BUMP_HOLE, &out, &[]), "first run");
+    let before = read(&out.join("timeseries.csv"));
     let o = run_scenario(file.to_str().unwrap(), &out, &["--force"]);
     assert!(!o.status.success());
-    assert!(
-        out.join("keep.txt").exists(),
-        "failed --force run removed old output"
+    assert_eq!(
+        read(&out.join("timeseries.csv")),
+        before,
+        "failed --force run changed the old output"
     );
     assert_eq!(
         dir.entries(),

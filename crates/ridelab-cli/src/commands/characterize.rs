@@ -3,7 +3,7 @@
 
 use crate::error::{CliError, CliResult};
 use crate::figures::write_plot;
-use crate::output::{csv, num, Staging};
+use crate::output::{csv, num, OutDir, Staging};
 use crate::report::{render_html, Block, PlotSpec, Series};
 use ridelab::analysis::{characterize, Loop, SineTest};
 use ridelab::scenario::schema::DamperSpec;
@@ -59,7 +59,7 @@ struct SimSpec {
     max_step: Option<f64>,
 }
 
-pub fn cmd(file: &Path, out: &Path, force: bool) -> CliResult<()> {
+pub fn cmd(file: &Path, out: &OutDir) -> CliResult<()> {
     let f = file.display().to_string();
     let err = |e: ridelab::Error| CliError::new(&f, e);
     let tree = read_tree(file).map_err(err)?;
@@ -94,7 +94,7 @@ pub fn cmd(file: &Path, out: &Path, force: bool) -> CliResult<()> {
     for (k, v) in [("rtol", d.rtol), ("atol", d.atol), ("max_step", d.max_step)] {
         ridelab::error::require_positive(&format!("simulation.{k}"), v).map_err(err)?;
     }
-    let stage = Staging::new(out, force)?;
+    let stage = Staging::new(out)?;
     let t0 = Instant::now();
     let method = match sim
         .and_then(|s| s.integrator.as_deref())

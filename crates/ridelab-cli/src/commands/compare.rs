@@ -2,7 +2,7 @@
 
 use crate::error::{CliError, CliResult};
 use crate::figures::{self, overlay, write_plot};
-use crate::output::Staging;
+use crate::output::{OutDir, Staging};
 use crate::report::{render_html, Block};
 use crate::study::{beside, load, metric_names, run_all, timing_line, RunPlan};
 use serde::Deserialize;
@@ -63,7 +63,7 @@ pub fn change_pct(x: Option<f64>, base: Option<f64>) -> Option<f64> {
     }
 }
 
-pub fn cmd(file: &Path, out: &Path, force: bool) -> CliResult<()> {
+pub fn cmd(file: &Path, out: &OutDir) -> CliResult<()> {
     let f = file.display().to_string();
     let spec: CompareSpec = load(file)?;
     if spec.schema_version != ridelab::scenario::schema::SCHEMA_VERSION {
@@ -117,7 +117,7 @@ pub fn cmd(file: &Path, out: &Path, force: bool) -> CliResult<()> {
             overrides: c.set.iter().map(|(k, v)| (k.clone(), v.clone())).collect(),
         })
         .collect();
-    let stage = Staging::new(out, force)?;
+    let stage = Staging::new(out)?;
     let t0 = Instant::now();
     let results = run_all(&plans)?;
     let wall = t0.elapsed().as_secs_f64();

@@ -9,7 +9,7 @@
 
 use crate::error::{CliError, CliResult};
 use crate::figures::write_plot;
-use crate::output::{json, Staging};
+use crate::output::{json, OutDir, Staging};
 use crate::report::{render_html, Block, PlotSpec, Series};
 use ridelab::fuzzy::{grid, Fis, Membership, Surface, Variable, MAX_SURFACE_POINTS};
 use ridelab::Error;
@@ -237,7 +237,7 @@ fn rule_rows(fis: &Fis) -> Vec<Vec<String>> {
 
 /// `ridelab fis surface`: `surface.csv` (N×N grid, first input slowest), the control
 /// surface plots, membership-function plots and `report.html`.
-pub fn surface(file: &Path, out: &Path, force: bool, points: usize) -> CliResult<()> {
+pub fn surface(file: &Path, out: &OutDir, points: usize) -> CliResult<()> {
     let f = file.display().to_string();
     if !(2..=MAX_SURFACE_POINTS).contains(&points) {
         return Err(CliError::plain(format!(
@@ -246,7 +246,7 @@ pub fn surface(file: &Path, out: &Path, force: bool, points: usize) -> CliResult
     }
     let mut fis = load(file)?;
     let s = fis.surface(points).map_err(|e| CliError::new(&f, e))?;
-    let stage = Staging::new(out, force)?;
+    let stage = Staging::new(out)?;
     stage.write("surface.csv", s.to_csv())?;
     let (a, b) = (&fis.inputs()[0], &fis.inputs()[1]);
     let mut blocks = vec![
@@ -401,7 +401,11 @@ mod tests {
     fn surface_writes_csv_plots_and_report() {
         let dir = std::env::temp_dir().join(format!("ridelab-fis-test-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
-        surface(&study(), &dir, false, 11).expect("surface");
+        let out = |force: bool| {
+            let replace = crate::output::Replace::from_flags(force, false);
+            OutDir::new(&dir, replace, &[])
+        };
+        surface(&study(), &out(false), 11).expect("surface");
         let csv = std::fs::read_to_string(dir.join("surface.csv")).expect("surface.csv");
         let lines: Vec<&str> = csv.lines().collect();
         assert_eq!(lines[0], "deflection,velocity,force");
@@ -423,9 +427,9 @@ mod tests {
         let html = std::fs::read_to_string(dir.join("report.html")).expect("report");
         assert!(html.contains("Control surface: force"));
         // Refused when non-empty, replaced with force; bad --points.
-        assert!(surface(&study(), &dir, false, 11).is_err());
-        surface(&study(), &dir, true, 3).expect("forced");
-        let e = surface(&study(), &dir, true, 1)
+        assert!(surface(&study(), &out(false), 11).is_err());
+        surface(&study(), &out(true), 3).expect("forced");
+        let e = surface(&study(), &out(true), 1)
             .expect_err("points")
             .to_string();
         assert!(e.contains("--points"), "{e}");

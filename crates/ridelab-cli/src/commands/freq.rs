@@ -2,7 +2,7 @@
 
 use crate::error::{CliError, CliResult};
 use crate::figures::write_figure;
-use crate::output::{csv, Staging};
+use crate::output::{csv, OutDir, Staging};
 use crate::report::{render_html, Axis, Block, Figure, PlotSpec, Series};
 use ridelab::analysis::linearize;
 use ridelab::scenario::Scenario;
@@ -22,8 +22,7 @@ pub fn wrap_deg(p: f64) -> f64 {
 
 pub fn cmd(
     file: &Path,
-    out: &Path,
-    force: bool,
+    out: &OutDir,
     from: f64,
     to: f64,
     points: usize,
@@ -91,7 +90,7 @@ pub fn cmd(
             "{f}: the frequency response is not finite (is the model stable?)"
         )));
     }
-    let stage = Staging::new(out, force)?;
+    let stage = Staging::new(out)?;
     stage.write("frequency_response.csv", csv(&header, &cols))?;
     let mut blocks = vec![Block::Paragraph(format!(
         "Frequency response of {} about static equilibrium, {} log-spaced points from {} to {} Hz. Magnitudes in output units per metre of road height under the named wheel (its rate taken as jω times it).",

@@ -2,7 +2,7 @@
 
 use crate::error::{CliError, CliResult};
 use crate::figures;
-use crate::output::{csv, json, num, Staging};
+use crate::output::{csv, json, num, OutDir, Staging};
 use crate::report::{render_html, Block};
 use ridelab::scenario::Scenario;
 use ridelab::sim::Recording;
@@ -168,15 +168,10 @@ pub fn iso8601(secs: u64) -> String {
     )
 }
 
-pub fn cmd(
-    file: &Path,
-    out: &Path,
-    force: bool,
-    overrides: &[(String, toml::Value)],
-) -> CliResult<()> {
+pub fn cmd(file: &Path, out: &OutDir, overrides: &[(String, toml::Value)]) -> CliResult<()> {
     let f = file.display().to_string();
     let s = Scenario::from_file(file, overrides).map_err(|e| CliError::new(&f, e))?;
-    let stage = Staging::new(out, force)?;
+    let stage = Staging::new(out)?;
     let r = execute(&s, &f)?;
     stage.write("timeseries.csv", timeseries_csv(&r.recording))?;
     stage.write("channels.json", json(&channels_json(&r.recording)))?;

@@ -3,7 +3,7 @@
 
 use crate::error::{CliError, CliResult};
 use crate::figures::{overlay, write_plot};
-use crate::output::{num, Staging};
+use crate::output::{num, OutDir, Staging};
 use crate::report::{render_html, Block};
 use crate::study::{beside, load, metric_names, run_all, timing_line, RunPlan};
 use ridelab::scenario::{expand_preset, path, read_tree};
@@ -48,7 +48,7 @@ pub struct ParameterSpec {
     pub factors: Option<Vec<f64>>,
 }
 
-pub fn cmd(file: &Path, out: &Path, force: bool) -> CliResult<()> {
+pub fn cmd(file: &Path, out: &OutDir) -> CliResult<()> {
     let f = file.display().to_string();
     let spec: SweepSpec = load(file)?;
     let err = |p: String, m: String| CliError::new(&f, ridelab::Error::invalid(p, m));
@@ -150,7 +150,7 @@ pub fn cmd(file: &Path, out: &Path, force: bool) -> CliResult<()> {
                     .collect(),
             })
             .collect();
-    let stage = Staging::new(out, force)?;
+    let stage = Staging::new(out)?;
     let t0 = Instant::now();
     let results = run_all(&plans)?;
     let wall = t0.elapsed().as_secs_f64();

@@ -3,7 +3,7 @@
 
 use crate::error::{CliError, CliResult};
 use crate::figures::write_plot;
-use crate::output::{csv, json, Staging};
+use crate::output::{csv, json, OutDir, Staging};
 use crate::report::{render_html, Block, PlotSpec, Series};
 use crate::study::{beside, load};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -178,7 +178,7 @@ struct TuneSettings {
 /// `ridelab tune pid TUNE.toml --out DIR`: PID gains by Nelder–Mead on simulation, in
 /// log space (gains stay positive, decades weigh alike), minimising the mean over cases
 /// of rms(objective)/passive + force_weight·rms(force)/max_force + tyre_weight·rms(tyre)/W.
-pub fn pid(file: &Path, out: &Path, force: bool) -> CliResult<()> {
+pub fn pid(file: &Path, out: &OutDir) -> CliResult<()> {
     let f = file.display().to_string();
     let err = |p: &str, m: String| CliError::new(&f, ridelab::Error::invalid(p, m));
     let spec: TuneSpec = load(file)?;
@@ -295,7 +295,7 @@ pub fn pid(file: &Path, out: &Path, force: bool) -> CliResult<()> {
     pb.finish_and_clear();
     let best = &simplex[0];
     let gains = [best.0[0].exp(), best.0[1].exp(), best.0[2].exp()];
-    let stage = Staging::new(out, force)?;
+    let stage = Staging::new(out)?;
     let doc = serde_json::json!({
         "kp": gains[0], "ki": gains[1], "kd": gains[2],
         "start": {"kp": p.kp, "ki": p.ki, "kd": p.kd},
@@ -340,7 +340,7 @@ fn normal(r: &mut ChaCha8Rng) -> f64 {
     (-2.0 * a.ln()).sqrt() * (2.0 * std::f64::consts::PI * b).cos()
 }
 
-pub fn nn(file: &Path, out: &Path, force: bool) -> CliResult<()> {
+pub fn nn(file: &Path, out: &OutDir) -> CliResult<()> {
     let f = file.display().to_string();
     let err = |p: &str, m: String| CliError::new(&f, ridelab::Error::invalid(p, m));
     let spec: TrainSpec = load(file)?;
@@ -510,7 +510,7 @@ pub fn nn(file: &Path, out: &Path, force: bool) -> CliResult<()> {
     }
     pb.finish_and_clear();
     net.set_parameters(&best.1);
-    let stage = Staging::new(out, force)?;
+    let stage = Staging::new(out)?;
     let doc = serde_json::to_value(&net).map_err(|e| err("network", e.to_string()))?;
     stage.write("weights.json", json(&doc))?;
     let svg = write_history(&stage, "training", &history)?;

@@ -4,7 +4,7 @@
 
 use crate::error::{CliError, CliResult};
 use crate::figures::write_figure;
-use crate::output::{csv, json, num, Staging};
+use crate::output::{csv, json, num, OutDir, Staging};
 use crate::report::{render_html, Block, Figure, PlotSpec, Series};
 use ridelab::fuzzy::halfcar_mr::HalfCarMr;
 use ridelab::fuzzy::takagi_sugeno::{build as build_ts, TsSystem};
@@ -51,12 +51,12 @@ pub(crate) fn load(file: &Path, sets: &Overrides) -> CliResult<Loaded> {
     })
 }
 
-pub fn build(file: &Path, out: &Path, force: bool, sets: &Overrides) -> CliResult<()> {
+pub fn build(file: &Path, out: &OutDir, sets: &Overrides) -> CliResult<()> {
     let (f, spec) = parse_file(file, sets)?;
     let err = |e: ridelab::Error| CliError::new(&f, e);
     let model = spec.study_model().map_err(err)?;
     let ts = build_ts(model.as_ts_model()).map_err(err)?;
-    let stage = Staging::new(out, force)?;
+    let stage = Staging::new(out)?;
     stage.write("ts_model.json", json(&ts.to_json()))?;
     let dir = stage.commit()?;
     println!(
@@ -304,10 +304,10 @@ fn figure(case: &str, run: &ValidationRun) -> Figure {
     }
 }
 
-pub fn validate(file: &Path, out: &Path, force: bool, sets: &Overrides) -> CliResult<()> {
+pub fn validate(file: &Path, out: &OutDir, sets: &Overrides) -> CliResult<()> {
     let (f, spec) = parse_file(file, sets)?;
     if spec.model_type().map_err(|e| CliError::new(&f, e))? == "affine" {
-        return super::ts_affine::validate(&f, &spec, out, force);
+        return super::ts_affine::validate(&f, &spec, out);
     }
     let l = load(file, sets)?;
     let err = |e: ridelab::Error| CliError::new(&l.file, e);
@@ -330,7 +330,7 @@ pub fn validate(file: &Path, out: &Path, force: bool, sets: &Overrides) -> CliRe
         }
     }
     let wall = t0.elapsed().as_secs_f64();
-    let stage = Staging::new(out, force)?;
+    let stage = Staging::new(out)?;
     let mut outputs = ValidationOutputs::default();
     let mut blocks = vec![Block::Paragraph(
         l.spec.description.clone().unwrap_or_default(),

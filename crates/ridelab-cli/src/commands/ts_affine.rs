@@ -6,7 +6,7 @@
 use super::ts::{controller_json, problem, write_controller, ValidationOutputs};
 use crate::error::{CliError, CliResult};
 use crate::figures::write_figure;
-use crate::output::{json, num, Staging};
+use crate::output::{json, num, OutDir, Staging};
 use crate::report::{render_html, Block, Figure, PlotSpec, Series};
 use nalgebra::{DMatrix, DVector};
 use ridelab::fuzzy::affine_model::AffineModel;
@@ -17,7 +17,6 @@ use ridelab::lmi::pdc::InputBound;
 use ridelab::lmi::{synthesize as solve, PdcSpec, SdpSettings};
 use ridelab::Error;
 use serde_json::{json, Map, Value};
-use std::path::Path;
 
 fn states_figure(title: &str, t: &[f64], names: &[String], runs: &[(&str, &[Vec<f64>])]) -> Figure {
     Figure {
@@ -38,14 +37,14 @@ fn states_figure(title: &str, t: &[f64], names: &[String], runs: &[(&str, &[Vec<
     }
 }
 
-pub fn validate(f: &str, spec: &TsStudySpec, out: &Path, force: bool) -> CliResult<()> {
+pub fn validate(f: &str, spec: &TsStudySpec, out: &OutDir) -> CliResult<()> {
     let err = |e: Error| CliError::new(f, e);
     let model = spec.affine_model().map_err(err)?;
     let ts = build_ts(&model).map_err(err)?;
     let v = &spec.validation;
     spec.check_validation().map_err(err)?;
     let tests = spec.initial_tests(model.states().len()).map_err(err)?;
-    let stage = Staging::new(out, force)?;
+    let stage = Staging::new(out)?;
     let mut outputs = ValidationOutputs::default();
     let mut blocks = vec![Block::Paragraph(
         spec.description.clone().unwrap_or_default(),
@@ -81,7 +80,7 @@ fn decay_ratio(t: &[f64], data: &[Vec<f64>], p: &DMatrix<f64>, alpha: f64) -> (f
     (v0, v(t.len() - 1), worst)
 }
 
-pub fn synthesize(f: &str, spec: &TsStudySpec, out: &Path, force: bool) -> CliResult<()> {
+pub fn synthesize(f: &str, spec: &TsStudySpec, out: &OutDir) -> CliResult<()> {
     let err = |e: Error| CliError::new(f, e);
     let Some(syn) = spec.synthesis.clone() else {
         return Err(err(Error::invalid(
@@ -156,7 +155,7 @@ pub fn synthesize(f: &str, spec: &TsStudySpec, out: &Path, force: bool) -> CliRe
             None
         },
     );
-    let stage = write_controller(Staging::new(out, force)?, f, &controller, &d)?;
+    let stage = write_controller(Staging::new(out)?, f, &controller, &d)?;
     let p = d.p.clone().unwrap_or_else(|| DMatrix::identity(n, n));
     let alpha = syn.decay_rate;
     let law = |x: &[f64]| -> Vec<f64> {

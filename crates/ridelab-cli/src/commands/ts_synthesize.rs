@@ -5,7 +5,7 @@
 
 use super::ts::{controller_json, load, parse_file, problem, write_controller, Overrides};
 use crate::error::{CliError, CliResult};
-use crate::output::{json, num, Staging};
+use crate::output::{json, num, OutDir, Staging};
 use crate::report::{render_html, Block};
 use ridelab::control::{Controller, PdcController};
 use ridelab::fuzzy::takagi_sugeno::build as build_ts;
@@ -18,10 +18,10 @@ use ridelab::Error;
 use serde_json::{json, Map, Value};
 use std::path::Path;
 
-pub fn synthesize(file: &Path, out: &Path, force: bool, sets: &Overrides) -> CliResult<()> {
+pub fn synthesize(file: &Path, out: &OutDir, sets: &Overrides) -> CliResult<()> {
     let (f, spec) = parse_file(file, sets)?;
     if spec.model_type().map_err(|e| CliError::new(&f, e))? == "affine" {
-        return super::ts_affine::synthesize(&f, &spec, out, force);
+        return super::ts_affine::synthesize(&f, &spec, out);
     }
     let l = load(file, sets)?;
     let f = l.file.clone();
@@ -125,7 +125,7 @@ pub fn synthesize(file: &Path, out: &Path, force: bool, sets: &Overrides) -> Cli
     let d = solve(&ts, &spec).map_err(err)?;
     let worst = d.largest_lmi_eigenvalue().unwrap_or(f64::NAN);
     let controller = controller_json(&ts, &d, &syn, syn.input_bound.then_some(limit));
-    let stage = write_controller(Staging::new(out, force)?, &f, &controller, &d)?;
+    let stage = write_controller(Staging::new(out)?, &f, &controller, &d)?;
     // Closed loops.
     let clip = vec![(lo - i0, hi - i0); 2];
     let mut table = Vec::new();

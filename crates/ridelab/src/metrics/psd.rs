@@ -134,7 +134,7 @@ pub fn welch(signal: &[f64], d: f64, segment_len: usize, overlap: f64) -> Result
         .iter()
         .enumerate()
         .map(|(k, a)| {
-            let one_sided = if k == 0 || (l % 2 == 0 && k == l / 2) {
+            let one_sided = if k == 0 || (l.is_multiple_of(2) && k == l / 2) {
                 1.0
             } else {
                 2.0

@@ -1,0 +1,81 @@
+//! Nothing half-written on interruption: the staging directories and lock files of a
+//! running command are registered here, and a signal thread removes them on SIGINT,
+//! SIGTERM or SIGHUP before the process exits with 128 + the signal number.
+//!
+//! `kill -9` and aborts cannot be caught; the next run on the same output removes what
+//! they left (see [`super::Staging`]). A commit (the renames that put an output in place)
+//! holds the registry, so a signal that arrives during it waits until the output is
+//! complete, and the user finds either the old output or the new one, never neither.
+
+use std::path::{Path, PathBuf};
+use std::sync::{Mutex, MutexGuard, Once};
+
+static REGISTERED: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+static INSTALL: Once = Once::new();
+
+fn registry() -> MutexGuard<'static, Vec<PathBuf>> {
+    // A panic while holding the registry leaves the list itself intact.
+    REGISTERED.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Removes `path` on a signal (a directory with its contents, or a file).
+pub fn register(path: &Path) {
+    registry().push(path.to_path_buf());
+}
+
+pub fn unregister(path: &Path) {
+    registry().retain(|p| p != path);
+}
+
+/// Holds the registry: a signal that arrives while the guard lives is handled after it
+/// is dropped.
+pub fn hold() -> MutexGuard<'static, Vec<PathBuf>> {
+    registry()
+}
+
+fn remove_all(paths: &[PathBuf]) {
+    for p in paths.iter().rev() {
+        if p.is_dir() {
+            let _ = std::fs::remove_dir_all(p);
+        } else {
+            let _ = std::fs::remove_file(p);
+        }
+    }
+}
+
+/// Starts the signal thread (once per process). Without it (library use, tests) staging
+/// directories are still removed on every error and panic, by their `Drop`.
+#[cfg(unix)]
+pub fn install_signal_cleanup() {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    INSTALL.call_once(|| {
+        let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) else {
+            return;
+        };
+        std::thread::spawn(move || {
+            if let Some(sig) = signals.forever().next() {
+                let paths = registry();
+                remove_all(&paths);
+                let name = match sig {
+                    SIGINT => "SIGINT",
+                    SIGTERM => "SIGTERM",
+                    _ => "SIGHUP",
+                };
+                let staged = paths
+                    .iter()
+                    .any(|p| p.to_string_lossy().contains(".partial-"));
+                if staged {
+                    eprintln!("error: interrupted ({name}); the partial output was removed");
+                } else {
+                    eprintln!("error: interrupted ({name})");
+                }
+                std::process::exit(128 + sig);
+            }
+        });
+    });
+}
+
+#[cfg(not(unix))]
+pub fn install_signal_cleanup() {
+    INSTALL.call_once(|| {});
+}

@@ -1,0 +1,357 @@
+//! End-to-end tests, on real processes and directories, of what `--out` may write and
+//! replace (issue 9, items 1, 2, 7 and 10): `--force` never empties the working
+//! directory, its parents or the directory of an input file, and replaces only ridelab
+//! outputs unless `--force-foreign`; two runs on one `--out` cannot both succeed; a run
+//! interrupted by a signal leaves nothing behind, and a killed run's leftovers are removed
+//! by the next run.
+#![allow(clippy::unwrap_used)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn scenario_text() -> String {
+    std::fs::read_to_string(root().join("studies/model-comparison/quarter-bump-hole.toml")).unwrap()
+}
+
+/// A scratch directory unique to this process and test, removed when dropped.
+struct Scratch(PathBuf);
+
+impl Scratch {
+    fn new(test: &str) -> Self {
+        let p = std::env::temp_dir().join(format!("ridelab-safety-{}-{test}", std::process::id()));
+        if p.exists() {
+            std::fs::remove_dir_all(&p).unwrap();
+        }
+        std::fs::create_dir_all(&p).unwrap();
+        Self(p.canonicalize().unwrap())
+    }
+    fn join(&self, rel: &str) -> PathBuf {
+        self.0.join(rel)
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// Sorted entry names of a directory (hidden ones included).
+fn entries(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+fn command(cwd: &Path, args: &[&str]) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_ridelab"));
+    c.args(args).current_dir(cwd);
+    c
+}
+
+fn ridelab(cwd: &Path, args: &[&str]) -> Output {
+    command(cwd, args).output().unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn assert_refused(o: &Output, needle: &str) {
+    assert!(!o.status.success(), "should have been refused");
+    let e = stderr(o);
+    assert!(e.starts_with("error: "), "{e}");
+    assert_eq!(e.lines().count(), 1, "one line: {e}");
+    assert!(e.contains(needle), "expected {needle:?} in {e}");
+}
+
+/// A project directory: the scenario `s.toml` and a user file beside it.
+fn project(dir: &Scratch) -> PathBuf {
+    let proj = dir.join("proj");
+    std::fs::create_dir_all(proj.join("sub")).unwrap();
+    std::fs::write(proj.join("s.toml"), scenario_text()).unwrap();
+    std::fs::write(proj.join("notes.txt"), "user data").unwrap();
+    proj
+}
+
+#[test]
+fn force_never_empties_the_working_directory_its_parents_or_the_inputs_directory() {
+    let dir = Scratch::new("force-dot");
+    let proj = project(&dir);
+    let before = entries(&proj);
+    let abs = proj.display().to_string();
+    let cases: [(&Path, &[&str]); 6] = [
+        (&proj, &["run", "s.toml", "--out", ".", "--force"]),
+        (&proj, &["run", "s.toml", "--out", "..", "--force"]),
+        (&proj, &["run", "s.toml", "--out", "sub/..", "--force"]),
+        (
+            &proj,
+            &["run", "s.toml", "--out", &abs, "--force", "--force-foreign"],
+        ),
+        (
+            &proj.join("sub"),
+            &["run", "../s.toml", "--out", "..", "--force"],
+        ),
+        // From elsewhere: the directory that holds the scenario.
+        (
+            &dir.0,
+            &[
+                "run",
+                "proj/s.toml",
+                "--out",
+                "proj",
+                "--force",
+                "--force-foreign",
+            ],
+        ),
+    ];
+    for (cwd, args) in cases {
+        let o = ridelab(cwd, args);
+        assert!(!o.status.success(), "{args:?} was accepted");
+        let e = stderr(&o);
+        assert!(
+            e.contains("working directory") || e.contains("contains the input file"),
+            "{args:?}: {e}"
+        );
+        assert_eq!(entries(&proj), before, "{args:?} touched the project");
+        assert_eq!(entries(&dir.0), vec!["proj".to_string()], "{args:?}");
+    }
+    // The root is refused too.
+    assert_refused(
+        &ridelab(&proj, &["run", "s.toml", "--out", "/", "--force"]),
+        "file-system root",
+    );
+}
+
+#[test]
+fn force_replaces_only_ridelab_outputs_unless_force_foreign() {
+    let dir = Scratch::new("force-foreign");
+    let proj = project(&dir);
+    let foreign = dir.join("photos");
+    std::fs::create_dir_all(&foreign).unwrap();
+    std::fs::write(foreign.join("a.jpg"), "not an output").unwrap();
+    let f = foreign.display().to_string();
+    assert_refused(
+        &ridelab(&proj, &["run", "s.toml", "--out", &f, "--force"]),
+        "--force-foreign",
+    );
+    assert_eq!(entries(&foreign), vec!["a.jpg".to_string()]);
+    // --force-foreign alone is a usage error (it needs --force).
+    let o = ridelab(&proj, &["run", "s.toml", "--out", &f, "--force-foreign"]);
+    assert!(!o.status.success());
+    assert_eq!(entries(&foreign), vec!["a.jpg".to_string()]);
+
+    // A ridelab output is replaced by --force alone, and carries the marker.
+    let out = dir.join("out").display().to_string();
+    let o = ridelab(&proj, &["run", "s.toml", "--out", &out]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(dir.join("out/.ridelab-output").is_file());
+    let o = ridelab(
+        &proj,
+        &[
+            "run",
+            "s.toml",
+            "--out",
+            &out,
+            "--force",
+            "--set",
+            "simulation.duration=1.0",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let ts = std::fs::read_to_string(dir.join("out/timeseries.csv")).unwrap();
+    assert_eq!(
+        ts.lines().count(),
+        1 + 1001,
+        "the new output replaced the old"
+    );
+    // Nothing left beside it: no lock, no staging, no old output moved aside.
+    assert_eq!(
+        entries(&dir.0),
+        vec!["out".to_string(), "photos".to_string(), "proj".to_string()]
+    );
+    // An output written before the marker existed (metrics.json, no marker) still counts.
+    std::fs::remove_file(dir.join("out/.ridelab-output")).unwrap();
+    let o = ridelab(&proj, &["run", "s.toml", "--out", &out, "--force"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // Then --force --force-foreign replaces the foreign directory.
+    let o = ridelab(
+        &proj,
+        &["run", "s.toml", "--out", &f, "--force", "--force-foreign"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(foreign.join("metrics.json").is_file());
+    assert!(!foreign.join("a.jpg").exists());
+}
+
+#[test]
+fn a_symbolic_link_or_a_file_as_out_is_refused_and_left_alone() {
+    let dir = Scratch::new("symlink");
+    let proj = project(&dir);
+    let real = dir.join("real");
+    let o = ridelab(&proj, &["run", "s.toml", "--out", real.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let link = dir.join("link");
+    std::os::unix::fs::symlink(&real, &link).unwrap();
+    assert_refused(
+        &ridelab(
+            &proj,
+            &["run", "s.toml", "--out", link.to_str().unwrap(), "--force"],
+        ),
+        "symbolic link",
+    );
+    assert!(std::fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    assert!(real.join("metrics.json").is_file());
+    let file = dir.join("file.txt");
+    std::fs::write(&file, "x").unwrap();
+    assert_refused(
+        &ridelab(
+            &proj,
+            &["run", "s.toml", "--out", file.to_str().unwrap(), "--force"],
+        ),
+        "not a directory",
+    );
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");
+}
+
+#[test]
+fn a_250_byte_output_name_works() {
+    let dir = Scratch::new("long-name");
+    let proj = project(&dir);
+    let name = "o".repeat(250);
+    let out = dir.join(&name);
+    let o = ridelab(&proj, &["run", "s.toml", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(out.join("metrics.json").is_file());
+    let o = ridelab(
+        &proj,
+        &["run", "s.toml", "--out", out.to_str().unwrap(), "--force"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(entries(&dir.0), vec![name, "proj".to_string()]);
+}
+
+/// A run long enough (a few seconds in a debug build) to be caught in the act.
+fn start_long_run(proj: &Path, out: &Path, extra: &[&str]) -> Child {
+    let mut args = vec![
+        "run",
+        "s.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "simulation.duration=20000",
+        "--set",
+        "simulation.output_rate=1",
+    ];
+    args.extend_from_slice(extra);
+    command(proj, &args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// Waits until the run holding `out` has taken its lock (the `.out.lock` sibling exists).
+fn wait_for_lock(out: &Path, child: &mut Child) {
+    let name = out.file_name().unwrap().to_string_lossy().into_owned();
+    let lock = out.parent().unwrap().join(format!(".{name}.lock"));
+    let start = Instant::now();
+    while !lock.exists() {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the long run ended before taking its lock"
+        );
+        assert!(start.elapsed() < Duration::from_secs(60), "no lock file");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+#[test]
+fn a_second_run_on_a_locked_output_is_refused_and_the_first_result_kept() {
+    let dir = Scratch::new("concurrent");
+    let proj = project(&dir);
+    let out = dir.join("X");
+    for force in [false, true] {
+        let flag: &[&str] = if force { &["--force"] } else { &[] };
+        let mut a = start_long_run(&proj, &out, flag);
+        wait_for_lock(&out, &mut a);
+        let mut args = vec!["run", "s.toml", "--out", out.to_str().unwrap()];
+        args.extend_from_slice(flag);
+        let b = ridelab(&proj, &args);
+        assert_refused(&b, "another ridelab process");
+        assert!(
+            stderr(&b).contains(&format!("pid {}", a.id())),
+            "{}",
+            stderr(&b)
+        );
+        // A sweep is refused the same way.
+        std::fs::write(
+            proj.join("sweep.toml"),
+            "schema_version = 1\nname = \"w\"\nscenario = \"s.toml\"\n[[parameter]]\npath = \"vehicle.body.mass\"\nfactors = [1.0, 2.0]\n",
+        )
+        .unwrap();
+        let mut args = vec!["sweep", "sweep.toml", "--out", out.to_str().unwrap()];
+        args.extend_from_slice(flag);
+        assert_refused(&ridelab(&proj, &args), "another ridelab process");
+        let a = a.wait_with_output().unwrap();
+        assert!(a.status.success(), "{}", stderr(&a));
+        let ts = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+        assert_eq!(
+            ts.lines().count(),
+            1 + 20001,
+            "X holds the long run's result"
+        );
+        // (The second round, with --force, replaces this output.)
+        assert_eq!(entries(&dir.0), vec!["X".to_string(), "proj".to_string()]);
+    }
+}
+
+#[test]
+fn a_signal_mid_run_leaves_no_partial_output_and_stale_staging_is_removed() {
+    let dir = Scratch::new("signal");
+    let proj = project(&dir);
+    let out = dir.join("X");
+    for (sig, code) in [("TERM", 143), ("INT", 130)] {
+        let mut a = start_long_run(&proj, &out, &[]);
+        wait_for_lock(&out, &mut a);
+        let k = Command::new("kill")
+            .args([&format!("-{sig}"), &a.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(k.success());
+        let a = a.wait_with_output().unwrap();
+        assert_eq!(a.status.code(), Some(code), "{}", stderr(&a));
+        assert!(stderr(&a).contains("interrupted"), "{}", stderr(&a));
+        assert_eq!(
+            entries(&dir.0),
+            vec!["proj".to_string()],
+            "SIG{sig} leftovers"
+        );
+    }
+    // kill -9 cannot be caught: the next run on the same output removes what it left.
+    let mut a = start_long_run(&proj, &out, &[]);
+    wait_for_lock(&out, &mut a);
+    a.kill().unwrap();
+    let _ = a.wait();
+    let left = entries(&dir.0);
+    assert!(
+        left.iter().any(|e| e.starts_with(".X.partial-")),
+        "kill -9 should leave its staging: {left:?}"
+    );
+    // And a replaced output moved aside by a run killed before removing it.
+    std::fs::create_dir_all(dir.join(".X.old-999999999")).unwrap();
+    let o = ridelab(&proj, &["run", "s.toml", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(entries(&dir.0), vec!["X".to_string(), "proj".to_string()]);
+}
