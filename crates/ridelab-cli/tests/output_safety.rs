@@ -262,17 +262,22 @@ fn start_long_run(proj: &Path, out: &Path, extra: &[&str]) -> Child {
         .unwrap()
 }
 
-/// Waits until the run holding `out` has taken its lock (the `.out.lock` sibling exists).
+/// Waits until the run `child` on `out` holds its lock (the `.out.lock` sibling names its
+/// pid) and has created its staging directory with the marker in it.
 fn wait_for_lock(out: &Path, child: &mut Child) {
     let name = out.file_name().unwrap().to_string_lossy().into_owned();
-    let lock = out.parent().unwrap().join(format!(".{name}.lock"));
+    let parent = out.parent().unwrap();
+    let lock = parent.join(format!(".{name}.lock"));
+    let staged = parent.join(format!(".{name}.partial-{}/.ridelab-output", child.id()));
     let start = Instant::now();
-    while !lock.exists() {
+    while std::fs::read_to_string(&lock).unwrap_or_default() != child.id().to_string()
+        || !staged.is_file()
+    {
         assert!(
             child.try_wait().unwrap().is_none(),
             "the long run ended before taking its lock"
         );
-        assert!(start.elapsed() < Duration::from_secs(60), "no lock file");
+        assert!(start.elapsed() < Duration::from_secs(120), "no lock file");
         std::thread::sleep(Duration::from_millis(5));
     }
 }
@@ -349,9 +354,155 @@ fn a_signal_mid_run_leaves_no_partial_output_and_stale_staging_is_removed() {
         left.iter().any(|e| e.starts_with(".X.partial-")),
         "kill -9 should leave its staging: {left:?}"
     );
-    // And a replaced output moved aside by a run killed before removing it.
-    std::fs::create_dir_all(dir.join(".X.old-999999999")).unwrap();
     let o = ridelab(&proj, &["run", "s.toml", "--out", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(entries(&dir.0), vec!["X".to_string(), "proj".to_string()]);
+
+    // A replaced output moved aside by a run killed before removing it is removed; names
+    // that only look like ridelab's siblings are the user's and stay.
+    std::fs::create_dir_all(dir.join(".X.old-999999999")).unwrap();
+    for keep in [".X.old-keep", ".X.partial-notes", ".X.old-1.lock"] {
+        std::fs::create_dir_all(dir.join(keep)).unwrap();
+        std::fs::write(dir.join(keep).join("mine.txt"), "user data").unwrap();
+    }
+    std::fs::create_dir_all(dir.join(".X.partial-12345")).unwrap();
+    std::fs::write(dir.join(".X.partial-12345/mine.txt"), "not staging").unwrap();
+    let o = ridelab(
+        &proj,
+        &["run", "s.toml", "--out", out.to_str().unwrap(), "--force"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        entries(&dir.0),
+        [
+            ".X.old-1.lock",
+            ".X.old-keep",
+            ".X.partial-12345",
+            ".X.partial-notes",
+            "X",
+            "proj"
+        ]
+        .map(String::from)
+        .to_vec()
+    );
+
+    // A run killed between its two renames leaves no X but `.X.old-<pid>`: put back.
+    std::fs::rename(&out, dir.join(".X.old-424242")).unwrap();
+    let o = ridelab(&proj, &["run", "s.toml", "--out", out.to_str().unwrap()]);
+    assert!(
+        !o.status.success(),
+        "the restored output is not empty: needs --force"
+    );
+    assert!(
+        out.join("metrics.json").is_file(),
+        "old output not restored"
+    );
+}
+
+#[test]
+fn a_directory_made_at_the_target_during_a_run_is_not_replaced() {
+    let dir = Scratch::new("appeared");
+    let proj = project(&dir);
+    let out = dir.join("X");
+    let mut a = start_long_run(&proj, &out, &[]);
+    wait_for_lock(&out, &mut a);
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("notes.txt"), "user data").unwrap();
+    let a = a.wait_with_output().unwrap();
+    assert!(
+        !a.status.success(),
+        "the run replaced a directory made meanwhile"
+    );
+    assert!(stderr(&a).contains("during the run"), "{}", stderr(&a));
+    assert_eq!(entries(&out), vec!["notes.txt".to_string()]);
+    assert_eq!(entries(&dir.0), vec!["X".to_string(), "proj".to_string()]);
+}
+
+#[test]
+fn a_run_under_nohup_ignores_sighup() {
+    let dir = Scratch::new("nohup");
+    let proj = project(&dir);
+    let out = dir.join("X");
+    // `trap '' HUP` is what nohup does: the signal is ignored before ridelab starts.
+    let script = format!(
+        "trap '' HUP; exec {} run s.toml --out {} --set simulation.duration=20000 --set simulation.output_rate=1",
+        env!("CARGO_BIN_EXE_ridelab"),
+        out.display()
+    );
+    let mut a = Command::new("sh")
+        .args(["-c", &script])
+        .current_dir(&proj)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    wait_for_lock(&out, &mut a);
+    let k = Command::new("kill")
+        .args(["-HUP", &a.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(k.success());
+    let a = a.wait_with_output().unwrap();
+    assert!(a.status.success(), "{}", stderr(&a));
+    assert!(out.join("metrics.json").is_file());
+}
+
+#[test]
+fn inputs_through_links_and_files_a_study_reads_are_protected() {
+    let dir = Scratch::new("inputs");
+    let proj = project(&dir);
+    // The scenario given through a symbolic link in another folder.
+    let links = dir.join("links");
+    std::fs::create_dir_all(&links).unwrap();
+    std::os::unix::fs::symlink(proj.join("s.toml"), links.join("s.toml")).unwrap();
+    let o = ridelab(
+        &dir.0,
+        &[
+            "run",
+            "links/s.toml",
+            "--out",
+            "links",
+            "--force",
+            "--force-foreign",
+        ],
+    );
+    assert_refused(&o, "contains the input file");
+    assert!(links.join("s.toml").exists());
+    // A sweep whose base scenario sits in the output directory.
+    let w = dir.join("w");
+    std::fs::create_dir_all(&w).unwrap();
+    std::fs::write(
+        w.join("sweep.toml"),
+        "schema_version = 1\nname = \"w\"\nscenario = \"../proj/s.toml\"\n[[parameter]]\npath = \"vehicle.body.mass\"\nfactors = [1.0, 2.0]\n",
+    )
+    .unwrap();
+    let o = ridelab(
+        &dir.0,
+        &[
+            "sweep",
+            "w/sweep.toml",
+            "--out",
+            "proj",
+            "--force",
+            "--force-foreign",
+        ],
+    );
+    assert_refused(&o, "contains the input file");
+    assert!(proj.join("s.toml").is_file());
+}
+
+#[test]
+fn a_folder_with_a_common_output_name_is_not_taken_for_an_output() {
+    let dir = Scratch::new("lookalike");
+    let proj = project(&dir);
+    let data = dir.join("data");
+    std::fs::create_dir_all(&data).unwrap();
+    std::fs::write(data.join("results.csv"), "a,b\n").unwrap();
+    std::fs::write(data.join("thesis.tex"), "\\begin{document}").unwrap();
+    let o = ridelab(
+        &proj,
+        &["run", "s.toml", "--out", data.to_str().unwrap(), "--force"],
+    );
+    assert_refused(&o, "--force-foreign");
+    assert!(data.join("thesis.tex").is_file());
 }

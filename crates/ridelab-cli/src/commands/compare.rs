@@ -117,7 +117,9 @@ pub fn cmd(file: &Path, out: &OutDir) -> CliResult<()> {
             overrides: c.set.iter().map(|(k, v)| (k.clone(), v.clone())).collect(),
         })
         .collect();
-    let stage = Staging::new(out)?;
+    // The scenarios the configurations read are inputs too: --out may not hold them.
+    let inputs: Vec<&Path> = plans.iter().map(|p| p.scenario.as_path()).collect();
+    let stage = Staging::new(&out.with_inputs(&inputs))?;
     let t0 = Instant::now();
     let results = run_all(&plans)?;
     let wall = t0.elapsed().as_secs_f64();

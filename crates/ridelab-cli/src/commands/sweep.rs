@@ -150,7 +150,8 @@ pub fn cmd(file: &Path, out: &OutDir) -> CliResult<()> {
                     .collect(),
             })
             .collect();
-    let stage = Staging::new(out)?;
+    // The base scenario is an input too: --out may not hold it.
+    let stage = Staging::new(&out.with_inputs(&[scen.as_path()]))?;
     let t0 = Instant::now();
     let results = run_all(&plans)?;
     let wall = t0.elapsed().as_secs_f64();

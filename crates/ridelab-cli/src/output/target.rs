@@ -50,10 +50,16 @@ impl OutDir {
             inputs: inputs.iter().map(|p| p.to_path_buf()).collect(),
         }
     }
+    /// The same output directory, with more input files (those a study file refers to).
+    pub fn with_inputs(&self, more: &[&Path]) -> Self {
+        let mut o = self.clone();
+        o.inputs.extend(more.iter().map(|p| p.to_path_buf()));
+        o
+    }
 }
 
-/// Top-level files of the output contract (docs/outputs.md): a directory holding one of
-/// them is taken for an output written before the marker file existed.
+/// Top-level files of the output contract (docs/outputs.md): an output written before
+/// the marker file existed has one of them.
 const CONTRACT_FILES: &[&str] = &[
     "metrics.json",
     "comparison.csv",
@@ -66,6 +72,24 @@ const CONTRACT_FILES: &[&str] = &[
     "controller.json",
     "weights.json",
     "pid.json",
+];
+
+/// Every other top-level name a ridelab command writes. An unmarked directory counts as
+/// an earlier output only if all its entries are such names: `results.csv` alone is a
+/// common name, and a folder with `results.csv` beside `thesis.tex` is not an output.
+const OTHER_OUTPUT_NAMES: &[&str] = &[
+    "plots",
+    "report.html",
+    "channels.json",
+    "timeseries.csv",
+    "scenario.toml",
+    "summary.csv",
+    "sector_exits.json",
+    "closed_loop.csv",
+    "closed_loop.json",
+    "training.csv",
+    "tuning.csv",
+    MARKER,
 ];
 
 /// The longest file name most file systems take (ext4, XFS, tmpfs, APFS), in bytes.
@@ -98,7 +122,19 @@ fn refuse(out: &OutDir, why: impl std::fmt::Display) -> CliError {
     CliError::plain(format!("{}: {why}", out.path.display()))
 }
 
-/// Lexically removes `.` and `..` from an absolute path.
+#[cfg(unix)]
+fn same_device(a: &std::fs::Metadata, b: &std::fs::Metadata) -> bool {
+    use std::os::unix::fs::MetadataExt as _;
+    a.dev() == b.dev()
+}
+
+#[cfg(not(unix))]
+fn same_device(_a: &std::fs::Metadata, _b: &std::fs::Metadata) -> bool {
+    true
+}
+
+/// Lexically removes `.` and `..` from an absolute path (as the shell's `cd` does, not
+/// as the kernel resolves `link/..`).
 fn normalise(p: &Path) -> PathBuf {
     let mut n = PathBuf::new();
     for c in p.components() {
@@ -143,19 +179,25 @@ fn canonical_maybe_missing(p: &Path) -> std::io::Result<PathBuf> {
 /// A file name short enough that `.<stem>.<tag>` fits in [`NAME_MAX`] bytes: a long name
 /// keeps its first bytes and gains a hash of the whole name, so two long names that share
 /// a prefix still get distinct siblings.
-fn sibling_stem(name: &str) -> String {
+/// A name that is not UTF-8 is treated the same way: its lossy form (which two different
+/// names can share) plus the hash of its bytes.
+fn sibling_stem(raw: &std::ffi::OsStr) -> String {
     const ROOM_FOR_TAGS: usize = 40;
-    if name.len() + ROOM_FOR_TAGS <= NAME_MAX {
-        return name.to_string();
+    let (name, exact) = match raw.to_str() {
+        Some(s) => (s.to_string(), true),
+        None => (raw.to_string_lossy().into_owned(), false),
+    };
+    if exact && name.len() + ROOM_FOR_TAGS <= NAME_MAX {
+        return name;
     }
-    let mut cut = 160;
+    let mut cut = name.len().min(160);
     while !name.is_char_boundary(cut) {
         cut -= 1;
     }
     // FNV-1a, 64 bit: stable across platforms and versions, unlike std's hasher.
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in name.bytes() {
-        h ^= u64::from(b);
+    for b in raw.as_encoded_bytes() {
+        h ^= u64::from(*b);
         h = h.wrapping_mul(0x0000_0100_0000_01b3);
     }
     format!("{}~{h:016x}", &name[..cut])
@@ -178,7 +220,10 @@ pub(crate) fn resolve(out: &OutDir) -> CliResult<Resolved> {
             ));
         }
         if !m.is_dir() {
-            return Err(refuse(out, "--out exists and is not a directory"));
+            return Err(refuse(
+                out,
+                "--out exists and is not a directory; name a directory (new, empty, or an earlier ridelab output)",
+            ));
         }
     }
     let dir = canonical_maybe_missing(&abs).map_err(|e| CliError::io(&out.path, e))?;
@@ -198,7 +243,21 @@ pub(crate) fn resolve(out: &OutDir) -> CliResult<Resolved> {
         ));
     }
     for input in &out.inputs {
-        if let Ok(ci) = input.canonicalize() {
+        // The file itself resolved, and the folder that holds it (which, for an input
+        // given through a symbolic link, is not the resolved file's folder).
+        let resolved = input.canonicalize().ok();
+        let held = match (input.parent(), input.file_name()) {
+            (Some(p), Some(n)) => {
+                let p = if p.as_os_str().is_empty() {
+                    Path::new(".")
+                } else {
+                    p
+                };
+                p.canonicalize().ok().map(|p| p.join(n))
+            }
+            _ => None,
+        };
+        for ci in [resolved, held].into_iter().flatten() {
             if ci.starts_with(&dir) {
                 return Err(refuse(
                     out,
@@ -210,21 +269,53 @@ pub(crate) fn resolve(out: &OutDir) -> CliResult<Resolved> {
             }
         }
     }
+    if let (Ok(d), Ok(p)) = (std::fs::metadata(&dir), std::fs::metadata(parent)) {
+        if !same_device(&d, &p) {
+            return Err(refuse(
+                out,
+                "--out is a mount point; ridelab replaces an output by renaming, which cannot cross file systems: name a directory inside it",
+            ));
+        }
+    }
     Ok(Resolved {
         parent: parent.to_path_buf(),
-        stem: sibling_stem(&name.to_string_lossy()),
+        stem: sibling_stem(name),
         dir,
     })
 }
 
 /// Whether a directory is a ridelab output: it has the marker, or (written before the
-/// marker existed) a top-level file of the output contract.
+/// marker existed) a top-level file of the output contract and nothing that ridelab does
+/// not write.
 pub(crate) fn is_ridelab_output(dir: &Path) -> bool {
-    dir.join(MARKER).is_file() || CONTRACT_FILES.iter().any(|f| dir.join(f).is_file())
+    if dir.join(MARKER).is_file() {
+        return true;
+    }
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return false;
+    };
+    let mut contract = false;
+    for e in entries {
+        let Ok(e) = e else { return false };
+        let name = e.file_name();
+        let Some(name) = name.to_str() else {
+            return false;
+        };
+        if CONTRACT_FILES.contains(&name) {
+            contract = true;
+        } else if !(OTHER_OUTPUT_NAMES.contains(&name)
+            || (name.starts_with("validation-") && name.ends_with(".csv")))
+        {
+            return false;
+        }
+    }
+    contract
 }
 
 /// Refuses to replace an existing non-empty directory unless `out.replace` allows it.
-/// Called with the output lock held, so nothing changes between this check and the run.
+/// Called with the output lock held when the run starts, and again just before the
+/// output is renamed into place: the lock keeps other ridelab runs out, not the user,
+/// who may have created the directory or put files in it meanwhile.
 pub(crate) fn check_replaceable(out: &OutDir, r: &Resolved) -> CliResult<()> {
     let mut entries = match std::fs::read_dir(&r.dir) {
         Ok(e) => e,
@@ -266,13 +357,14 @@ mod tests {
     fn long_names_are_shortened_distinctly() {
         let a = format!("{}a", "x".repeat(249));
         let b = format!("{}b", "x".repeat(249));
-        let (sa, sb) = (sibling_stem(&a), sibling_stem(&b));
+        let stem = |s: &str| sibling_stem(std::ffi::OsStr::new(s));
+        let (sa, sb) = (stem(&a), stem(&b));
         assert_ne!(sa, sb);
         assert!(format!(".{sa}.partial-4194304").len() <= NAME_MAX);
-        assert_eq!(sibling_stem("out"), "out");
+        assert_eq!(stem("out"), "out");
         // Multi-byte characters are cut on a boundary.
         let c = "é".repeat(127);
-        assert!(sibling_stem(&c).len() < c.len());
+        assert!(stem(&c).len() < c.len());
     }
 
     #[test]
