@@ -27,6 +27,59 @@ pub enum Error {
     /// Reading an input file failed.
     #[error("{path}: {message}")]
     Io { path: String, message: String },
+    /// A controller names states, channels or commands the model does not have (or the
+    /// model has commands the controller does not drive): see `control::Signature`.
+    #[error("{0}")]
+    Binding(Box<BindingError>),
+}
+
+/// What did not match when a controller was bound to a model by name.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BindingError {
+    /// The controller's name (`lqr`, `pdc`, …).
+    pub controller: String,
+    /// `state`, `channel` or `command`.
+    pub kind: String,
+    /// Names the controller needs that the model lacks.
+    pub missing: Vec<String>,
+    /// Commands of the model the controller does not drive.
+    pub undriven: Vec<String>,
+    /// What the controller expects, in its own order.
+    pub expected: Vec<String>,
+    /// What the model offers, in its order.
+    pub offered: Vec<String>,
+}
+
+impl std::fmt::Display for BindingError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let kind = &self.kind;
+        let mut problems = Vec::new();
+        if !self.missing.is_empty() {
+            problems.push(format!("the model has no {kind} {}", quoted(&self.missing)));
+        }
+        if !self.undriven.is_empty() {
+            problems.push(format!(
+                "it does not drive the model's {kind} {}",
+                quoted(&self.undriven)
+            ));
+        }
+        write!(
+            f,
+            "control: the `{}` controller does not fit this model: {}; it expects the {kind}s [{}], the model has [{}]",
+            self.controller,
+            problems.join(" and "),
+            self.expected.join(", "),
+            self.offered.join(", ")
+        )
+    }
+}
+
+fn quoted(names: &[String]) -> String {
+    names
+        .iter()
+        .map(|n| format!("`{n}`"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 impl Error {

@@ -16,7 +16,7 @@ pub mod sim;
 pub mod table;
 pub mod vehicle;
 
-pub use error::{Error, Result};
+pub use error::{BindingError, Error, Result};
 
 // Links Debian's OpenBLAS/LAPACK for Clarabel's PSD cones (feature `lmi` only).
 #[cfg(feature = "lmi")]

@@ -867,8 +867,8 @@ impl Plant for BlowUp {
     fn state_names(&self) -> &[String] {
         &self.states
     }
-    fn n_commands(&self) -> usize {
-        0
+    fn command_names(&self) -> &[String] {
+        &[]
     }
     fn initial_state(&self) -> Vec<f64> {
         vec![1.0]

@@ -97,7 +97,13 @@ fn clipped_command(f_desired_from_body_vel: f64, damper_force_cv: f64, travel_ve
         CommandLaw::ClippedOptimal,
         vec![("wheel".into(), 0, 0.0, 2.0)],
     );
-    c.bind(&channels, 1).expect("bind");
+    let commands = vec!["wheel.command".to_string()];
+    let sig = ridelab::control::Signature {
+        states: &[],
+        channels: &channels,
+        commands: &commands,
+    };
+    c.bind(&sig).expect("bind");
     let body_vel = f_desired_from_body_vel;
     let y = [
         0.0,

@@ -60,8 +60,8 @@ impl Plant for StrokePlant<'_> {
     fn state_names(&self) -> &[String] {
         &self.names
     }
-    fn n_commands(&self) -> usize {
-        0
+    fn command_names(&self) -> &[String] {
+        &[]
     }
     fn initial_state(&self) -> Vec<f64> {
         self.x0.clone()

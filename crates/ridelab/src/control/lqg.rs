@@ -1,8 +1,8 @@
 //! LQG: the LQR gain on a steady-state Kalman estimate from noisy measured channels.
 
-use super::{Controller, Measurement};
+use super::signature::gather;
+use super::{Controller, Measurement, Signature};
 use crate::error::{Error, Result};
-use crate::sim::Channel;
 use nalgebra::{DMatrix, DVector};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};
@@ -23,6 +23,12 @@ pub struct Lqg {
     pub measured: Vec<String>,
     pub noise_std: Vec<f64>,
     pub seed: u64,
+    /// The design's state and command names (K's columns and rows), bound by name.
+    pub states: Vec<String>,
+    pub commands: Vec<String>,
+    state_index: Vec<usize>,
+    command_index: Vec<usize>,
+    x: Vec<f64>,
     index: Vec<usize>,
     xhat: DVector<f64>,
     rng: ChaCha8Rng,
@@ -42,10 +48,17 @@ impl Lqg {
         measured: Vec<String>,
         noise_std: Vec<f64>,
         seed: u64,
+        states: Vec<String>,
+        commands: Vec<String>,
     ) -> Self {
         let n = f.nrows();
         let nu = k.nrows();
         Self {
+            x: vec![0.0; states.len()],
+            states,
+            commands,
+            state_index: Vec::new(),
+            command_index: Vec::new(),
             sample_time,
             k,
             f,
@@ -76,16 +89,22 @@ impl Controller for Lqg {
     fn sample_time(&self) -> Option<f64> {
         Some(self.sample_time)
     }
-    fn bind(&mut self, channels: &[Channel], n_commands: usize) -> Result<()> {
-        if self.k.nrows() != n_commands {
+    fn bind(&mut self, sig: &Signature) -> Result<()> {
+        if self.k.shape() != (self.commands.len(), self.states.len()) {
             return Err(Error::invalid(
                 "control",
                 format!(
-                    "the gain has {} rows for {n_commands} commands",
-                    self.k.nrows()
+                    "the gain is {}×{}, its design names {} commands and {} states",
+                    self.k.nrows(),
+                    self.k.ncols(),
+                    self.commands.len(),
+                    self.states.len()
                 ),
             ));
         }
+        self.state_index = sig.states_named("lqg", &self.states)?;
+        self.command_index = sig.commands_exactly("lqg", &self.commands)?;
+        let channels = sig.channels;
         self.index = self
             .measured
             .iter()
@@ -113,10 +132,11 @@ impl Controller for Lqg {
             let noise = self.noise_std[k] * self.normal();
             uy[self.u.len() + k] = m.channels[self.index[k]] + noise;
         }
+        gather(m.state, &self.state_index, &mut self.x);
         let err = self
             .xhat
             .iter()
-            .zip(m.state)
+            .zip(&self.x)
             .map(|(a, b)| (a - b).powi(2))
             .sum::<f64>()
             .sqrt();
@@ -129,8 +149,8 @@ impl Controller for Lqg {
         for k in 0..ny {
             uy[self.u.len() + k] += shift[k];
         }
-        for (i, c) in commands.iter_mut().enumerate() {
-            *c = u[i];
+        for (i, &c) in self.command_index.iter().enumerate() {
+            commands[c] = u[i];
             self.u[i] = u[i];
             uy[i] = u[i];
         }

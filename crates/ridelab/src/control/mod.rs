@@ -12,6 +12,7 @@ pub mod passive;
 pub mod pdc;
 pub mod pid;
 pub mod semi_active;
+pub mod signature;
 pub mod state_feedback;
 
 pub use corner_signals::{CornerChannels, CornerSignals};
@@ -25,10 +26,10 @@ pub use passive::Passive;
 pub use pdc::PdcController;
 pub use pid::Pid;
 pub use semi_active::{CommandLaw, Constant, DesiredForce, SemiActive};
+pub use signature::Signature;
 pub use state_feedback::StateFeedback;
 
 use crate::error::Result;
-use crate::sim::Channel;
 
 /// What a controller sees at a sample instant: the time, the plant's channel values
 /// (named by `Plant::channels`, resolved in `bind`) and, for controllers that ask for
@@ -45,9 +46,13 @@ pub trait Controller: Send {
     fn name(&self) -> &str;
     /// Sample time in s, or `None` for a controller that never acts (passive).
     fn sample_time(&self) -> Option<f64>;
-    /// Called once before a run with the plant's channels and number of commands;
-    /// returns a located error for unknown channels or a command-count mismatch.
-    fn bind(&mut self, channels: &[Channel], n_commands: usize) -> Result<()>;
+    /// Called once before a run with what the plant offers, by name: resolves every state,
+    /// channel and command the controller needs to the plant's indices (so a design made
+    /// on another state order still applies), or returns an [`Error::Binding`] listing
+    /// what was expected and what the model has (see [`Signature`]).
+    ///
+    /// [`Error::Binding`]: crate::error::Error::Binding
+    fn bind(&mut self, sig: &Signature) -> Result<()>;
     /// Computes the commands to hold until the next sample.
     fn update(&mut self, m: &Measurement, commands: &mut [f64]) -> Result<()>;
     /// What the controller reports about its run (name, value), e.g. an MPC's solve times

@@ -1,9 +1,9 @@
 //! Model predictive control as a QP per sample (Clarabel, reused through its data-update
 //! API), with hard actuator limits and a soft suspension-travel constraint.
 
-use super::{Controller, Measurement};
+use super::signature::gather;
+use super::{Controller, Measurement, Signature};
 use crate::error::{Error, Result};
-use crate::sim::Channel;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
@@ -29,6 +29,9 @@ pub struct MpcModel {
     pub u_max: f64,
     pub horizon: usize,
     pub sample_time: f64,
+    /// The design's state names (the columns of A_d) and its one command, bound by name.
+    pub states: Vec<String>,
+    pub commands: Vec<String>,
 }
 
 /// Zero-order-hold discretisation: exp([[A, B], [0, 0]] T) = [[A_d, B_d], [0, I]].
@@ -79,6 +82,10 @@ pub struct Mpc {
     pub solve_time_total: f64,
     pub solve_time_max: f64,
     pub iterations_total: u64,
+    /// The plant's index of each design state and of the command, by name.
+    state_index: Vec<usize>,
+    command_index: usize,
+    x: Vec<f64>,
 }
 
 impl Mpc {
@@ -90,6 +97,16 @@ impl Mpc {
             return Err(Error::invalid(
                 "control.type",
                 "mpc handles one actuator (the quarter car) for now",
+            ));
+        }
+        if model.states.len() != nx || model.commands.len() != nu {
+            return Err(Error::invalid(
+                "control",
+                format!(
+                    "the MPC model has {nx} states and {nu} command, its design names {} and {}",
+                    model.states.len(),
+                    model.commands.len()
+                ),
             ));
         }
         let hn = model.horizon;
@@ -218,6 +235,9 @@ impl Mpc {
             solve_time_total: 0.0,
             solve_time_max: 0.0,
             iterations_total: 0,
+            state_index: Vec::new(),
+            command_index: 0,
+            x: Vec::new(),
         })
     }
 
@@ -263,19 +283,27 @@ impl Controller for Mpc {
     fn sample_time(&self) -> Option<f64> {
         Some(self.model.sample_time)
     }
-    fn bind(&mut self, _channels: &[Channel], n_commands: usize) -> Result<()> {
-        if n_commands != 1 {
+    fn bind(&mut self, sig: &Signature) -> Result<()> {
+        if sig.commands.len() != 1 || self.model.commands.len() != 1 {
             return Err(Error::invalid(
                 "control.type",
                 format!(
-                    "mpc drives one actuator; this vehicle has {n_commands} commanded elements"
+                    "mpc drives one actuator; this vehicle has {} commanded elements",
+                    sig.commands.len()
                 ),
             ));
         }
+        self.state_index = sig.states_named("mpc", &self.model.states)?;
+        self.command_index = sig.commands_exactly("mpc", &self.model.commands)?[0];
+        self.x = vec![0.0; self.state_index.len()];
         Ok(())
     }
     fn update(&mut self, m: &Measurement, commands: &mut [f64]) -> Result<()> {
-        let u = match self.solve(m.state) {
+        gather(m.state, &self.state_index, &mut self.x);
+        let x = std::mem::take(&mut self.x);
+        let solved = self.solve(&x);
+        self.x = x;
+        let u = match solved {
             Some((u, s)) => {
                 self.max_slack = self.max_slack.max(s);
                 u
@@ -285,7 +313,7 @@ impl Controller for Mpc {
                 0.0
             }
         };
-        commands[0] = u.clamp(-self.model.u_max, self.model.u_max);
+        commands[self.command_index] = u.clamp(-self.model.u_max, self.model.u_max);
         Ok(())
     }
     fn report(&self) -> Vec<(String, f64)> {

@@ -1,8 +1,7 @@
 //! A small multilayer perceptron as a sampled controller, weights in JSON.
 
-use super::{Controller, Measurement};
+use super::{Controller, Measurement, Signature};
 use crate::error::{Error, Result};
-use crate::sim::Channel;
 use serde::{Deserialize, Serialize};
 
 /// One dense layer y = act(W x + b), W stored row by row (outputs × inputs).
@@ -169,13 +168,9 @@ impl Controller for NnController {
     fn sample_time(&self) -> Option<f64> {
         Some(self.sample_time)
     }
-    fn bind(&mut self, channels: &[Channel], n_commands: usize) -> Result<()> {
-        if n_commands == 0 {
-            return Err(Error::invalid(
-                "control.type",
-                "nn needs an actuator (vehicle.corners.<id>.actuator)",
-            ));
-        }
+    fn bind(&mut self, sig: &Signature) -> Result<()> {
+        sig.require_commands("nn", "an actuator (vehicle.corners.<id>.actuator)")?;
+        let channels = sig.channels;
         self.index = self
             .spec
             .inputs

@@ -1,8 +1,7 @@
 //! Open-loop commands from time tables, sampled and held.
 
-use super::{Controller, Measurement};
+use super::{Controller, Measurement, Signature};
 use crate::error::{Error, Result};
-use crate::sim::Channel;
 use crate::TimeTable;
 
 /// Each command k follows its own time table (piecewise linear, held at the ends),
@@ -10,16 +9,36 @@ use crate::TimeTable;
 #[derive(Debug, Clone)]
 pub struct OpenLoopTable {
     sample_time: f64,
-    /// One table per command, in command order (`None`: the command stays 0).
+    /// One table per command (`None`: the command stays 0), and the command names
+    /// (`<corner>.command`) they drive, bound by name.
     tables: Vec<Option<TimeTable>>,
+    names: Vec<String>,
+    index: Vec<usize>,
 }
 
 impl OpenLoopTable {
-    pub fn new(sample_time: f64, tables: Vec<Option<TimeTable>>) -> Self {
-        Self {
+    /// `tables[k]` drives the command named `names[k]`.
+    pub fn new(
+        sample_time: f64,
+        tables: Vec<Option<TimeTable>>,
+        names: Vec<String>,
+    ) -> Result<Self> {
+        if tables.len() != names.len() {
+            return Err(Error::invalid(
+                "control",
+                format!(
+                    "the open-loop controller has {} command tables for {} command names",
+                    tables.len(),
+                    names.len()
+                ),
+            ));
+        }
+        Ok(Self {
             sample_time,
             tables,
-        }
+            names,
+            index: Vec::new(),
+        })
     }
 }
 
@@ -30,22 +49,13 @@ impl Controller for OpenLoopTable {
     fn sample_time(&self) -> Option<f64> {
         Some(self.sample_time)
     }
-    fn bind(&mut self, _channels: &[Channel], n_commands: usize) -> Result<()> {
-        if self.tables.len() != n_commands {
-            return Err(Error::invalid(
-                "control",
-                format!(
-                    "the open-loop controller has {} command tables but the vehicle has {} commanded elements",
-                    self.tables.len(),
-                    n_commands
-                ),
-            ));
-        }
+    fn bind(&mut self, sig: &Signature) -> Result<()> {
+        self.index = sig.commands_exactly("open-loop", &self.names)?;
         Ok(())
     }
     fn update(&mut self, m: &Measurement, commands: &mut [f64]) -> Result<()> {
-        for (c, table) in commands.iter_mut().zip(&self.tables) {
-            *c = table.as_ref().map_or(0.0, |tab| tab.value(m.t));
+        for (&k, table) in self.index.iter().zip(&self.tables) {
+            commands[k] = table.as_ref().map_or(0.0, |tab| tab.value(m.t));
         }
         Ok(())
     }

@@ -1,8 +1,7 @@
 //! The passive "controller": no commands, never sampled.
 
-use super::{Controller, Measurement};
+use super::{Controller, Measurement, Signature};
 use crate::error::Result;
-use crate::sim::Channel;
 
 /// No control action: every command stays 0 (an ideal actuator then exerts no force).
 #[derive(Debug, Clone, Default)]
@@ -15,7 +14,7 @@ impl Controller for Passive {
     fn sample_time(&self) -> Option<f64> {
         None
     }
-    fn bind(&mut self, _channels: &[Channel], _n_commands: usize) -> Result<()> {
+    fn bind(&mut self, _sig: &Signature) -> Result<()> {
         Ok(())
     }
     fn update(&mut self, _m: &Measurement, commands: &mut [f64]) -> Result<()> {

@@ -3,10 +3,10 @@
 //! to its range (the MR damper's current range). It counts how often the law left the
 //! range (clipped or not).
 
-use super::{Controller, Measurement};
+use super::signature::gather;
+use super::{Controller, Measurement, Signature};
 use crate::error::{Error, Result};
 use crate::fuzzy::takagi_sugeno::{TsModel, TsSystem};
-use crate::sim::Channel;
 use nalgebra::{DMatrix, DVector};
 
 pub struct PdcController<M: TsModel + Send> {
@@ -21,6 +21,10 @@ pub struct PdcController<M: TsModel + Send> {
     clip: bool,
     samples: usize,
     clipped: usize,
+    /// The plant's index of each T-S state and input, by name.
+    state_index: Vec<usize>,
+    command_index: Vec<usize>,
+    x: Vec<f64>,
 }
 
 impl<M: TsModel + Send> PdcController<M> {
@@ -62,6 +66,9 @@ impl<M: TsModel + Send> PdcController<M> {
             clip,
             samples: 0,
             clipped: 0,
+            state_index: Vec::new(),
+            command_index: Vec::new(),
+            x: Vec::new(),
         })
     }
     /// u = Σ h_j K_j x, unclipped.
@@ -91,24 +98,19 @@ impl<M: TsModel + Send> Controller for PdcController<M> {
     fn sample_time(&self) -> Option<f64> {
         Some(self.sample_time)
     }
-    fn bind(&mut self, _channels: &[Channel], n_commands: usize) -> Result<()> {
-        if n_commands != self.ts.inputs.len() {
-            return Err(Error::invalid(
-                "control",
-                format!(
-                    "the PDC law has {} inputs, the plant {n_commands} commands",
-                    self.ts.inputs.len()
-                ),
-            ));
-        }
+    fn bind(&mut self, sig: &Signature) -> Result<()> {
+        self.state_index = sig.states_named(&self.name, &self.ts.states)?;
+        self.command_index = sig.commands_exactly(&self.name, &self.ts.inputs)?;
+        self.x = vec![0.0; self.state_index.len()];
         Ok(())
     }
     fn update(&mut self, m: &Measurement, commands: &mut [f64]) -> Result<()> {
-        let u = self.law(m.state);
+        gather(m.state, &self.state_index, &mut self.x);
+        let u = self.law(&self.x);
         self.samples += 1;
         let mut hit = false;
-        for (k, (c, v)) in commands.iter_mut().zip(u).enumerate() {
-            *c = match &self.range {
+        for (k, v) in u.into_iter().enumerate() {
+            commands[self.command_index[k]] = match &self.range {
                 Some(r) => {
                     let (lo, hi) = r[k];
                     hit |= v < lo || v > hi;

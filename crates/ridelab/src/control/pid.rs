@@ -1,8 +1,7 @@
 //! Sampled PID with a filtered derivative and anti-windup, for actuator corners.
 
-use super::{Controller, Measurement};
+use super::{Controller, Measurement, Signature};
 use crate::error::{Error, Result};
-use crate::sim::Channel;
 
 /// u = K_p e + K_i ∫e dt + K_d ė_f on e = r − y (y a measured channel, r the set point;
 /// source study 002 regulates the body displacement to r = 0), the same u on every
@@ -67,14 +66,10 @@ impl Controller for Pid {
     fn sample_time(&self) -> Option<f64> {
         Some(self.sample_time)
     }
-    fn bind(&mut self, channels: &[Channel], n_commands: usize) -> Result<()> {
-        if n_commands == 0 {
-            return Err(Error::invalid(
-                "control.type",
-                "pid needs an actuator (vehicle.corners.<id>.actuator)",
-            ));
-        }
-        self.index = channels
+    fn bind(&mut self, sig: &Signature) -> Result<()> {
+        sig.require_commands("pid", "an actuator (vehicle.corners.<id>.actuator)")?;
+        self.index = sig
+            .channels
             .iter()
             .position(|c| c.name == self.measured)
             .ok_or_else(|| {

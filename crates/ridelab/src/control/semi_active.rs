@@ -3,10 +3,9 @@
 
 use super::corner_signals::{CornerChannels, CornerSignals};
 use super::force_laws::ForceLaw;
-use super::{Controller, Measurement};
+use super::{Controller, Measurement, Signature};
 use crate::element::{DamperElement, ElementInput};
 use crate::error::{Error, Result};
-use crate::sim::Channel;
 use std::sync::Arc;
 
 /// Something that proposes a desired damper force (N, c·Δ̇ sign) from a corner's signals.
@@ -136,22 +135,32 @@ impl Controller for SemiActive {
     fn sample_time(&self) -> Option<f64> {
         Some(self.sample_time)
     }
-    fn bind(&mut self, channels: &[Channel], n_commands: usize) -> Result<()> {
-        if self.corners.len() != n_commands || self.laws.len() != self.corners.len() {
+    fn bind(&mut self, sig: &Signature) -> Result<()> {
+        if self.laws.len() != self.corners.len() {
             return Err(Error::invalid(
                 "control",
                 format!(
-                    "the {} controller drives {} dampers but the vehicle has {} commanded elements",
+                    "the {} controller has {} laws for {} dampers",
                     self.name,
-                    self.corners.len(),
-                    n_commands
+                    self.laws.len(),
+                    self.corners.len()
                 ),
             ));
+        }
+        // Each corner's command is `<corner>.command`; its index is the plant's.
+        let names: Vec<String> = self
+            .corners
+            .iter()
+            .map(|(id, ..)| format!("{id}.command"))
+            .collect();
+        let index = sig.commands_exactly(&self.name, &names)?;
+        for (c, k) in self.corners.iter_mut().zip(index) {
+            c.1 = k;
         }
         self.bound = self
             .corners
             .iter()
-            .map(|(id, ..)| CornerChannels::bind(channels, id, &self.name))
+            .map(|(id, ..)| CornerChannels::bind(sig.channels, id, &self.name))
             .collect::<Result<_>>()?;
         Ok(())
     }
@@ -171,7 +180,32 @@ impl Controller for SemiActive {
 #[derive(Debug, Clone)]
 pub struct Constant {
     pub sample_time: f64,
+    /// The commands and their names (`<corner>.command`), bound by name.
     pub commands: Vec<f64>,
+    pub names: Vec<String>,
+    index: Vec<usize>,
+}
+
+impl Constant {
+    /// `commands[k]` is held on the command named `names[k]`.
+    pub fn new(sample_time: f64, commands: Vec<f64>, names: Vec<String>) -> Result<Self> {
+        if commands.len() != names.len() {
+            return Err(Error::invalid(
+                "control",
+                format!(
+                    "{} constant commands for {} command names",
+                    commands.len(),
+                    names.len()
+                ),
+            ));
+        }
+        Ok(Self {
+            sample_time,
+            commands,
+            names,
+            index: Vec::new(),
+        })
+    }
 }
 
 impl Controller for Constant {
@@ -181,20 +215,14 @@ impl Controller for Constant {
     fn sample_time(&self) -> Option<f64> {
         Some(self.sample_time)
     }
-    fn bind(&mut self, _channels: &[Channel], n_commands: usize) -> Result<()> {
-        if self.commands.len() != n_commands {
-            return Err(Error::invalid(
-                "control",
-                format!(
-                    "{} constant commands for {n_commands} commanded elements",
-                    self.commands.len()
-                ),
-            ));
-        }
+    fn bind(&mut self, sig: &Signature) -> Result<()> {
+        self.index = sig.commands_exactly("constant", &self.names)?;
         Ok(())
     }
     fn update(&mut self, _m: &Measurement, commands: &mut [f64]) -> Result<()> {
-        commands.copy_from_slice(&self.commands);
+        for (&k, &v) in self.index.iter().zip(&self.commands) {
+            commands[k] = v;
+        }
         Ok(())
     }
 }

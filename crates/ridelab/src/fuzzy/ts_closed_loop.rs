@@ -5,7 +5,8 @@
 use super::halfcar_mr::HalfCarMr;
 use super::takagi_sugeno::{TsModel, TsSystem};
 use super::ts_validation::TestInput;
-use crate::control::{Controller, Measurement};
+use crate::control::signature::gather;
+use crate::control::{Controller, Measurement, Signature};
 use crate::error::Result;
 use crate::sim::{Channel, Dopri5Settings, Method, Plant, RunSettings, Runner};
 
@@ -15,6 +16,8 @@ struct Loop<'a> {
     ts: Option<&'a TsSystem>,
     input: &'a TestInput,
     names: Vec<String>,
+    /// The T-S model's inputs (current offsets), the PDC law's commands.
+    commands: Vec<String>,
     channels: Vec<Channel>,
 }
 
@@ -33,8 +36,8 @@ impl Plant for Loop<'_> {
     fn state_names(&self) -> &[String] {
         &self.names
     }
-    fn n_commands(&self) -> usize {
-        2
+    fn command_names(&self) -> &[String] {
+        &self.commands
     }
     fn initial_state(&self) -> Vec<f64> {
         vec![0.0; 12]
@@ -75,11 +78,21 @@ impl Plant for Loop<'_> {
 pub struct SkyhookOnOff {
     model: HalfCarMr,
     sample_time: f64,
+    /// The plant's index of each of the model's states and inputs, by name.
+    index: Vec<usize>,
+    commands: Vec<usize>,
+    x: Vec<f64>,
 }
 
 impl SkyhookOnOff {
     pub fn new(model: HalfCarMr, sample_time: f64) -> Self {
-        SkyhookOnOff { model, sample_time }
+        SkyhookOnOff {
+            model,
+            sample_time,
+            index: Vec::new(),
+            commands: Vec::new(),
+            x: Vec::new(),
+        }
     }
 }
 
@@ -90,17 +103,21 @@ impl Controller for SkyhookOnOff {
     fn sample_time(&self) -> Option<f64> {
         Some(self.sample_time)
     }
-    fn bind(&mut self, _c: &[Channel], _n: usize) -> Result<()> {
+    fn bind(&mut self, sig: &Signature) -> Result<()> {
+        self.index = sig.states_named("skyhook", &self.model.states())?;
+        self.commands = sig.commands_exactly("skyhook", &self.model.inputs())?;
+        self.x = vec![0.0; self.index.len()];
         Ok(())
     }
     fn update(&mut self, m: &Measurement, commands: &mut [f64]) -> Result<()> {
-        let x = m.state;
+        gather(m.state, &self.index, &mut self.x);
+        let x = &self.x;
         let d = self.model.deflections(x);
         let body = [x[4] + self.model.a * x[5], x[4] - self.model.b * x[5]];
         let (lo, hi) = self.model.current_range;
         for j in 0..2 {
             let on = body[j] * d[j].1 > 0.0;
-            commands[j] = if on { hi } else { lo } - self.model.nominal_current;
+            commands[self.commands[j]] = if on { hi } else { lo } - self.model.nominal_current;
         }
         Ok(())
     }
@@ -128,7 +145,7 @@ impl Controller for FixedCurrent {
     fn sample_time(&self) -> Option<f64> {
         Some(1.0)
     }
-    fn bind(&mut self, _c: &[Channel], _n: usize) -> Result<()> {
+    fn bind(&mut self, _sig: &Signature) -> Result<()> {
         Ok(())
     }
     fn update(&mut self, _m: &Measurement, commands: &mut [f64]) -> Result<()> {
@@ -187,6 +204,7 @@ pub fn run(
         ts,
         input,
         names: model.states(),
+        commands: model.inputs(),
         channels: CHANNELS
             .iter()
             .map(|n| n.to_string())

@@ -113,8 +113,8 @@ impl Plant for Ode<'_> {
     fn state_names(&self) -> &[String] {
         &self.names
     }
-    fn n_commands(&self) -> usize {
-        0
+    fn command_names(&self) -> &[String] {
+        &[]
     }
     fn initial_state(&self) -> Vec<f64> {
         let mut x = vec![0.0; self.names.len()];
@@ -354,8 +354,8 @@ impl Plant for Free<'_> {
     fn state_names(&self) -> &[String] {
         &self.names
     }
-    fn n_commands(&self) -> usize {
-        0
+    fn command_names(&self) -> &[String] {
+        &[]
     }
     fn initial_state(&self) -> Vec<f64> {
         self.x0.to_vec()

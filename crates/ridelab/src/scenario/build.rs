@@ -801,6 +801,18 @@ pub fn settings(spec: &SimulationSpec) -> Result<RunSettings> {
     Ok(s)
 }
 
+/// The command names of a vehicle, in command order: `<corner>.command` for every
+/// commanded corner (as `VehicleModel::command_names`).
+fn command_names(vehicle: &Vehicle, command_index: &[Option<usize>]) -> Vec<String> {
+    let mut names = vec![String::new(); command_index.iter().flatten().count()];
+    for (c, ci) in vehicle.corners.iter().zip(command_index) {
+        if let Some(k) = ci {
+            names[*k] = format!("{}.command", c.id);
+        }
+    }
+    names
+}
+
 /// Commanded dampers of a vehicle: (corner id, command index, v_min, v_max).
 fn commanded_dampers(
     vehicle: &Vehicle,
@@ -828,7 +840,7 @@ pub fn controller(
     vehicle: &Vehicle,
     command_index: &[Option<usize>],
     base_dir: &Path,
-    lqr_gain: Option<&nalgebra::DMatrix<f64>>,
+    lqr: Option<&crate::analysis::LqrDesign>,
     mpc: Option<&crate::control::MpcModel>,
     lqg: Option<&crate::control::Lqg>,
 ) -> Result<Box<dyn Controller>> {
@@ -925,16 +937,13 @@ pub fn controller(
         }
         ControlSpec::Lqr { sample_time } => {
             require_positive("control.sample_time", *sample_time)?;
-            let k = lqr_gain.ok_or_else(|| {
+            let d = lqr.ok_or_else(|| {
                 Error::invalid(
                     "control.type",
                     "lqr needs a [design.lqr] table with the weights",
                 )
             })?;
-            Box::new(StateFeedback {
-                sample_time: *sample_time,
-                k: k.clone(),
-            })
+            Box::new(StateFeedback::from_design(*sample_time, d)?)
         }
         ControlSpec::Constant {
             sample_time,
@@ -976,10 +985,11 @@ pub fn controller(
                     ));
                 }
             }
-            Box::new(Constant {
-                sample_time: *sample_time,
+            Box::new(Constant::new(
+                *sample_time,
                 commands,
-            })
+                command_names(vehicle, command_index),
+            )?)
         }
         ControlSpec::SemiActive {
             sample_time,
@@ -1158,7 +1168,11 @@ pub fn controller(
                 })?;
                 tables[ci] = Some(table(&p, t)?);
             }
-            Box::new(OpenLoopTable::new(*sample_time, tables))
+            Box::new(OpenLoopTable::new(
+                *sample_time,
+                tables,
+                command_names(vehicle, command_index),
+            )?)
         }
     })
 }

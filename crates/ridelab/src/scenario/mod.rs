@@ -38,8 +38,9 @@ pub struct Scenario {
     pub seed: u64,
     pub uses_random: bool,
     pub seed_given: bool,
-    /// The LQR gain when the controller is `lqr` (designed once, when the scenario is built).
-    pub lqr_gain: Option<nalgebra::DMatrix<f64>>,
+    /// The LQR design (gain with its state and command names) when the controller is
+    /// `lqr` (designed once, when the scenario is built).
+    pub lqr: Option<crate::analysis::LqrDesign>,
     /// The MPC prediction model when the controller is `mpc`.
     pub mpc: Option<crate::control::MpcModel>,
     /// The LQG controller (gain and discretised estimator) when the controller is `lqg`.
@@ -104,6 +105,8 @@ pub fn mpc_model(
         u_max: max_force,
         horizon: horizon as usize,
         sample_time,
+        states: d.states.clone(),
+        commands: d.inputs.clone(),
     })
 }
 
@@ -210,6 +213,8 @@ pub fn lqg_controller(
         names,
         stds,
         seed,
+        d.states.clone(),
+        d.inputs.clone(),
     ))
 }
 
@@ -604,19 +609,18 @@ impl Scenario {
             }
             _ => None,
         };
-        let lqr_gain = match (
-            &spec.control,
-            spec.design.as_ref().and_then(|d| d.lqr.as_ref()),
-        ) {
-            (schema::ControlSpec::Lqr { .. }, Some(w)) => Some(lqr_design(&model, w)?.solution.k),
-            (schema::ControlSpec::Lqr { .. }, None) => {
-                return Err(Error::invalid(
+        let lqr =
+            match (
+                &spec.control,
+                spec.design.as_ref().and_then(|d| d.lqr.as_ref()),
+            ) {
+                (schema::ControlSpec::Lqr { .. }, Some(w)) => Some(lqr_design(&model, w)?),
+                (schema::ControlSpec::Lqr { .. }, None) => return Err(Error::invalid(
                     "design.lqr",
                     "missing: control.type = \"lqr\" needs a [design.lqr] table with the weights",
-                ))
-            }
-            _ => None,
-        };
+                )),
+                _ => None,
+            };
         // Build and bind the controller once now, so that bad input (unknown channels,
         // command counts) fails before any run.
         let mut probe = build::controller(
@@ -624,14 +628,11 @@ impl Scenario {
             &model.vehicle,
             model.command_index(),
             base_dir,
-            lqr_gain.as_ref(),
+            lqr.as_ref(),
             mpc.as_ref(),
             lqg.as_ref(),
         )?;
-        {
-            use crate::sim::Plant;
-            probe.bind(model.channels(), model.n_commands())?;
-        }
+        probe.bind(&crate::control::Signature::of(&model))?;
         let name = spec
             .name
             .clone()
@@ -646,7 +647,7 @@ impl Scenario {
             seed,
             uses_random,
             seed_given,
-            lqr_gain,
+            lqr,
             mpc,
             lqg,
             base_dir: base_dir.to_path_buf(),
@@ -660,7 +661,7 @@ impl Scenario {
             &self.model.vehicle,
             self.model.command_index(),
             &self.base_dir,
-            self.lqr_gain.as_ref(),
+            self.lqr.as_ref(),
             self.mpc.as_ref(),
             self.lqg.as_ref(),
         )

@@ -25,8 +25,13 @@ impl Channel {
 pub trait Plant: Sync {
     /// State names, in state-vector order.
     fn state_names(&self) -> &[String];
-    /// Number of command inputs (held between controller samples).
-    fn n_commands(&self) -> usize;
+    /// Names of the command inputs (held between controller samples), in command-vector
+    /// order; a controller binds to them by name (`control::Signature`).
+    fn command_names(&self) -> &[String];
+    /// Number of command inputs.
+    fn n_commands(&self) -> usize {
+        self.command_names().len()
+    }
     /// Initial state x(0).
     fn initial_state(&self) -> Vec<f64>;
     /// Right-hand side: writes ẋ = f(t, x, u) into `dx`.

@@ -109,7 +109,7 @@ impl<'a> Runner<'a> {
             Method::Dopri5(set) => Box::new(Dopri5::new(set, n)),
             Method::Rosenbrock(set) => Box::new(super::rosenbrock::Ros34pw2::new(set, n)),
         };
-        controller.bind(plant.channels(), plant.n_commands())?;
+        controller.bind(&crate::control::Signature::of(plant))?;
         let sample_time = controller.sample_time();
         if let Some(ts) = sample_time {
             if !(ts.is_finite() && ts > 0.0) {

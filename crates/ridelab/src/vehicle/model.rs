@@ -123,7 +123,8 @@ pub struct VehicleModel {
     wheels: Vec<(f64, Side)>,
     /// Command index per corner.
     cmd: Vec<Option<usize>>,
-    n_cmd: usize,
+    /// `<corner>.command` for every commanded corner, in command order.
+    command_names: Vec<String>,
     state_names: Vec<String>,
     channels: Vec<Channel>,
     outs: Vec<Out>,
@@ -200,7 +201,7 @@ impl VehicleModel {
             .map(|c| (x_front - c.x, c.side()))
             .collect();
         let mut cmd = Vec::new();
-        let mut n_cmd = 0;
+        let mut command_names = Vec::new();
         for c in &vehicle.corners {
             let damper_cmd = c.damper.as_ref().and_then(|d| d.command_unit()).is_some();
             if damper_cmd && c.actuator.is_some() {
@@ -210,8 +211,8 @@ impl VehicleModel {
                 ));
             }
             if damper_cmd || c.actuator.is_some() {
-                cmd.push(Some(n_cmd));
-                n_cmd += 1;
+                cmd.push(Some(command_names.len()));
+                command_names.push(format!("{}.command", c.id));
             } else {
                 cmd.push(None);
             }
@@ -238,7 +239,7 @@ impl VehicleModel {
             static_loads,
             wheels,
             cmd,
-            n_cmd,
+            command_names,
             state_names: Vec::new(),
             channels: Vec::new(),
             outs: Vec::new(),
@@ -878,8 +879,8 @@ impl Plant for VehicleModel {
     fn state_names(&self) -> &[String] {
         &self.state_names
     }
-    fn n_commands(&self) -> usize {
-        self.n_cmd
+    fn command_names(&self) -> &[String] {
+        &self.command_names
     }
     fn initial_state(&self) -> Vec<f64> {
         let mut x = vec![0.0; self.lay.nx];
