@@ -13,6 +13,19 @@ pub struct Actuator {
 }
 
 impl Actuator {
+    /// F_max > 0 (∞ allowed) and τ > 0 when lagged; `path` names the actuator.
+    pub fn validate(&self, path: &str) -> crate::Result<()> {
+        if self.max_force.is_nan() || self.max_force <= 0.0 {
+            return Err(crate::Error::invalid(
+                format!("{path}.max_force"),
+                format!("must be a number > 0 (or infinite), got {}", self.max_force),
+            ));
+        }
+        if let Some(tau) = self.time_constant {
+            crate::error::require_positive(&format!("{path}.time_constant"), tau)?;
+        }
+        Ok(())
+    }
     /// The commanded force after saturation.
     pub fn force(&self, command: f64) -> f64 {
         command.clamp(-self.max_force, self.max_force)

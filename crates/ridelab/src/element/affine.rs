@@ -10,6 +10,26 @@ pub struct Affine {
 }
 
 impl Affine {
+    /// Finite coefficients, and a + b·u ≥ 0 (> 0 with `strict`) at both ends of the
+    /// coil's command range (so over all of it): a damping coefficient or a stiffness.
+    pub fn require_over(&self, path: &str, coil: &super::Coil, strict: bool) -> crate::Result<()> {
+        crate::error::require_finite(&format!("{path}.a"), self.a)?;
+        crate::error::require_finite(&format!("{path}.b"), self.b)?;
+        for u in [coil.min, coil.max] {
+            let v = self.at(u);
+            if v.is_nan() || v < 0.0 || (strict && v <= 0.0) {
+                return Err(crate::Error::invalid(
+                    path,
+                    format!(
+                        "a + b·u = {v} at u = {u} {}: must be {} over the command range",
+                        coil.unit.symbol(),
+                        if strict { "> 0" } else { ">= 0" }
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
     pub fn constant(a: f64) -> Self {
         Self { a, b: 0.0 }
     }

@@ -18,6 +18,22 @@ pub struct Coil {
 }
 
 impl Coil {
+    /// η > 0 and a finite range min < max; `path` names the damper table.
+    pub fn validate(&self, path: &str) -> crate::Result<()> {
+        crate::error::require_finite(&format!("{path}.command_min"), self.min)?;
+        crate::error::require_finite(&format!("{path}.command_max"), self.max)?;
+        if self.min >= self.max {
+            return Err(crate::Error::invalid(
+                format!("{path}.command_max"),
+                format!(
+                    "must be greater than command_min = {}, got {}",
+                    self.min, self.max
+                ),
+            ));
+        }
+        crate::error::require_positive(&format!("{path}.eta"), self.eta)?;
+        Ok(())
+    }
     /// The command actually applied: v clamped to [min, max].
     pub fn clamp(&self, v: f64) -> f64 {
         v.clamp(self.min, self.max)

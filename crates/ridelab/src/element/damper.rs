@@ -1,6 +1,7 @@
 //! Passive viscous dampers: linear and asymmetric bilinear.
 
 use super::{DamperElement, ElementInput};
+use crate::error::require_non_negative;
 
 /// F_body = −c·Δ̇ (N), c in N·s/m.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -8,9 +9,22 @@ pub struct LinearDamper {
     pub coefficient: f64,
 }
 
+impl LinearDamper {
+    /// A linear damper of coefficient c ≥ 0 (N·s/m).
+    pub fn new(coefficient: f64) -> crate::Result<Self> {
+        let d = Self { coefficient };
+        d.validate("damper")?;
+        Ok(d)
+    }
+}
+
 impl DamperElement for LinearDamper {
     fn model_name(&self) -> &'static str {
         "linear"
+    }
+    fn validate(&self, path: &str) -> crate::Result<()> {
+        require_non_negative(&format!("{path}.coefficient"), self.coefficient)?;
+        Ok(())
     }
     fn force(&self, input: &ElementInput, _states: &[f64]) -> f64 {
         -self.coefficient * input.travel_vel
@@ -28,9 +42,23 @@ pub struct BilinearDamper {
     pub rebound: f64,
 }
 
+impl BilinearDamper {
+    /// A bilinear damper of coefficients c_bump, c_rebound ≥ 0 (N·s/m).
+    pub fn new(bump: f64, rebound: f64) -> crate::Result<Self> {
+        let d = Self { bump, rebound };
+        d.validate("damper")?;
+        Ok(d)
+    }
+}
+
 impl DamperElement for BilinearDamper {
     fn model_name(&self) -> &'static str {
         "bilinear"
+    }
+    fn validate(&self, path: &str) -> crate::Result<()> {
+        require_non_negative(&format!("{path}.bump"), self.bump)?;
+        require_non_negative(&format!("{path}.rebound"), self.rebound)?;
+        Ok(())
     }
     fn force(&self, input: &ElementInput, _states: &[f64]) -> f64 {
         let v = input.travel_vel;

@@ -82,6 +82,12 @@ pub trait DamperElement: Send + Sync + std::fmt::Debug {
     fn command_unit(&self) -> Option<CommandUnit> {
         None
     }
+    /// Checks the parameters: finite and in their physical range (a damping coefficient
+    /// ≥ 0 over the whole command range, a coil rate > 0, …). `path` names the element in
+    /// errors (e.g. `vehicle.corners.front.damper`); `VehicleModel::new` calls it, so a
+    /// damper built from Rust with a negative coefficient is refused like one from a
+    /// scenario file.
+    fn validate(&self, path: &str) -> crate::Result<()>;
     /// Force on the body (N, up positive).
     fn force(&self, input: &ElementInput, states: &[f64]) -> f64;
     /// Internal state rates.

@@ -22,6 +22,16 @@ impl DamperElement for BinghamMr {
     fn model_name(&self) -> &'static str {
         "mr-bingham"
     }
+    fn validate(&self, path: &str) -> crate::Result<()> {
+        self.coil.validate(path)?;
+        self.fc
+            .require_over(&format!("{path}.fc"), &self.coil, false)?;
+        self.c0
+            .require_over(&format!("{path}.c0"), &self.coil, false)?;
+        crate::error::require_finite(&format!("{path}.f0"), self.f0)?;
+        crate::error::require_positive(&format!("{path}.v_smooth"), self.v_smooth)?;
+        Ok(())
+    }
     fn n_states(&self) -> usize {
         1
     }

@@ -32,6 +32,20 @@ impl DamperElement for BoucWenMr {
     fn model_name(&self) -> &'static str {
         "mr-bouc-wen"
     }
+    fn validate(&self, path: &str) -> crate::Result<()> {
+        use crate::error::require_finite;
+        self.coil.validate(path)?;
+        self.c
+            .require_over(&format!("{path}.c"), &self.coil, false)?;
+        self.k
+            .require_over(&format!("{path}.k"), &self.coil, false)?;
+        self.alpha
+            .require_over(&format!("{path}.alpha"), &self.coil, false)?;
+        require_finite(&format!("{path}.gamma"), self.gamma)?;
+        require_finite(&format!("{path}.beta"), self.beta)?;
+        require_finite(&format!("{path}.delta"), self.delta)?;
+        super::mr_spencer::require_exponent(path, self.n)
+    }
     fn n_states(&self) -> usize {
         2
     }

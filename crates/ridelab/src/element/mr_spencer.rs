@@ -58,9 +58,38 @@ pub(crate) fn powabs(z: f64, p: f64) -> f64 {
     }
 }
 
+/// The Bouc-Wen exponent n: finite and ≥ 1 (|z|ⁿ⁻¹ must stay bounded at z = 0).
+pub(crate) fn require_exponent(path: &str, n: f64) -> crate::Result<()> {
+    if n.is_finite() && n >= 1.0 {
+        Ok(())
+    } else {
+        Err(crate::Error::invalid(
+            format!("{path}.n"),
+            format!("must be a finite number >= 1, got {n}"),
+        ))
+    }
+}
+
 impl DamperElement for SpencerMr {
     fn model_name(&self) -> &'static str {
         "mr-spencer"
+    }
+    fn validate(&self, path: &str) -> crate::Result<()> {
+        use crate::error::{require_finite, require_non_negative};
+        self.coil.validate(path)?;
+        self.c0
+            .require_over(&format!("{path}.c0"), &self.coil, false)?;
+        self.c1
+            .require_over(&format!("{path}.c1"), &self.coil, true)?;
+        self.alpha
+            .require_over(&format!("{path}.alpha"), &self.coil, false)?;
+        require_non_negative(&format!("{path}.k0"), self.k0)?;
+        require_non_negative(&format!("{path}.k1"), self.k1)?;
+        require_finite(&format!("{path}.x0"), self.x0)?;
+        require_finite(&format!("{path}.gamma"), self.gamma)?;
+        require_finite(&format!("{path}.beta"), self.beta)?;
+        require_finite(&format!("{path}.a"), self.a)?;
+        require_exponent(path, self.n)
     }
     fn n_states(&self) -> usize {
         3

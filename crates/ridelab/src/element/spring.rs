@@ -9,6 +9,17 @@ pub struct LinearSpring {
 }
 
 impl LinearSpring {
+    /// A spring of rate k ≥ 0 (N/m).
+    pub fn new(stiffness: f64) -> crate::Result<Self> {
+        let s = Self { stiffness };
+        s.validate("spring")?;
+        Ok(s)
+    }
+    /// k finite and ≥ 0; `path` names the spring in errors.
+    pub fn validate(&self, path: &str) -> crate::Result<()> {
+        crate::error::require_non_negative(&format!("{path}.stiffness"), self.stiffness)?;
+        Ok(())
+    }
     pub fn force(&self, travel: f64) -> f64 {
         -self.stiffness * travel
     }

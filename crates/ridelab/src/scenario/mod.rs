@@ -547,7 +547,7 @@ impl Scenario {
                 ))
             }
         };
-        let uses_random = format!("{:?}", spec.road).contains("Iso8608");
+        let uses_random = spec.road.uses_random();
         // Distance span the wheels cover. It does not depend on the vehicle (a fixed
         // ROAD_LEAD metres behind the front axle's start), so that models of different
         // wheelbase compared on one scenario drive over the very same random road.

@@ -339,6 +339,18 @@ pub struct RoadSpec {
     pub right: Option<Vec<ProfileSpec>>,
 }
 
+impl RoadSpec {
+    /// Whether any profile on either track draws random numbers (an ISO 8608 road), so
+    /// that the run's seed matters.
+    pub fn uses_random(&self) -> bool {
+        [&self.profile, &self.left, &self.right]
+            .into_iter()
+            .flatten()
+            .flatten()
+            .any(|p| matches!(p, ProfileSpec::Iso8608 { .. }))
+    }
+}
+
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(untagged)]
 pub enum SpeedSpec {

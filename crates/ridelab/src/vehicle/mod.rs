@@ -6,6 +6,7 @@ pub mod mcpherson;
 pub mod model;
 pub mod spec;
 pub mod statics;
+pub mod validate;
 
 pub use mcpherson::McPherson;
 pub use model::VehicleModel;

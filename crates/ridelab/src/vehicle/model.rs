@@ -137,9 +137,11 @@ pub struct VehicleModel {
 }
 
 impl VehicleModel {
-    /// Assembles the model: layout, static loads, channels. Errors if the vehicle is
+    /// Assembles the model: layout, static loads, channels. Errors if a value is invalid
+    /// (`Vehicle::validate`: a negative mass, a NaN stiffness, …) or the vehicle is
     /// inconsistent (e.g. more than one commanded element at a corner).
     pub fn new(vehicle: Vehicle, road: Road, loads: Loads) -> Result<Self> {
+        vehicle.validate()?;
         if vehicle.corners.is_empty() || vehicle.corners.len() > MAX_CORNERS {
             return Err(Error::invalid(
                 "vehicle.corners",
