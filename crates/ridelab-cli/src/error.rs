@@ -50,6 +50,13 @@ impl fmt::Display for CliError {
 
 impl std::error::Error for CliError {}
 
+/// A library error that locates itself (e.g. `Error::InFile`), shown as it is.
+impl From<ridelab::Error> for CliError {
+    fn from(inner: ridelab::Error) -> Self {
+        Self { file: None, inner }
+    }
+}
+
 impl From<crate::report::PlotError> for CliError {
     fn from(e: crate::report::PlotError) -> Self {
         CliError::plain(format!("plot: {e}"))

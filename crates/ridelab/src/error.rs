@@ -31,6 +31,16 @@ pub enum Error {
     /// model has commands the controller does not drive): see `control::Signature`.
     #[error("{0}")]
     Binding(Box<BindingError>),
+    /// An error located in a file (a study's scenario, a run of a study): `FILE: error`.
+    #[error("{}", in_file_message(.file, .inner))]
+    InFile { file: String, inner: Box<Error> },
+}
+
+fn in_file_message(file: &str, inner: &Error) -> String {
+    match inner {
+        Error::Invalid { path, message } if path.is_empty() => format!("{file}: {message}"),
+        e => format!("{file}: {e}"),
+    }
 }
 
 /// What did not match when a controller was bound to a model by name.
@@ -97,6 +107,14 @@ impl Error {
                 message,
             },
             other => other,
+        }
+    }
+
+    /// The same error, located in `file` ([`Error::InFile`]).
+    pub fn in_file(self, file: &str) -> Self {
+        Error::InFile {
+            file: file.to_string(),
+            inner: Box::new(self),
         }
     }
 

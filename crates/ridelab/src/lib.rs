@@ -13,6 +13,7 @@ pub mod metrics;
 pub mod road;
 pub mod scenario;
 pub mod sim;
+pub mod study;
 pub mod table;
 pub mod vehicle;
 

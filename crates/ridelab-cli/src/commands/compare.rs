@@ -4,126 +4,24 @@ use crate::error::{CliError, CliResult};
 use crate::figures::{self, overlay, write_plot};
 use crate::output::{OutDir, Staging};
 use crate::report::{render_html, Block};
-use crate::study::{beside, load, metric_names, run_all, timing_line, RunPlan};
-use serde::Deserialize;
-use std::collections::BTreeMap;
+use crate::study::{load, progress, timing_line};
+use ridelab::study::ComparePlan;
 use std::path::Path;
-use std::time::Instant;
 
-/// A comparison study file (docs/scenarios.md, "Comparison studies").
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct CompareSpec {
-    pub schema_version: i64,
-    #[serde(default)]
-    pub name: Option<String>,
-    #[serde(default)]
-    pub description: Option<String>,
-    /// Name of the configuration the `change_pct` columns are relative to.
-    pub baseline: String,
-    pub config: Vec<ConfigSpec>,
-    #[serde(default)]
-    pub plots: Option<PlotsSpec>,
-    /// The report's headline table: these metrics, in this order, with their change
-    /// against the baseline (default: body r.m.s. and Wk metrics).
-    #[serde(default)]
-    pub table: Option<TableSpec>,
-}
-
-#[derive(Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TableSpec {
-    pub metrics: Vec<String>,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ConfigSpec {
-    pub name: String,
-    /// Scenario file, relative to the study file.
-    pub scenario: String,
-    /// Overrides by parameter path.
-    #[serde(default)]
-    pub set: BTreeMap<String, toml::Value>,
-}
-
-#[derive(Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct PlotsSpec {
-    /// Channels to overlay, one plot each (default: the standard plots).
-    #[serde(default)]
-    pub channels: Vec<String>,
-}
-
-/// 100·(x − baseline)/baseline; `None` where either is missing or the baseline is 0.
-pub fn change_pct(x: Option<f64>, base: Option<f64>) -> Option<f64> {
-    match (x, base) {
-        (Some(x), Some(b)) if b != 0.0 => Some(100.0 * (x - b) / b),
-        _ => None,
-    }
-}
+pub use ridelab::study::compare::{change_pct, CompareSpec, ConfigSpec, PlotsSpec, TableSpec};
 
 pub fn cmd(file: &Path, out: &OutDir) -> CliResult<()> {
     let f = file.display().to_string();
     let spec: CompareSpec = load(file)?;
-    if spec.schema_version != ridelab::scenario::schema::SCHEMA_VERSION {
-        return Err(CliError::new(
-            &f,
-            ridelab::Error::invalid("schema_version", "unsupported; allowed: 1"),
-        ));
-    }
-    if spec.config.is_empty() {
-        return Err(CliError::new(
-            &f,
-            ridelab::Error::invalid("config", "needs at least one [[config]]"),
-        ));
-    }
-    let mut names = std::collections::BTreeSet::new();
-    for (k, c) in spec.config.iter().enumerate() {
-        if !names.insert(c.name.clone()) {
-            return Err(CliError::new(
-                &f,
-                ridelab::Error::invalid(
-                    format!("config[{k}].name"),
-                    format!("duplicate configuration name `{}`", c.name),
-                ),
-            ));
-        }
-    }
-    let base_idx = spec
-        .config
-        .iter()
-        .position(|c| c.name == spec.baseline)
-        .ok_or_else(|| {
-            let all: Vec<&str> = spec.config.iter().map(|c| c.name.as_str()).collect();
-            CliError::new(
-                &f,
-                ridelab::Error::invalid(
-                    "baseline",
-                    format!(
-                        "unknown configuration `{}`; allowed: {}",
-                        spec.baseline,
-                        all.join(", ")
-                    ),
-                ),
-            )
-        })?;
-    let plans: Vec<RunPlan> = spec
-        .config
-        .iter()
-        .map(|c| RunPlan {
-            label: c.name.clone(),
-            scenario: beside(file, &c.scenario),
-            overrides: c.set.iter().map(|(k, v)| (k.clone(), v.clone())).collect(),
-        })
-        .collect();
+    let plan = ComparePlan::new(spec, file)?;
     // The scenarios the configurations read are inputs too: --out may not hold them.
-    let inputs: Vec<&Path> = plans.iter().map(|p| p.scenario.as_path()).collect();
+    let inputs: Vec<&Path> = plan.plans.iter().map(|p| p.scenario.as_path()).collect();
     let stage = Staging::new(&out.with_inputs(&inputs))?;
-    let t0 = Instant::now();
-    let results = run_all(&plans)?;
-    let wall = t0.elapsed().as_secs_f64();
-    let metrics = metric_names(&results);
+    let pb = progress(plan.plans.len());
+    let cmp = plan.run(&|| pb.inc(1))?;
+    pb.finish_and_clear();
+    let (spec, results, metrics) = (&cmp.plan.spec, &cmp.runs, &cmp.metrics);
+    let (base_idx, wall) = (cmp.plan.baseline, cmp.wall_time_s);
     let mut header = vec!["config".to_string()];
     header.extend(metrics.iter().cloned());
     header.extend(metrics.iter().map(|m| format!("{m}.change_pct")));
@@ -131,7 +29,7 @@ pub fn cmd(file: &Path, out: &OutDir) -> CliResult<()> {
     let mut text = header.join(",");
     text.push('\n');
     let mut rows = Vec::new();
-    for (c, (_, r)) in spec.config.iter().zip(&results) {
+    for (c, (_, r)) in spec.config.iter().zip(results.iter()) {
         let vals: Vec<Option<f64>> = metrics.iter().map(|m| r.metrics.get(m).copied()).collect();
         let pct: Vec<Option<f64>> = metrics
             .iter()
@@ -149,7 +47,7 @@ pub fn cmd(file: &Path, out: &OutDir) -> CliResult<()> {
     let runs: Vec<(String, &ridelab::sim::Recording)> = spec
         .config
         .iter()
-        .zip(&results)
+        .zip(results.iter())
         .map(|(c, (_, r))| (c.name.clone(), &r.recording))
         .collect();
     let mut blocks = vec![
@@ -161,7 +59,7 @@ pub fn cmd(file: &Path, out: &OutDir) -> CliResult<()> {
             ),
             ("baseline".into(), spec.baseline.clone()),
             ("ridelab version".into(), env!("CARGO_PKG_VERSION").into()),
-            ("timing".into(), timing_line(&results, wall)),
+            ("timing".into(), timing_line(results, wall)),
             ("generated".into(), crate::commands::run::timestamp()),
         ]),
     ];
@@ -230,7 +128,7 @@ pub fn cmd(file: &Path, out: &OutDir) -> CliResult<()> {
         blocks.push(Block::Heading(title));
         blocks.push(Block::Svg(svg));
     }
-    for (c, (s, r)) in spec.config.iter().zip(&results) {
+    for (c, (s, r)) in spec.config.iter().zip(results.iter()) {
         blocks.push(Block::Heading(format!("Configuration `{}`", c.name)));
         blocks.push(Block::Paragraph(crate::commands::run::summary_line(
             &s.name, r,
@@ -245,10 +143,10 @@ pub fn cmd(file: &Path, out: &OutDir) -> CliResult<()> {
         ),
     )?;
     let dir = stage.commit()?;
-    for (c, (_, r)) in spec.config.iter().zip(&results) {
+    for (c, (_, r)) in spec.config.iter().zip(results.iter()) {
         eprintln!("{}", crate::commands::run::summary_line(&c.name, r));
     }
-    eprintln!("{}", timing_line(&results, wall));
+    eprintln!("{}", timing_line(results, wall));
     eprintln!("wrote {}", dir.display());
     Ok(())
 }

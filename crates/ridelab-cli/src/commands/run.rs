@@ -9,44 +9,12 @@ use ridelab::sim::Recording;
 use serde_json::json;
 use std::collections::BTreeMap;
 use std::path::Path;
-use std::time::Instant;
 
-/// A finished run with its timing.
-pub struct RunResult {
-    pub recording: Recording,
-    /// What the controller reported about the run (e.g. MPC solve times and slack).
-    pub controller: Vec<(String, f64)>,
-    pub metrics: BTreeMap<String, f64>,
-    pub wall_time_s: f64,
-}
-
-impl RunResult {
-    pub fn real_time_factor(&self) -> f64 {
-        self.recording.duration / self.wall_time_s.max(1e-12)
-    }
-}
+pub use ridelab::study::RunResult;
 
 /// Runs a loaded scenario and computes its metrics; errors name the scenario file.
 pub fn execute(s: &Scenario, file: &str) -> CliResult<RunResult> {
-    let start = Instant::now();
-    let (recording, controller) = s.run_with_report().map_err(|e| CliError::new(file, e))?;
-    let wall_time_s = start.elapsed().as_secs_f64();
-    let loads: Vec<(String, f64)> = s
-        .model
-        .vehicle
-        .corners
-        .iter()
-        .zip(s.model.static_tire_loads())
-        .map(|(c, w)| (c.id.clone(), *w))
-        .collect();
-    let metrics = ridelab::metrics::summary::summarize(&recording, &loads)
-        .map_err(|e| CliError::new(file, e))?;
-    Ok(RunResult {
-        recording,
-        controller,
-        metrics,
-        wall_time_s,
-    })
+    ridelab::study::execute(s).map_err(|e| CliError::new(file, e))
 }
 
 /// The metrics.json document (docs/outputs.md).

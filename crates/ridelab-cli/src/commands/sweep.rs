@@ -1,172 +1,39 @@
 //! `ridelab sweep SWEEP.toml --out DIR`: parameter variations in parallel, one table row
 //! per run, overlay plots.
 
-use crate::error::{CliError, CliResult};
+use crate::error::CliResult;
 use crate::figures::{overlay, write_plot};
 use crate::output::{num, OutDir, Staging};
 use crate::report::{render_html, Block};
-use crate::study::{beside, load, metric_names, run_all, timing_line, RunPlan};
-use ridelab::scenario::{expand_preset, path, read_tree};
-use serde::Deserialize;
+use crate::study::{load, progress, timing_line};
+use ridelab::study::SweepPlan;
 use std::path::Path;
-use std::time::Instant;
 
-/// A sweep file (docs/scenarios.md, "Sweeps").
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SweepSpec {
-    pub schema_version: i64,
-    #[serde(default)]
-    pub name: Option<String>,
-    #[serde(default)]
-    pub description: Option<String>,
-    /// Base scenario, relative to the sweep file.
-    pub scenario: String,
-    /// "grid" (every combination, default) or "one-at-a-time" (each parameter alone,
-    /// the others at their base values).
-    #[serde(default)]
-    pub mode: Option<String>,
-    /// Fixed overrides by parameter path, applied to every run before the parameters
-    /// (e.g. the controller whose gains are swept).
-    #[serde(default)]
-    pub set: std::collections::BTreeMap<String, toml::Value>,
-    pub parameter: Vec<ParameterSpec>,
-    #[serde(default)]
-    pub plots: Option<crate::commands::compare::PlotsSpec>,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ParameterSpec {
-    /// Parameter path (docs/scenarios.md).
-    pub path: String,
-    /// Absolute values (SI).
-    #[serde(default)]
-    pub values: Option<Vec<f64>>,
-    /// Multiples of the base scenario's value.
-    #[serde(default)]
-    pub factors: Option<Vec<f64>>,
-}
+pub use ridelab::study::sweep::{ParameterSpec, SweepSpec};
 
 pub fn cmd(file: &Path, out: &OutDir) -> CliResult<()> {
     let f = file.display().to_string();
     let spec: SweepSpec = load(file)?;
-    let err = |p: String, m: String| CliError::new(&f, ridelab::Error::invalid(p, m));
-    if spec.schema_version != ridelab::scenario::schema::SCHEMA_VERSION {
-        return Err(err(
-            "schema_version".into(),
-            "unsupported; allowed: 1".into(),
-        ));
-    }
-    if spec.parameter.is_empty() {
-        return Err(err(
-            "parameter".into(),
-            "needs at least one [[parameter]]".into(),
-        ));
-    }
-    let scen = beside(file, &spec.scenario);
-    let mut base_tree =
-        read_tree(&scen).map_err(|e| CliError::new(scen.display().to_string(), e))?;
-    expand_preset(&mut base_tree).map_err(|e| CliError::new(scen.display().to_string(), e))?;
-    for (k, v) in &spec.set {
-        ridelab::scenario::apply_override(&mut base_tree, k, v.clone())
-            .map_err(|e| CliError::new(&f, e))?;
-    }
-    // Values per parameter.
-    let mut axes: Vec<(String, Vec<f64>, Option<f64>)> = Vec::new();
-    for (k, p) in spec.parameter.iter().enumerate() {
-        let at = format!("parameter[{k}]");
-        path::parse(&p.path).map_err(|e| err(format!("{at}.path"), e.to_string()))?;
-        let base = path::get(&base_tree, &p.path)
-            .map_err(|e| err(format!("{at}.path"), e.to_string()))?
-            .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)));
-        let vals = match (&p.values, &p.factors) {
-            (Some(v), None) => v.clone(),
-            (None, Some(fs)) => {
-                let b = base.ok_or_else(|| err(format!("{at}.factors"), format!("the base scenario has no numeric value at `{}` to scale; give `values`", p.path)))?;
-                fs.iter().map(|x| x * b).collect()
-            }
-            _ => return Err(err(at, "give exactly one of `values` or `factors`".into())),
-        };
-        if vals.is_empty() || vals.iter().any(|v| !v.is_finite()) {
-            return Err(err(
-                format!("{at}.values"),
-                "needs one or more finite numbers".into(),
-            ));
-        }
-        axes.push((p.path.clone(), vals, base));
-    }
-    // The runs: rows of (path, value) assignments.
-    let mut rows: Vec<Vec<(usize, f64)>> = Vec::new();
-    match spec.mode.as_deref().unwrap_or("grid") {
-        "grid" => {
-            rows.push(Vec::new());
-            for (k, (_, vals, _)) in axes.iter().enumerate() {
-                rows = rows
-                    .into_iter()
-                    .flat_map(|r| {
-                        vals.iter().map(move |v| {
-                            let mut r2 = r.clone();
-                            r2.push((k, *v));
-                            r2
-                        })
-                    })
-                    .collect();
-            }
-        }
-        "one-at-a-time" => {
-            for (k, (_, vals, _)) in axes.iter().enumerate() {
-                for v in vals {
-                    rows.push(vec![(k, *v)]);
-                }
-            }
-        }
-        other => {
-            return Err(err(
-                "mode".into(),
-                format!("unknown mode `{other}`; allowed: grid, one-at-a-time"),
-            ))
-        }
-    }
-    let plans: Vec<RunPlan> =
-        rows.iter()
-            .enumerate()
-            .map(|(i, r)| RunPlan {
-                label: r
-                    .iter()
-                    .map(|(k, v)| format!("{}={}", axes[*k].0, num(*v)))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-                    .to_string()
-                    + &format!(" (run {i})"),
-                scenario: scen.clone(),
-                overrides: spec
-                    .set
-                    .iter()
-                    .map(|(k, v)| (k.clone(), v.clone()))
-                    .chain(r.iter().map(|(k, v)| {
-                        (axes[*k].0.clone(), value_like(&base_tree, &axes[*k].0, *v))
-                    }))
-                    .collect(),
-            })
-            .collect();
+    let plan = SweepPlan::new(spec, file)?;
     // The base scenario is an input too: --out may not hold it.
-    let stage = Staging::new(&out.with_inputs(&[scen.as_path()]))?;
-    let t0 = Instant::now();
-    let results = run_all(&plans)?;
-    let wall = t0.elapsed().as_secs_f64();
-    let metrics = metric_names(&results);
+    let stage = Staging::new(&out.with_inputs(&[plan.scenario.as_path()]))?;
+    let pb = progress(plan.plans.len());
+    let sweep = plan.run(&|| pb.inc(1))?;
+    pb.finish_and_clear();
+    let plan = &sweep.plan;
+    let (spec, results, metrics, wall) =
+        (&plan.spec, &sweep.runs, &sweep.metrics, sweep.wall_time_s);
+    let (axes, rows, scen) = (&plan.axes, &plan.rows, &plan.scenario);
     let mut header = vec!["run".to_string()];
-    header.extend(axes.iter().map(|a| a.0.clone()));
+    header.extend(axes.iter().map(|a| a.path.clone()));
     header.extend(metrics.iter().cloned());
     let mut text = header.join(",") + "\n";
-    for (i, (r, (_, res))) in rows.iter().zip(&results).enumerate() {
+    for (i, (_, res)) in results.iter().enumerate() {
         let mut cells = vec![i.to_string()];
-        for (k, (_, _, base)) in axes.iter().enumerate() {
-            let v = r.iter().find(|(j, _)| *j == k).map(|(_, v)| *v).or(*base);
-            cells.push(v.map_or(String::new(), num));
+        for k in 0..axes.len() {
+            cells.push(plan.value(i, k).map_or(String::new(), num));
         }
-        for m in &metrics {
+        for m in metrics {
             cells.push(res.metrics.get(m).map_or(String::new(), |v| num(*v)));
         }
         text += &(cells.join(",") + "\n");
@@ -174,11 +41,11 @@ pub fn cmd(file: &Path, out: &OutDir) -> CliResult<()> {
     stage.write("results.csv", &text)?;
     let runs: Vec<(String, &ridelab::sim::Recording)> = rows
         .iter()
-        .zip(&results)
+        .zip(results.iter())
         .map(|(r, (_, res))| {
             (
                 r.iter()
-                    .map(|(k, v)| format!("{}={}", short(&axes[*k].0), num(*v)))
+                    .map(|(k, v)| format!("{}={}", short(&axes[*k].path), num(*v)))
                     .collect::<Vec<_>>()
                     .join(" "),
                 &res.recording,
@@ -198,7 +65,7 @@ pub fn cmd(file: &Path, out: &OutDir) -> CliResult<()> {
             ),
             ("base scenario".into(), scen.display().to_string()),
             ("ridelab version".into(), env!("CARGO_PKG_VERSION").into()),
-            ("timing".into(), timing_line(&results, wall)),
+            ("timing".into(), timing_line(results, wall)),
             ("generated".into(), crate::commands::run::timestamp()),
         ]),
     ];
@@ -216,23 +83,16 @@ pub fn cmd(file: &Path, out: &OutDir) -> CliResult<()> {
     blocks.push(Block::Heading("Results".into()));
     blocks.push(Block::Table {
         headers: std::iter::once("run".to_string())
-            .chain(axes.iter().map(|a| a.0.clone()))
+            .chain(axes.iter().map(|a| a.path.clone()))
             .chain(key.iter().map(|m| m.to_string()))
             .collect(),
-        rows: rows
+        rows: results
             .iter()
-            .zip(&results)
             .enumerate()
-            .map(|(i, (r, (_, res)))| {
+            .map(|(i, (_, res))| {
                 let mut c = vec![i.to_string()];
-                for (k, (_, _, base)) in axes.iter().enumerate() {
-                    c.push(
-                        r.iter()
-                            .find(|(j, _)| *j == k)
-                            .map(|(_, v)| *v)
-                            .or(*base)
-                            .map_or(String::new(), num),
-                    );
+                for k in 0..axes.len() {
+                    c.push(plan.value(i, k).map_or(String::new(), num));
                 }
                 c.extend(key.iter().map(|m| {
                     res.metrics
@@ -251,20 +111,9 @@ pub fn cmd(file: &Path, out: &OutDir) -> CliResult<()> {
         ),
     )?;
     let dir = stage.commit()?;
-    eprintln!("{}", timing_line(&results, wall));
+    eprintln!("{}", timing_line(results, wall));
     eprintln!("wrote {}", dir.display());
     Ok(())
-}
-
-/// The value to set: an integer where the base scenario has an integer and the value is
-/// whole (e.g. a seed), a float otherwise.
-fn value_like(base: &toml::Value, p: &str, v: f64) -> toml::Value {
-    match path::get(base, p) {
-        Ok(Some(toml::Value::Integer(_))) if v.fract() == 0.0 && v.abs() < 9.0e15 => {
-            toml::Value::Integer(v as i64)
-        }
-        _ => toml::Value::Float(v),
-    }
 }
 
 /// The last key of a path, for legends.

@@ -1,0 +1,51 @@
+//! Studies: many runs of one trip, as library functions that the CLI (and the Python
+//! package and FMUs to come) call. A study takes its spec (the schema of its study
+//! file), builds every scenario first so that bad input fails before any simulation,
+//! runs them in parallel on rayon's pool, and returns every run's recording and metrics;
+//! writing files is the caller's business.
+//!
+//! - [`run`]: one scenario run with its metrics and timing ([`RunResult`]);
+//! - [`plan`]: a list of runs ([`RunPlan`]) executed in parallel ([`run_all`]);
+//! - [`compare`]: configurations side by side against a baseline;
+//! - [`sweep`]: parameter variations on a grid or one at a time.
+
+pub mod compare;
+pub mod plan;
+pub mod run;
+pub mod sweep;
+
+pub use compare::{ComparePlan, CompareSpec, Comparison};
+pub use plan::{run_all, RunPlan};
+pub use run::{execute, RunResult};
+pub use sweep::{Sweep, SweepPlan, SweepSpec};
+
+use crate::error::{Error, Result};
+use std::path::{Path, PathBuf};
+
+/// Reads a study file and deserialises it; errors name the file and the key path, with
+/// serde's "expected one of" said as "allowed:".
+pub fn load<T: serde::de::DeserializeOwned>(file: &Path) -> Result<T> {
+    let f = file.display().to_string();
+    let tree = crate::scenario::read_tree(file).map_err(|e| e.in_file(&f))?;
+    serde_path_to_error::deserialize::<_, T>(tree).map_err(|e| {
+        let path = e.path().to_string();
+        let msg = e.into_inner().to_string();
+        Error::invalid(path, msg.replace(", expected one of", "; allowed:")).in_file(&f)
+    })
+}
+
+/// Resolves `rel` against the directory of `file` (study files name their scenarios
+/// relative to themselves).
+pub fn beside(file: &Path, rel: &str) -> PathBuf {
+    file.parent().unwrap_or(Path::new(".")).join(rel)
+}
+
+/// A number as study tables and labels write it: the shortest text that reads back as
+/// the same f64, and `0` for ±0.
+pub fn format_number(v: f64) -> String {
+    if v == 0.0 {
+        "0".into()
+    } else {
+        format!("{v}")
+    }
+}
