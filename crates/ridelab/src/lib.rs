@@ -4,6 +4,7 @@
 
 pub mod analysis;
 pub mod control;
+pub mod design;
 pub mod element;
 pub mod error;
 pub mod fuzzy;

@@ -75,7 +75,7 @@ fn column<'r>(r: &'r Recording, name: &str) -> &'r [f64] {
 #[test]
 fn an_lqr_gain_applies_by_name_to_a_plant_with_another_state_order() {
     let s = lqr_scenario();
-    let design = s.lqr.clone().unwrap();
+    let design = s.lqr().cloned().unwrap();
     let mut direct = StateFeedback::from_design(0.001, &design).unwrap();
     let a = Runner::run(&s.model, &mut direct, &s.settings).unwrap();
     // The scenario's own controller is the same law.
@@ -120,7 +120,7 @@ fn an_lqr_gain_applies_by_name_to_a_plant_with_another_state_order() {
 #[test]
 fn a_gain_on_other_state_names_is_refused_with_both_lists() {
     let s = lqr_scenario();
-    let design = s.lqr.clone().unwrap();
+    let design = s.lqr().cloned().unwrap();
     let mut states = design.states.clone();
     states[0] = "z_f".into();
     let mut wrong = StateFeedback::new(

@@ -359,7 +359,10 @@ fn mpc_respects_its_limits_and_reports_its_slack() {
     assert!(get("max_travel_slack_m") >= 0.0);
     assert!(get("mean_solve_time_s") > 0.0);
     // Φ x0 + Γ U against stepping x⁺ = A_d x + B_d u.
-    let m = s.mpc.clone().expect("model");
+    let m = match &s.design {
+        Some(ridelab::design::Design::Mpc(m)) => m.as_ref().clone(),
+        _ => panic!("no MPC model"),
+    };
     let mpc = ridelab::control::Mpc::new(m.clone()).expect("mpc");
     let x0 = [0.01, -0.002, 0.1, 0.3];
     let u: Vec<f64> = (0..10).map(|k| 100.0 * k as f64).collect();

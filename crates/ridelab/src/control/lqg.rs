@@ -75,6 +75,22 @@ impl Lqg {
         }
     }
 
+    /// The controller of an LQG design (a fresh estimate and noise stream).
+    pub fn from_design(d: &crate::design::LqgDesign) -> Self {
+        Self::new(
+            d.sample_time,
+            d.lqr.solution.k.clone(),
+            d.f.clone(),
+            d.g.clone(),
+            d.d.clone(),
+            d.measured.clone(),
+            d.noise_std.clone(),
+            d.noise_seed,
+            d.lqr.states.clone(),
+            d.lqr.inputs.clone(),
+        )
+    }
+
     fn normal(&mut self) -> f64 {
         let u = |r: &mut ChaCha8Rng| ((r.next_u64() >> 11) as f64 + 0.5) / (1u64 << 53) as f64;
         let (a, b) = (u(&mut self.rng), u(&mut self.rng));

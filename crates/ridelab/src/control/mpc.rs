@@ -34,18 +34,7 @@ pub struct MpcModel {
     pub commands: Vec<String>,
 }
 
-/// Zero-order-hold discretisation: exp([[A, B], [0, 0]] T) = [[A_d, B_d], [0, I]].
-pub fn c2d(a: &DMatrix<f64>, b: &DMatrix<f64>, ts: f64) -> (DMatrix<f64>, DMatrix<f64>) {
-    let (n, m) = (a.nrows(), b.ncols());
-    let mut aug = DMatrix::<f64>::zeros(n + m, n + m);
-    aug.view_mut((0, 0), (n, n)).copy_from(&(a * ts));
-    aug.view_mut((0, n), (n, m)).copy_from(&(b * ts));
-    let e = aug.exp();
-    (
-        e.view((0, 0), (n, n)).into_owned(),
-        e.view((0, n), (n, m)).into_owned(),
-    )
-}
+pub use crate::linalg::c2d;
 
 fn csc(m: &DMatrix<f64>, upper_only: bool) -> CscMatrix<f64> {
     let (rows, cols) = m.shape();

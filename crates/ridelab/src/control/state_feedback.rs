@@ -59,7 +59,7 @@ impl StateFeedback {
     }
 
     /// The controller of an LQR design, u = −K x on the design's states and inputs.
-    pub fn from_design(sample_time: f64, d: &crate::analysis::LqrDesign) -> Result<Self> {
+    pub fn from_design(sample_time: f64, d: &crate::design::LqrDesign) -> Result<Self> {
         Self::new(
             sample_time,
             d.solution.k.clone(),

@@ -1,8 +1,10 @@
-//! Linear algebra for control design: Lyapunov and Riccati equations.
+//! Linear algebra for control design: Lyapunov and Riccati equations, ZOH discretisation.
 
+pub mod c2d;
 pub mod care;
 pub mod lyapunov;
 
+pub use c2d::c2d;
 pub use care::{care, CareSolution};
 pub use lyapunov::lyapunov;
 

@@ -8,9 +8,12 @@
 
 pub mod build;
 pub mod damper_presets;
+pub mod designs;
 pub mod path;
 pub mod presets;
 pub mod schema;
+
+pub use designs::lqr_design;
 
 use crate::control::Controller;
 use crate::error::{Error, Result};
@@ -38,184 +41,11 @@ pub struct Scenario {
     pub seed: u64,
     pub uses_random: bool,
     pub seed_given: bool,
-    /// The LQR design (gain with its state and command names) when the controller is
-    /// `lqr` (designed once, when the scenario is built).
-    pub lqr: Option<crate::analysis::LqrDesign>,
-    /// The MPC prediction model when the controller is `mpc`.
-    pub mpc: Option<crate::control::MpcModel>,
-    /// The LQG controller (gain and discretised estimator) when the controller is `lqg`.
-    pub lqg: Option<crate::control::Lqg>,
+    /// The design the controller is built from (LQR, LQG or MPC: gains with their state
+    /// and command names and their verification), made once when the scenario is built.
+    pub design: Option<crate::design::Design>,
     /// Directory that relative file names (CSV roads) resolve against.
     pub base_dir: PathBuf,
-}
-
-/// The LQR design of a scenario's `[design.lqr]` weights for its model.
-pub fn lqr_design(model: &VehicleModel, w: &schema::LqrSpec) -> Result<crate::analysis::LqrDesign> {
-    let weights = crate::analysis::LqrWeights {
-        outputs: w.outputs.clone(),
-        states: w.states.clone(),
-        input: w.input_weight,
-    };
-    crate::analysis::design_lqr(model, &weights, "design.lqr")
-}
-
-/// The MPC prediction model: the `[design.lqr]` design discretised by zero-order hold at
-/// the sample time, the LQR's P as terminal cost, the travel row of the linearised model.
-#[allow(clippy::too_many_arguments)]
-pub fn mpc_model(
-    model: &VehicleModel,
-    w: &schema::LqrSpec,
-    sample_time: f64,
-    horizon: i64,
-    travel_max: f64,
-    slack_weight: f64,
-    max_force: f64,
-) -> Result<crate::control::MpcModel> {
-    crate::error::require_positive("control.sample_time", sample_time)?;
-    crate::error::require_positive("control.travel_max", travel_max)?;
-    crate::error::require_positive("control.slack_weight", slack_weight)?;
-    crate::error::require_positive("control.max_force", max_force)?;
-    if horizon < 1 {
-        return Err(Error::invalid(
-            "control.horizon",
-            format!("must be a whole number >= 1 (samples), got {horizon}"),
-        ));
-    }
-    let d = lqr_design(model, w)?;
-    let lin = crate::analysis::linearize(model)?;
-    let rows: Vec<usize> = lin
-        .outputs
-        .iter()
-        .enumerate()
-        .filter(|(_, n)| n.ends_with(".travel"))
-        .map(|(k, _)| k)
-        .collect();
-    let c = nalgebra::DMatrix::from_fn(rows.len(), lin.a.nrows(), |i, j| lin.c[(rows[i], j)]);
-    let (ad, bd) = crate::control::mpc::c2d(&d.a, &d.b, sample_time);
-    Ok(crate::control::MpcModel {
-        ad,
-        bd,
-        q: d.q,
-        r: d.r,
-        n: d.n,
-        p: d.solution.p,
-        travel_rows: c,
-        travel_max,
-        slack_weight,
-        u_max: max_force,
-        horizon: horizon as usize,
-        sample_time,
-        states: d.states.clone(),
-        commands: d.inputs.clone(),
-    })
-}
-
-/// LQG: the LQR gain and a steady-state Kalman filter. The road height enters as white
-/// noise of intensity `road_noise` through the road columns of the linear model; each
-/// measured channel y = C x + D u carries white noise of standard deviation σ at the
-/// sample time, i.e. intensity σ² T_s. The filter Riccati equation is the dual CARE
-/// (Aᵀ, Cᵀ, G W Gᵀ, V), L = P Cᵀ V⁻¹, and the estimator is discretised by zero-order hold.
-pub fn lqg_controller(
-    model: &VehicleModel,
-    w: &schema::LqrSpec,
-    g: &schema::LqgSpec,
-    sample_time: f64,
-) -> Result<crate::control::Lqg> {
-    use nalgebra::DMatrix;
-    crate::error::require_positive("control.sample_time", sample_time)?;
-    crate::error::require_positive("design.lqg.road_noise", g.road_noise)?;
-    if g.measured.is_empty() {
-        return Err(Error::invalid(
-            "design.lqg.measured",
-            "needs at least one measured channel",
-        ));
-    }
-    let d = lqr_design(model, w)?;
-    let lin = crate::analysis::linearize(model)?;
-    let nx = lin.a.nrows();
-    let cmd: Vec<usize> = lin
-        .inputs
-        .iter()
-        .enumerate()
-        .filter(|(_, n)| n.ends_with(".command"))
-        .map(|(k, _)| k)
-        .collect();
-    let road: Vec<usize> = lin
-        .inputs
-        .iter()
-        .enumerate()
-        .filter(|(_, n)| n.ends_with(".road"))
-        .map(|(k, _)| k)
-        .collect();
-    let mut rows = Vec::new();
-    let mut names = Vec::new();
-    let mut stds = Vec::new();
-    for (name, &sd) in &g.measured {
-        let at = format!("design.lqg.measured.{name}");
-        crate::error::require_positive(&at, sd)?;
-        let r = lin.outputs.iter().position(|o| o == name).ok_or_else(|| {
-            Error::invalid(
-                &at,
-                "unknown measured channel (see channels.json of a run for the names)",
-            )
-        })?;
-        rows.push(r);
-        names.push(name.clone());
-        stds.push(sd);
-    }
-    let ny = rows.len();
-    let nu = cmd.len();
-    let c = DMatrix::from_fn(ny, nx, |i, j| lin.c[(rows[i], j)]);
-    let dm = DMatrix::from_fn(ny, nu, |i, j| lin.d[(rows[i], cmd[j])]);
-    let gmat = DMatrix::from_fn(nx, road.len(), |i, j| lin.b[(i, road[j])]);
-    let qf = &gmat * gmat.transpose() * g.road_noise;
-    let v = DMatrix::from_diagonal(&nalgebra::DVector::from_iterator(
-        ny,
-        stds.iter().map(|s| s * s * sample_time),
-    ));
-    let filt = crate::linalg::care(
-        &lin.a.transpose(),
-        &c.transpose(),
-        &qf,
-        &v,
-        &DMatrix::zeros(nx, ny),
-    )
-    .map_err(|e| match e {
-        Error::Linalg(m) => Error::invalid("design.lqg", format!("Kalman filter: {m}")),
-        other => other,
-    })?;
-    let vinv = v
-        .clone()
-        .try_inverse()
-        .ok_or_else(|| Error::invalid("design.lqg.measured", "singular noise covariance"))?;
-    let l = &filt.p * c.transpose() * vinv;
-    let ae = &lin.a - &l * &c;
-    let mut be = DMatrix::zeros(nx, nu + ny);
-    be.view_mut((0, 0), (nx, nu)).copy_from(&(&d.b - &l * &dm));
-    be.view_mut((0, nu), (nx, ny)).copy_from(&l);
-    let (f, gd) = crate::control::mpc::c2d(&ae, &be, sample_time);
-    let seed = match g.seed {
-        Some(s) if s >= 0 => s as u64,
-        Some(s) => {
-            return Err(Error::invalid(
-                "design.lqg.seed",
-                format!("must be a non-negative integer, got {s}"),
-            ))
-        }
-        None => 0,
-    };
-    Ok(crate::control::Lqg::new(
-        sample_time,
-        d.solution.k,
-        f,
-        gd,
-        dm,
-        names,
-        stds,
-        seed,
-        d.states.clone(),
-        d.inputs.clone(),
-    ))
 }
 
 /// Parses TOML text into a tree; syntax errors become `Invalid` at path "(syntax)".
@@ -572,55 +402,7 @@ impl Scenario {
             .map_err(|e| rename_err(e, &renames))?;
         let loads = build::loads(&spec.loads)?;
         let model = VehicleModel::new(vehicle, road, loads)?;
-        let mpc = match (
-            &spec.control,
-            spec.design.as_ref().and_then(|d| d.lqr.as_ref()),
-        ) {
-            (
-                schema::ControlSpec::Mpc {
-                    sample_time,
-                    horizon,
-                    travel_max,
-                    slack_weight,
-                    max_force,
-                },
-                Some(w),
-            ) => Some(mpc_model(
-                &model,
-                w,
-                *sample_time,
-                *horizon,
-                *travel_max,
-                *slack_weight,
-                *max_force,
-            )?),
-            (schema::ControlSpec::Mpc { .. }, None) => return Err(Error::invalid(
-                "design.lqr",
-                "missing: control.type = \"mpc\" takes its stage weights from a [design.lqr] table",
-            )),
-            _ => None,
-        };
-        let lqg = match (&spec.control, spec.design.as_ref()) {
-            (schema::ControlSpec::Lqg { sample_time }, Some(schema::DesignSpec { lqr: Some(w), lqg: Some(g) })) => {
-                Some(lqg_controller(&model, w, g, *sample_time)?)
-            }
-            (schema::ControlSpec::Lqg { .. }, _) => {
-                return Err(Error::invalid("design.lqg", "missing: control.type = \"lqg\" needs [design.lqr] (weights) and [design.lqg] (measurements and noise)"))
-            }
-            _ => None,
-        };
-        let lqr =
-            match (
-                &spec.control,
-                spec.design.as_ref().and_then(|d| d.lqr.as_ref()),
-            ) {
-                (schema::ControlSpec::Lqr { .. }, Some(w)) => Some(lqr_design(&model, w)?),
-                (schema::ControlSpec::Lqr { .. }, None) => return Err(Error::invalid(
-                    "design.lqr",
-                    "missing: control.type = \"lqr\" needs a [design.lqr] table with the weights",
-                )),
-                _ => None,
-            };
+        let design = designs::controller_design(&spec, &model)?;
         // Build and bind the controller once now, so that bad input (unknown channels,
         // command counts) fails before any run.
         let mut probe = build::controller(
@@ -628,9 +410,7 @@ impl Scenario {
             &model.vehicle,
             model.command_index(),
             base_dir,
-            lqr.as_ref(),
-            mpc.as_ref(),
-            lqg.as_ref(),
+            design.as_ref(),
         )?;
         probe.bind(&crate::control::Signature::of(&model))?;
         let name = spec
@@ -647,11 +427,15 @@ impl Scenario {
             seed,
             uses_random,
             seed_given,
-            lqr,
-            mpc,
-            lqg,
+            design,
             base_dir: base_dir.to_path_buf(),
         })
+    }
+
+    /// The LQR design of the scenario's controller (LQR or LQG), with its state and
+    /// command names and closed-loop eigenvalues.
+    pub fn lqr(&self) -> Option<&crate::design::LqrDesign> {
+        self.design.as_ref().and_then(|d| d.lqr())
     }
 
     /// A fresh controller for one run.
@@ -661,9 +445,7 @@ impl Scenario {
             &self.model.vehicle,
             self.model.command_index(),
             &self.base_dir,
-            self.lqr.as_ref(),
-            self.mpc.as_ref(),
-            self.lqg.as_ref(),
+            self.design.as_ref(),
         )
     }
 

@@ -1,7 +1,7 @@
 //! LQR design for the linear vehicle models: output and state weights turned into the
 //! (Q, R, N) of the Riccati equation, solved with its verification.
 
-use super::linear::{linearize, LinearModel};
+use crate::analysis::linear::{linearize, LinearModel};
 use crate::error::{Error, Result};
 use crate::linalg::{care, CareSolution};
 use crate::vehicle::VehicleModel;
