@@ -28,13 +28,22 @@ fn main() -> ridelab::Result<()> {
         plots: None,
     };
     let sweep = SweepPlan::new(spec, &file)?.run(&|| {})?;
-    let travel = |i: usize| sweep.runs[i].1.metrics.get("wheel.travel.peak").copied();
+    let travel = |i: usize| sweep.runs[i].1.metrics.get("wheel.travel.peak");
     for i in 0..sweep.runs.len() {
         println!(
-            "damper {:.0} N·s/m: wheel.travel.peak {:.4} m, body.heave_acc.rms {:.3} m/s²",
+            "damper {:.0} N·s/m: wheel.travel.peak {:.4} {}, body.heave_acc.rms {:.3}",
             sweep.plan.value(i, 0).unwrap_or(f64::NAN),
             travel(i).unwrap_or(f64::NAN),
-            sweep.runs[i].1.metrics["body.heave_acc.rms"]
+            sweep.runs[i]
+                .1
+                .metrics
+                .unit("wheel.travel.peak")
+                .unwrap_or("?"),
+            sweep.runs[i]
+                .1
+                .metrics
+                .get("body.heave_acc.rms")
+                .unwrap_or(f64::NAN)
         );
     }
     assert_eq!(sweep.runs.len(), 3);

@@ -194,7 +194,7 @@ fn invalid_controllers_are_located() {
         .contains("needs commanded dampers"));
 }
 
-fn study_run(config: &str) -> std::collections::BTreeMap<String, f64> {
+fn study_run(config: &str) -> ridelab::metrics::Metrics {
     let dir = repo_root().join("studies/fullcar-mr-fuzzy");
     let cmp: toml::Value =
         ridelab::scenario::read_tree(&dir.join("compare.toml")).expect("compare.toml");

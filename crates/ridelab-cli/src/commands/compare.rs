@@ -30,10 +30,10 @@ pub fn cmd(file: &Path, out: &OutDir) -> CliResult<()> {
     text.push('\n');
     let mut rows = Vec::new();
     for (c, (_, r)) in spec.config.iter().zip(results.iter()) {
-        let vals: Vec<Option<f64>> = metrics.iter().map(|m| r.metrics.get(m).copied()).collect();
+        let vals: Vec<Option<f64>> = metrics.iter().map(|m| r.metrics.get(m)).collect();
         let pct: Vec<Option<f64>> = metrics
             .iter()
-            .map(|m| change_pct(r.metrics.get(m).copied(), base.get(m).copied()))
+            .map(|m| change_pct(r.metrics.get(m), base.get(m)))
             .collect();
         let cells: Vec<String> = vals
             .iter()

@@ -4,10 +4,10 @@ use crate::error::{CliError, CliResult};
 use crate::figures;
 use crate::output::{csv, json, num, OutDir, Staging};
 use crate::report::{render_html, Block};
+use ridelab::metrics::Metrics;
 use ridelab::scenario::Scenario;
 use ridelab::sim::Recording;
 use serde_json::json;
-use std::collections::BTreeMap;
 use std::path::Path;
 
 pub use ridelab::study::RunResult;
@@ -24,7 +24,7 @@ pub fn metrics_json(s: &Scenario, r: &RunResult) -> serde_json::Value {
         "ridelab_version": env!("CARGO_PKG_VERSION"),
         "scenario": s.name,
         "seed": if s.uses_random || s.seed_given { json!(s.seed) } else { serde_json::Value::Null },
-        "metrics": r.metrics,
+        "metrics": r.metrics.values(),
         "controller": r.controller.iter().map(|(k, v)| (k.clone(), json!(v))).collect::<serde_json::Map<String, serde_json::Value>>(),
         "run": {
             "wall_time_s": r.wall_time_s,
@@ -74,7 +74,7 @@ pub fn channels_json(rec: &Recording) -> serde_json::Value {
 }
 
 /// Metrics as report table rows: channel, rms, peak, crest.
-pub fn metric_rows(rec: &Recording, m: &BTreeMap<String, f64>) -> Vec<Vec<String>> {
+pub fn metric_rows(rec: &Recording, m: &Metrics) -> Vec<Vec<String>> {
     rec.channels
         .iter()
         .map(|c| {
@@ -92,16 +92,23 @@ pub fn metric_rows(rec: &Recording, m: &BTreeMap<String, f64>) -> Vec<Vec<String
         .collect()
 }
 
-/// Key ride metrics (weighted acceleration, VDV, tyre load) as key-value pairs.
-pub fn key_metrics(m: &BTreeMap<String, f64>) -> Vec<(String, String)> {
+/// Key ride metrics (weighted acceleration, VDV, tyre load) as key-value pairs, each
+/// with its unit.
+pub fn key_metrics(m: &Metrics) -> Vec<(String, String)> {
     m.iter()
-        .filter(|(k, _)| {
-            k.ends_with(".wk_rms")
-                || k.ends_with(".vdv")
-                || k.ends_with(".rel_rms")
-                || k.ends_with(".lift_off_fraction")
+        .filter(|k| {
+            let n = &k.name;
+            n.ends_with(".wk_rms")
+                || n.ends_with(".vdv")
+                || n.ends_with(".rel_rms")
+                || n.ends_with(".lift_off_fraction")
         })
-        .map(|(k, v)| (k.clone(), format!("{v:.6}")))
+        .map(|k| {
+            (
+                format!("{} [{}]", k.name, k.unit),
+                format!("{:.6}", k.value),
+            )
+        })
         .collect()
 }
 

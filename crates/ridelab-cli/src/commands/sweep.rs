@@ -34,7 +34,7 @@ pub fn cmd(file: &Path, out: &OutDir) -> CliResult<()> {
             cells.push(plan.value(i, k).map_or(String::new(), num));
         }
         for m in metrics {
-            cells.push(res.metrics.get(m).map_or(String::new(), |v| num(*v)));
+            cells.push(res.metrics.get(m).map_or(String::new(), num));
         }
         text += &(cells.join(",") + "\n");
     }
@@ -96,7 +96,7 @@ pub fn cmd(file: &Path, out: &OutDir) -> CliResult<()> {
                 }
                 c.extend(key.iter().map(|m| {
                     res.metrics
-                        .get(*m)
+                        .get(m)
                         .map_or(String::new(), |v| format!("{v:.6}"))
                 }));
                 c

@@ -1,5 +1,8 @@
 //! Ride metrics: r.m.s., peak, crest factor, ISO 2631-1 weighting and VDV, Welch PSD.
 
 pub mod iso2631;
+pub mod metric;
 pub mod psd;
 pub mod summary;
+
+pub use metric::{Metric, Metrics};

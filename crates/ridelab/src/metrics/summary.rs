@@ -1,9 +1,9 @@
 //! The metrics of one run (docs/outputs.md, `metrics.json`).
 
 use super::iso2631::{vdv, weight_signal, Weighting};
+use super::metric::Metrics;
 use crate::error::{Error, Result};
 use crate::sim::Recording;
-use std::collections::BTreeMap;
 
 /// r.m.s. over the samples: sqrt(Σ x_k² / N).
 pub fn rms(x: &[f64]) -> f64 {
@@ -36,9 +36,13 @@ pub const WEIGHTED_CHANNELS: [&str; 2] = ["body.heave_acc", "seat.heave_acc"];
 /// - `corner_mean.<stat>`: the mean over the corners of `<c>.<stat>` (models with more
 ///   than one corner), e.g. `corner_mean.body_vel.rms`.
 ///
+/// Units: `rms`, `peak` and `wk_rms` in the channel's unit, `crest`, `rel_rms` and
+/// `lift_off_fraction` are ratios (`1`), `vdv` in m/s^1.75, `energy` in J, `mean` power
+/// in W; a `corner_mean` has its corners' unit.
+///
 /// `static_loads` pairs corner ids with static tyre loads (N), in corner order.
-pub fn summarize(rec: &Recording, static_loads: &[(String, f64)]) -> Result<BTreeMap<String, f64>> {
-    let mut m = BTreeMap::new();
+pub fn summarize(rec: &Recording, static_loads: &[(String, f64)]) -> Result<Metrics> {
+    let mut m = Metrics::default();
     if rec.t.len() < 2 {
         return Err(Error::invalid(
             "simulation",
@@ -49,32 +53,35 @@ pub fn summarize(rec: &Recording, static_loads: &[(String, f64)]) -> Result<BTre
     for (ch, x) in rec.channels.iter().zip(&rec.data) {
         let r = rms(x);
         let p = peak(x);
-        m.insert(format!("{}.rms", ch.name), r);
-        m.insert(format!("{}.peak", ch.name), p);
+        let unit = ch.unit.as_str();
+        m.insert(format!("{}.rms", ch.name), unit, r);
+        m.insert(format!("{}.peak", ch.name), unit, p);
         if r > 0.0 {
-            m.insert(format!("{}.crest", ch.name), p / r);
+            m.insert(format!("{}.crest", ch.name), "1", p / r);
         }
         if ch.name.ends_with(".actuator_power") {
             // Net mechanical energy delivered (J, trapezoidal) and the mean power (W).
             let e: f64 = x.windows(2).map(|w| 0.5 * (w[0] + w[1]) * dt).sum();
-            m.insert(format!("{}.energy", ch.name), e);
-            m.insert(format!("{}.mean", ch.name), e / rec.duration);
+            m.insert(format!("{}.energy", ch.name), "J", e);
+            m.insert(format!("{}.mean", ch.name), "W", e / rec.duration);
         }
         if WEIGHTED_CHANNELS.contains(&ch.name.as_str()) || ch.name.ends_with(".body_acc") {
             let w = weight_signal(Weighting::Wk, x, dt)?;
             m.insert(
                 format!("{}.wk_rms", ch.name),
+                unit,
                 super::iso2631::weighted_rms(Weighting::Wk, x, dt)?,
             );
-            m.insert(format!("{}.vdv", ch.name), vdv(&w, dt));
+            m.insert(format!("{}.vdv", ch.name), "m/s^1.75", vdv(&w, dt));
         }
     }
     for (id, w) in static_loads {
         if let Some(f) = rec.channel(&format!("{id}.tire_force")) {
-            m.insert(format!("{id}.tire_force.rel_rms"), rms(f) / w);
+            m.insert(format!("{id}.tire_force.rel_rms"), "1", rms(f) / w);
             let off = f.iter().filter(|v| *w + **v <= 0.0).count();
             m.insert(
                 format!("{id}.lift_off_fraction"),
+                "1",
                 off as f64 / f.len() as f64,
             );
         }
@@ -83,29 +90,79 @@ pub fn summarize(rec: &Recording, static_loads: &[(String, f64)]) -> Result<BTre
     // mean of `<c>.<stat>` over every corner that has it — present only if all do.
     if static_loads.len() > 1 {
         let first = &static_loads[0].0;
-        let rests: Vec<String> = m
-            .keys()
-            .filter_map(|k| k.strip_prefix(&format!("{first}.")).map(str::to_string))
+        let rests: Vec<(String, String)> = m
+            .iter()
+            .filter_map(|k| {
+                k.name
+                    .strip_prefix(&format!("{first}."))
+                    .map(|r| (r.to_string(), k.unit.clone()))
+            })
             .collect();
-        for rest in rests {
+        for (rest, unit) in rests {
             let vals: Vec<f64> = static_loads
                 .iter()
-                .filter_map(|(id, _)| m.get(&format!("{id}.{rest}")).copied())
+                .filter_map(|(id, _)| m.get(&format!("{id}.{rest}")))
                 .collect();
             if vals.len() == static_loads.len() {
                 m.insert(
                     format!("corner_mean.{rest}"),
+                    unit,
                     vals.iter().sum::<f64>() / vals.len() as f64,
                 );
             }
         }
     }
-    if let Some((k, v)) = m.iter().find(|(_, v)| !v.is_finite()) {
+    if let Some(k) = m.iter().find(|k| !k.value.is_finite()) {
         return Err(Error::Diverged {
             t: rec.duration,
-            state: format!("metric {k}"),
-            value: *v,
+            state: format!("metric {}", k.name),
+            value: k.value,
         });
     }
     Ok(m)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::Channel;
+
+    /// A 1 Hz sine of amplitude 2 on `body.heave_acc` and a constant tyre force, 10 s.
+    fn recording() -> Recording {
+        let t: Vec<f64> = (0..=1000).map(|k| k as f64 * 0.01).collect();
+        let acc = t
+            .iter()
+            .map(|s| 2.0 * (2.0 * std::f64::consts::PI * s).sin())
+            .collect();
+        Recording {
+            channels: vec![
+                Channel::new("body.heave_acc", "m/s^2", "body acceleration"),
+                Channel::new("wheel.tire_force", "N", "dynamic tyre force"),
+            ],
+            data: vec![acc, vec![-500.0; t.len()]],
+            t,
+            stats: Default::default(),
+            duration: 10.0,
+        }
+    }
+
+    #[test]
+    fn metrics_carry_their_units_and_closed_form_values() {
+        let m = summarize(&recording(), &[("wheel".into(), 2000.0)]).expect("metrics");
+        // r.m.s. of A sin over whole periods is A/√2 (sampled: one extra sample at 0).
+        let rms = m.get("body.heave_acc.rms").expect("rms");
+        assert!((rms - 2.0 / 2f64.sqrt()).abs() < 2e-3, "{rms}");
+        assert_eq!(m.unit("body.heave_acc.rms"), Some("m/s^2"));
+        assert_eq!(m.unit("body.heave_acc.wk_rms"), Some("m/s^2"));
+        assert_eq!(m.unit("body.heave_acc.vdv"), Some("m/s^1.75"));
+        assert_eq!(m.unit("body.heave_acc.crest"), Some("1"));
+        assert_eq!(m.unit("wheel.tire_force.peak"), Some("N"));
+        assert_eq!(m.unit("wheel.tire_force.rel_rms"), Some("1"));
+        assert_eq!(m.get("wheel.tire_force.rel_rms"), Some(0.25));
+        assert_eq!(m.get("wheel.lift_off_fraction"), Some(0.0));
+        assert!(
+            m.iter().all(|k| !k.unit.is_empty()),
+            "a metric without unit"
+        );
+    }
 }

@@ -159,7 +159,7 @@ pub struct Comparison {
 impl Comparison {
     /// Metric `m` of configuration `k`, if that run has it.
     pub fn value(&self, k: usize, m: &str) -> Option<f64> {
-        self.runs[k].1.metrics.get(m).copied()
+        self.runs[k].1.metrics.get(m)
     }
     /// 100·(x − baseline)/baseline of metric `m` for configuration `k`.
     pub fn change_pct(&self, k: usize, m: &str) -> Option<f64> {

@@ -71,6 +71,9 @@ pub fn run_all(
 
 /// Union of metric names over runs, sorted.
 pub fn metric_names(results: &[(Scenario, RunResult)]) -> Vec<String> {
-    let set: BTreeSet<&String> = results.iter().flat_map(|(_, r)| r.metrics.keys()).collect();
+    let set: BTreeSet<&String> = results
+        .iter()
+        .flat_map(|(_, r)| r.metrics.names())
+        .collect();
     set.into_iter().cloned().collect()
 }

@@ -1,9 +1,9 @@
 //! One run of a scenario with its metrics and timing.
 
 use crate::error::Result;
+use crate::metrics::Metrics;
 use crate::scenario::Scenario;
 use crate::sim::Recording;
-use std::collections::BTreeMap;
 use std::time::Instant;
 
 /// A finished run: the recording, what the controller reported, the metrics of
@@ -12,7 +12,8 @@ pub struct RunResult {
     pub recording: Recording,
     /// What the controller reported about the run (e.g. MPC solve times and slack).
     pub controller: Vec<(String, f64)>,
-    pub metrics: BTreeMap<String, f64>,
+    /// Every metric with its unit (docs/outputs.md, metrics.json).
+    pub metrics: Metrics,
     pub wall_time_s: f64,
 }
 
