@@ -72,3 +72,35 @@ impl DamperElement for BilinearDamper {
         true
     }
 }
+
+/// `type = "linear"`: `coefficient` c ≥ 0 (N·s/m).
+#[derive(Debug, Clone, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinearParams {
+    pub coefficient: f64,
+}
+
+impl super::DamperParams for LinearParams {
+    fn build(&self, path: &str) -> crate::Result<std::sync::Arc<dyn DamperElement>> {
+        Ok(std::sync::Arc::new(LinearDamper {
+            coefficient: require_non_negative(&format!("{path}.coefficient"), self.coefficient)?,
+        }))
+    }
+}
+
+/// `type = "bilinear"`: `bump` and `rebound` coefficients ≥ 0 (N·s/m).
+#[derive(Debug, Clone, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct BilinearParams {
+    pub bump: f64,
+    pub rebound: f64,
+}
+
+impl super::DamperParams for BilinearParams {
+    fn build(&self, path: &str) -> crate::Result<std::sync::Arc<dyn DamperElement>> {
+        Ok(std::sync::Arc::new(BilinearDamper {
+            bump: require_non_negative(&format!("{path}.bump"), self.bump)?,
+            rebound: require_non_negative(&format!("{path}.rebound"), self.rebound)?,
+        }))
+    }
+}

@@ -13,7 +13,10 @@ pub mod damper;
 pub mod mr_bingham;
 pub mod mr_bouc_wen;
 pub mod mr_spencer;
+pub mod params;
 pub mod spring;
+#[cfg(test)]
+pub mod test_only;
 
 pub use actuator::Actuator;
 pub use affine::Affine;
@@ -22,6 +25,7 @@ pub use damper::{BilinearDamper, LinearDamper};
 pub use mr_bingham::BinghamMr;
 pub use mr_bouc_wen::BoucWenMr;
 pub use mr_spencer::SpencerMr;
+pub use params::{AffineParams, DamperParams};
 pub use spring::LinearSpring;
 
 /// The unit of a command an element accepts.

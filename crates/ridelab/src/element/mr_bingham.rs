@@ -65,3 +65,50 @@ impl DamperElement for BinghamMr {
         r[0] = self.coil.rate(s[0], inp.command);
     }
 }
+
+/// `type = "mr-bingham"`: the coil (`command_unit`, `command_min`, `command_max`, `eta`),
+/// `force_scale`, f_c(i), c₀(i), the offset `f0` (default 0) and `v_smooth` > 0, SI.
+#[derive(Debug, Clone, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct BinghamParams {
+    #[serde(default)]
+    pub preset: Option<String>,
+    #[serde(default)]
+    pub source: Option<String>,
+    /// "A" (current) or "V" (voltage).
+    pub command_unit: String,
+    pub command_min: f64,
+    pub command_max: f64,
+    /// First-order command lag rate η (s⁻¹).
+    pub eta: f64,
+    /// Multiplies every force coefficient (sizes the damper; default 1).
+    #[serde(default)]
+    pub force_scale: Option<f64>,
+    pub fc: super::AffineParams,
+    pub c0: super::AffineParams,
+    #[serde(default)]
+    pub f0: f64,
+    pub v_smooth: f64,
+}
+
+impl super::DamperParams for BinghamParams {
+    fn build(&self, path: &str) -> crate::Result<std::sync::Arc<dyn DamperElement>> {
+        use super::params::{coil, force_scale};
+        use crate::error::{require_finite, require_positive};
+        let c = coil(
+            path,
+            &self.command_unit,
+            self.command_min,
+            self.command_max,
+            self.eta,
+        )?;
+        let s = force_scale(path, self.force_scale)?;
+        Ok(std::sync::Arc::new(BinghamMr {
+            fc: self.fc.over(&format!("{path}.fc"), &c, false)?.scaled(s),
+            c0: self.c0.over(&format!("{path}.c0"), &c, false)?.scaled(s),
+            f0: s * require_finite(&format!("{path}.f0"), self.f0)?,
+            v_smooth: require_positive(&format!("{path}.v_smooth"), self.v_smooth)?,
+            coil: c,
+        }))
+    }
+}

@@ -44,7 +44,7 @@ impl DamperElement for BoucWenMr {
         require_finite(&format!("{path}.gamma"), self.gamma)?;
         require_finite(&format!("{path}.beta"), self.beta)?;
         require_finite(&format!("{path}.delta"), self.delta)?;
-        super::mr_spencer::require_exponent(path, self.n)
+        super::params::exponent(path, self.n).map(|_| ())
     }
     fn n_states(&self) -> usize {
         2
@@ -81,5 +81,60 @@ impl DamperElement for BoucWenMr {
             - self.beta * v * powabs(z, self.n)
             + self.delta * v;
         r[I] = self.coil.rate(s[I], inp.command);
+    }
+}
+
+/// `type = "mr-bouc-wen"`: the coil (`command_unit`, `command_min`, `command_max`, `eta`),
+/// `force_scale`, c(i), k(i), α(i) and γ, β, δ, n of source study 000, SI.
+#[derive(Debug, Clone, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoucWenParams {
+    #[serde(default)]
+    pub preset: Option<String>,
+    #[serde(default)]
+    pub source: Option<String>,
+    /// "A" (current) or "V" (voltage).
+    pub command_unit: String,
+    pub command_min: f64,
+    pub command_max: f64,
+    /// First-order command lag rate η (s⁻¹).
+    pub eta: f64,
+    /// Multiplies every force coefficient (sizes the damper; default 1).
+    #[serde(default)]
+    pub force_scale: Option<f64>,
+    pub c: super::AffineParams,
+    pub k: super::AffineParams,
+    pub alpha: super::AffineParams,
+    pub gamma: f64,
+    pub beta: f64,
+    pub delta: f64,
+    pub n: f64,
+}
+
+impl super::DamperParams for BoucWenParams {
+    fn build(&self, path: &str) -> crate::Result<std::sync::Arc<dyn DamperElement>> {
+        use super::params::{coil, exponent, force_scale};
+        use crate::error::require_finite;
+        let c = coil(
+            path,
+            &self.command_unit,
+            self.command_min,
+            self.command_max,
+            self.eta,
+        )?;
+        let s = force_scale(path, self.force_scale)?;
+        Ok(std::sync::Arc::new(BoucWenMr {
+            c: self.c.over(&format!("{path}.c"), &c, false)?.scaled(s),
+            k: self.k.over(&format!("{path}.k"), &c, false)?.scaled(s),
+            alpha: self
+                .alpha
+                .over(&format!("{path}.alpha"), &c, false)?
+                .scaled(s),
+            gamma: require_finite(&format!("{path}.gamma"), self.gamma)?,
+            beta: require_finite(&format!("{path}.beta"), self.beta)?,
+            delta: require_finite(&format!("{path}.delta"), self.delta)?,
+            n: exponent(path, self.n)?,
+            coil: c,
+        }))
     }
 }

@@ -58,18 +58,6 @@ pub(crate) fn powabs(z: f64, p: f64) -> f64 {
     }
 }
 
-/// The Bouc-Wen exponent n: finite and ≥ 1 (|z|ⁿ⁻¹ must stay bounded at z = 0).
-pub(crate) fn require_exponent(path: &str, n: f64) -> crate::Result<()> {
-    if n.is_finite() && n >= 1.0 {
-        Ok(())
-    } else {
-        Err(crate::Error::invalid(
-            format!("{path}.n"),
-            format!("must be a finite number >= 1, got {n}"),
-        ))
-    }
-}
-
 impl DamperElement for SpencerMr {
     fn model_name(&self) -> &'static str {
         "mr-spencer"
@@ -89,7 +77,7 @@ impl DamperElement for SpencerMr {
         require_finite(&format!("{path}.gamma"), self.gamma)?;
         require_finite(&format!("{path}.beta"), self.beta)?;
         require_finite(&format!("{path}.a"), self.a)?;
-        require_exponent(path, self.n)
+        super::params::exponent(path, self.n).map(|_| ())
     }
     fn n_states(&self) -> usize {
         3
@@ -129,5 +117,67 @@ impl DamperElement for SpencerMr {
             + self.a * w;
         r[Y] = ydot;
         r[U] = self.coil.rate(s[U], i.command);
+    }
+}
+
+/// `type = "mr-spencer"`: the coil (`command_unit`, `command_min`, `command_max`, `eta`),
+/// `force_scale`, and the model's parameters as in Spencer et al. (1997), SI.
+#[derive(Debug, Clone, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpencerParams {
+    #[serde(default)]
+    pub preset: Option<String>,
+    #[serde(default)]
+    pub source: Option<String>,
+    /// "A" (current) or "V" (voltage).
+    pub command_unit: String,
+    pub command_min: f64,
+    pub command_max: f64,
+    /// First-order command lag rate η (s⁻¹).
+    pub eta: f64,
+    /// Multiplies every force coefficient (sizes the damper; default 1).
+    #[serde(default)]
+    pub force_scale: Option<f64>,
+    pub c0: super::AffineParams,
+    pub c1: super::AffineParams,
+    pub alpha: super::AffineParams,
+    pub k0: f64,
+    pub k1: f64,
+    pub x0: f64,
+    pub gamma: f64,
+    pub beta: f64,
+    pub a: f64,
+    pub n: f64,
+}
+
+impl super::DamperParams for SpencerParams {
+    fn build(&self, path: &str) -> crate::Result<std::sync::Arc<dyn DamperElement>> {
+        use super::params::{coil, exponent, force_scale};
+        use crate::error::{require_finite, require_non_negative};
+        let nn = |k: &str, v: f64| require_non_negative(&format!("{path}.{k}"), v);
+        let c = coil(
+            path,
+            &self.command_unit,
+            self.command_min,
+            self.command_max,
+            self.eta,
+        )?;
+        let s = force_scale(path, self.force_scale)?;
+        Ok(std::sync::Arc::new(SpencerMr {
+            c0: self.c0.over(&format!("{path}.c0"), &c, false)?.scaled(s),
+            c1: self.c1.over(&format!("{path}.c1"), &c, true)?.scaled(s),
+            alpha: self
+                .alpha
+                .over(&format!("{path}.alpha"), &c, false)?
+                .scaled(s),
+            k0: s * nn("k0", self.k0)?,
+            k1: s * nn("k1", self.k1)?,
+            x0: require_finite(&format!("{path}.x0"), self.x0)?,
+            gamma: require_finite(&format!("{path}.gamma"), self.gamma)?,
+            beta: require_finite(&format!("{path}.beta"), self.beta)?,
+            a: require_finite(&format!("{path}.a"), self.a)?,
+            n: exponent(path, self.n)?,
+            coil: c,
+        }))
     }
 }

@@ -193,96 +193,47 @@ pub struct SpringSpec {
     pub stiffness: f64,
 }
 
-#[derive(Debug, Clone, Deserialize, Serialize)]
-#[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
-pub enum DamperSpec {
-    Linear {
-        coefficient: f64,
-    },
-    Bilinear {
-        bump: f64,
-        rebound: f64,
-    },
+/// Declares every damper model a scenario can name: `type = "<name>"` → the model's
+/// parameter table (its `element::DamperParams`, in the element's own file). Adding a
+/// damper model is that file plus one line in the invocation below.
+macro_rules! damper_types {
+    ($($(#[doc = $doc:literal])* $(#[cfg($cfg:meta)])? $variant:ident = $name:literal => $params:ty,)*) => {
+        /// A damper table: `type` names the model, the other keys are its parameters.
+        #[derive(Debug, Clone, Deserialize, Serialize)]
+        #[serde(tag = "type")]
+        pub enum DamperSpec {
+            $($(#[doc = $doc])* $(#[cfg($cfg)])? #[serde(rename = $name)] $variant($params),)*
+        }
+
+        impl DamperSpec {
+            /// The element, every value checked and named under `path`.
+            pub fn build(&self, path: &str) -> crate::Result<std::sync::Arc<dyn crate::element::DamperElement>> {
+                use crate::element::DamperParams as _;
+                match self {
+                    $($(#[cfg($cfg)])? DamperSpec::$variant(p) => p.build(path),)*
+                }
+            }
+        }
+    };
+}
+
+damper_types! {
+    Linear = "linear" => crate::element::damper::LinearParams,
+    Bilinear = "bilinear" => crate::element::damper::BilinearParams,
     /// Spencer et al. 1997 modified Bouc-Wen (element/mr_spencer.rs).
-    MrSpencer {
-        #[serde(default)]
-        preset: Option<String>,
-        #[serde(default)]
-        source: Option<String>,
-        /// "A" (current) or "V" (voltage).
-        command_unit: String,
-        command_min: f64,
-        command_max: f64,
-        /// First-order command lag rate η (s⁻¹).
-        eta: f64,
-        /// Multiplies every force coefficient (sizes the damper; default 1).
-        #[serde(default)]
-        force_scale: Option<f64>,
-        c0: AffineSpec,
-        c1: AffineSpec,
-        alpha: AffineSpec,
-        k0: f64,
-        k1: f64,
-        x0: f64,
-        gamma: f64,
-        beta: f64,
-        a: f64,
-        n: f64,
-    },
+    MrSpencer = "mr-spencer" => crate::element::mr_spencer::SpencerParams,
     /// Bouc-Wen with current-dependent c, k, α (element/mr_bouc_wen.rs).
-    MrBoucWen {
-        #[serde(default)]
-        preset: Option<String>,
-        #[serde(default)]
-        source: Option<String>,
-        /// "A" (current) or "V" (voltage).
-        command_unit: String,
-        command_min: f64,
-        command_max: f64,
-        /// First-order command lag rate η (s⁻¹).
-        eta: f64,
-        /// Multiplies every force coefficient (sizes the damper; default 1).
-        #[serde(default)]
-        force_scale: Option<f64>,
-        c: AffineSpec,
-        k: AffineSpec,
-        alpha: AffineSpec,
-        gamma: f64,
-        beta: f64,
-        delta: f64,
-        n: f64,
-    },
+    MrBoucWen = "mr-bouc-wen" => crate::element::mr_bouc_wen::BoucWenParams,
     /// Smoothed Bingham model (element/mr_bingham.rs).
-    MrBingham {
-        #[serde(default)]
-        preset: Option<String>,
-        #[serde(default)]
-        source: Option<String>,
-        /// "A" (current) or "V" (voltage).
-        command_unit: String,
-        command_min: f64,
-        command_max: f64,
-        /// First-order command lag rate η (s⁻¹).
-        eta: f64,
-        /// Multiplies every force coefficient (sizes the damper; default 1).
-        #[serde(default)]
-        force_scale: Option<f64>,
-        fc: AffineSpec,
-        c0: AffineSpec,
-        #[serde(default)]
-        f0: f64,
-        v_smooth: f64,
-    },
+    MrBingham = "mr-bingham" => crate::element::mr_bingham::BinghamParams,
+    /// A test-only element registered the same way (element/test_only.rs): proves the
+    /// registration path end to end.
+    #[cfg(test)]
+    TestQuadratic = "test-quadratic" => crate::element::test_only::QuadraticParams,
 }
 
 /// p(u) = a + b·u; `b` defaults to 0 (a constant).
-#[derive(Debug, Clone, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct AffineSpec {
-    pub a: f64,
-    #[serde(default)]
-    pub b: f64,
-}
+pub use crate::element::AffineParams as AffineSpec;
 
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]

@@ -1,0 +1,101 @@
+//! Damper parameter tables as scenario files write them (`type = "<model>"` and the
+//! model's keys), and the pieces the MR damper tables share: the coil, affine
+//! parameters checked over the command range, the force scale and the Bouc-Wen
+//! exponent. Each damper model's own table lives in its file beside its physics and is
+//! registered by one line in `scenario::schema` (`damper_types!`).
+
+use super::{Affine, Coil, CommandUnit, DamperElement};
+use crate::error::{require_finite, require_positive, Error, Result};
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+/// A damper model's parameter table: how it becomes the element, with every range
+/// checked and named under `path` (e.g. `vehicle.corners.front.damper`).
+pub trait DamperParams {
+    fn build(&self, path: &str) -> Result<Arc<dyn DamperElement>>;
+}
+
+/// p(u) = a + b·u; `b` defaults to 0 (a constant).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct AffineParams {
+    pub a: f64,
+    #[serde(default)]
+    pub b: f64,
+}
+
+impl AffineParams {
+    /// An affine parameter that must stay ≥ 0 (or > 0 with `strict`) over the command
+    /// range of `coil`.
+    pub fn over(&self, path: &str, coil: &Coil, strict: bool) -> Result<Affine> {
+        require_finite(&format!("{path}.a"), self.a)?;
+        require_finite(&format!("{path}.b"), self.b)?;
+        let p = Affine {
+            a: self.a,
+            b: self.b,
+        };
+        for u in [coil.min, coil.max] {
+            let v = p.at(u);
+            if v < 0.0 || (strict && v <= 0.0) {
+                return Err(Error::invalid(
+                    path,
+                    format!(
+                        "a + b·u = {v} at u = {u} {}: must be {} over the command range",
+                        coil.unit.symbol(),
+                        if strict { "> 0" } else { ">= 0" }
+                    ),
+                ));
+            }
+        }
+        Ok(p)
+    }
+}
+
+/// The coil of an MR damper table: unit `A` or `V`, range [min, max], lag rate η.
+pub fn coil(path: &str, unit: &str, min: f64, max: f64, eta: f64) -> Result<Coil> {
+    let unit = match unit {
+        "A" => CommandUnit::Ampere,
+        "V" => CommandUnit::Volt,
+        other => {
+            return Err(Error::invalid(
+                format!("{path}.command_unit"),
+                format!("unknown unit `{other}`; allowed: A, V"),
+            ))
+        }
+    };
+    require_finite(&format!("{path}.command_min"), min)?;
+    require_finite(&format!("{path}.command_max"), max)?;
+    if min >= max {
+        return Err(Error::invalid(
+            format!("{path}.command_max"),
+            format!("must be greater than command_min = {min}, got {max}"),
+        ));
+    }
+    Ok(Coil {
+        eta: require_positive(&format!("{path}.eta"), eta)?,
+        min,
+        max,
+        unit,
+    })
+}
+
+/// `force_scale` (default 1, must be > 0): multiplies every force coefficient of an MR
+/// damper model, sizing a published damper to another vehicle; the force scales exactly
+/// by it, the hysteresis shape is unchanged.
+pub fn force_scale(path: &str, s: Option<f64>) -> Result<f64> {
+    s.map_or(Ok(1.0), |v| {
+        require_positive(&format!("{path}.force_scale"), v)
+    })
+}
+
+/// The Bouc-Wen exponent n: finite and ≥ 1.
+pub fn exponent(path: &str, n: f64) -> Result<f64> {
+    if n.is_finite() && n >= 1.0 {
+        Ok(n)
+    } else {
+        Err(Error::invalid(
+            format!("{path}.n"),
+            format!("must be a finite number >= 1, got {n}"),
+        ))
+    }
+}
