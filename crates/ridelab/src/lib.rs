@@ -16,6 +16,7 @@ pub mod scenario;
 pub mod sim;
 pub mod study;
 pub mod table;
+pub mod ts;
 pub mod vehicle;
 
 pub use error::{BindingError, Error, Result};

@@ -22,6 +22,9 @@ impl DamperElement for LinearDamper {
     fn model_name(&self) -> &'static str {
         "linear"
     }
+    fn sector_form(&self) -> Option<&dyn super::SectorForm> {
+        Some(self)
+    }
     fn validate(&self, path: &str) -> crate::Result<()> {
         require_non_negative(&format!("{path}.coefficient"), self.coefficient)?;
         Ok(())
@@ -102,5 +105,18 @@ impl super::DamperParams for BilinearParams {
             bump: require_non_negative(&format!("{path}.bump"), self.bump)?,
             rebound: require_non_negative(&format!("{path}.rebound"), self.rebound)?,
         }))
+    }
+}
+
+/// Linear already: no premises, frozen is itself.
+impl super::SectorForm for LinearDamper {
+    fn premise_names(&self) -> Vec<String> {
+        Vec::new()
+    }
+    fn premise_values(&self, _input: &ElementInput, _states: &[f64]) -> Vec<f64> {
+        Vec::new()
+    }
+    fn frozen(&self, _theta: &[f64], _command0: f64) -> std::sync::Arc<dyn DamperElement> {
+        std::sync::Arc::new(*self)
     }
 }

@@ -14,6 +14,7 @@ pub mod mr_bingham;
 pub mod mr_bouc_wen;
 pub mod mr_spencer;
 pub mod params;
+pub mod sector;
 pub mod spring;
 #[cfg(test)]
 pub mod test_only;
@@ -26,6 +27,7 @@ pub use mr_bingham::BinghamMr;
 pub use mr_bouc_wen::BoucWenMr;
 pub use mr_spencer::SpencerMr;
 pub use params::{AffineParams, DamperParams};
+pub use sector::SectorForm;
 pub use spring::LinearSpring;
 
 /// The unit of a command an element accepts.
@@ -105,6 +107,11 @@ pub trait DamperElement: Send + Sync + std::fmt::Debug {
     /// accumulator preload. Default: the opposite of the force on the body.
     fn source_force(&self, input: &ElementInput, states: &[f64]) -> f64 {
         -self.force(input, states)
+    }
+    /// The element's sector form, if it has one (the T-S construction refuses a damper
+    /// without): a linear element is its own sector form with no premises.
+    fn sector_form(&self) -> Option<&dyn SectorForm> {
+        None
     }
     /// The command range [min, max] the element's driver accepts, if it takes a command.
     fn command_range(&self) -> Option<(f64, f64)> {

@@ -67,6 +67,9 @@ impl DamperElement for BoucWenMr {
     fn coil_state(&self) -> Option<usize> {
         Some(I)
     }
+    fn sector_form(&self) -> Option<&dyn super::SectorForm> {
+        Some(self)
+    }
     fn force(&self, inp: &ElementInput, s: &[f64]) -> f64 {
         -self.source_force(inp, s)
     }
@@ -81,6 +84,106 @@ impl DamperElement for BoucWenMr {
             - self.beta * v * powabs(z, self.n)
             + self.delta * v;
         r[I] = self.coil.rate(s[I], inp.command);
+    }
+}
+
+/// The sector form of source study 000 (Félix-Herrán et al., §1.5): two premises,
+/// ρ = c_b Δ̇ + k_b Δ + α_b z (the force per ampere, N/A) and
+/// ε = −|z|ⁿ⁻¹ (γ |Δ̇| + β Δ̇ sgn z) (s⁻¹), so that, exactly,
+/// F = c(i₀) Δ̇ + k(i₀) Δ + α(i₀) z + ρ (i − i₀)  and  ż = δ Δ̇ + ε z
+/// (for n = 2, ε = −γ |Δ̇||z| − β Δ̇ z, the paper's term; any n ≥ 1 works the same way).
+/// With γ ≥ |β|, ε ≤ 0 whatever the motion.
+impl super::SectorForm for BoucWenMr {
+    fn premise_names(&self) -> Vec<String> {
+        vec!["force_per_amp".into(), "epsilon".into()]
+    }
+    fn premise_values(&self, inp: &ElementInput, s: &[f64]) -> Vec<f64> {
+        let (v, z) = (inp.travel_vel, s[Z]);
+        let rho = self.c.b * v + self.k.b * inp.travel + self.alpha.b * z;
+        let sgn = if z > 0.0 {
+            1.0
+        } else if z < 0.0 {
+            -1.0
+        } else {
+            0.0
+        };
+        let eps = -powabs(z, self.n - 1.0) * (self.gamma * v.abs() + self.beta * v * sgn);
+        vec![rho, eps]
+    }
+    fn premise_range(&self, j: usize) -> (f64, f64) {
+        if j == 1 && self.gamma >= self.beta.abs() {
+            (f64::NEG_INFINITY, 0.0)
+        } else {
+            (f64::NEG_INFINITY, f64::INFINITY)
+        }
+    }
+    fn frozen(&self, theta: &[f64], command0: f64) -> std::sync::Arc<dyn DamperElement> {
+        std::sync::Arc::new(FrozenBoucWen {
+            c: self.c.at(command0),
+            k: self.k.at(command0),
+            alpha: self.alpha.at(command0),
+            rho: theta[0],
+            epsilon: theta[1],
+            delta: self.delta,
+            command0,
+            coil: self.coil,
+        })
+    }
+}
+
+/// [`BoucWenMr`] with its premises frozen (its [`super::SectorForm`]): the force on the
+/// body −[c Δ̇ + k Δ + α z + ρ (i − i₀)], ż = δ Δ̇ + ε z, i̇ = η (i_cmd − i) without the
+/// driver's clamp (the T-S model is linear in the command), c, k, α at i₀.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrozenBoucWen {
+    pub c: f64,
+    pub k: f64,
+    pub alpha: f64,
+    pub rho: f64,
+    pub epsilon: f64,
+    pub delta: f64,
+    /// i₀ (A): the current the premise ρ multiplies the offset from.
+    pub command0: f64,
+    pub coil: Coil,
+}
+
+impl DamperElement for FrozenBoucWen {
+    fn model_name(&self) -> &'static str {
+        "mr-bouc-wen (sector form, frozen)"
+    }
+    fn validate(&self, path: &str) -> crate::Result<()> {
+        self.coil.validate(path)
+    }
+    fn n_states(&self) -> usize {
+        2
+    }
+    fn state_names(&self) -> Vec<String> {
+        vec!["z".into(), "i".into()]
+    }
+    fn state_units(&self) -> Vec<&'static str> {
+        vec!["m", self.coil.unit.symbol()]
+    }
+    fn initial_states(&self) -> Vec<f64> {
+        vec![0.0, self.command0]
+    }
+    fn command_unit(&self) -> Option<CommandUnit> {
+        Some(self.coil.unit)
+    }
+    fn command_range(&self) -> Option<(f64, f64)> {
+        Some((self.coil.min, self.coil.max))
+    }
+    fn coil_state(&self) -> Option<usize> {
+        Some(I)
+    }
+    fn force(&self, inp: &ElementInput, s: &[f64]) -> f64 {
+        -(self.c * inp.travel_vel
+            + self.k * inp.travel
+            + self.alpha * s[Z]
+            + self.rho * (s[I] - self.command0))
+    }
+    fn state_rates(&self, inp: &ElementInput, s: &[f64], r: &mut [f64]) {
+        r[Z] = self.delta * inp.travel_vel + self.epsilon * s[Z];
+        r[I] = self.coil.eta * (inp.command - s[I]);
     }
 }
 

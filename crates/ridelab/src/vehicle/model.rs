@@ -219,6 +219,13 @@ impl VehicleModel {
         &self.cmd
     }
 
+    /// Road height (m) and rate (m/s) under each wheel at time t, in corner order.
+    pub fn road_at(&self, t: f64) -> Vec<(f64, f64)> {
+        let mut r = [(0.0, 0.0); MAX_CORNERS];
+        self.road_inputs(t, &mut r);
+        r[..self.vehicle.corners.len()].to_vec()
+    }
+
     /// Road height and rate under each wheel at time t.
     fn road_inputs(&self, t: f64, out: &mut [(f64, f64); MAX_CORNERS]) {
         let s = self.road.motion.distance(t);

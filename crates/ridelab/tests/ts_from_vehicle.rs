@@ -1,0 +1,300 @@
+//! The T-S model derived from the simulator's own plant (issue 14, "one plant"): study
+//! 000's half car as an ordinary scenario (half car in pitch, two `mr-bouc-wen` dampers
+//! with coils), its 16-rule T-S model read from the `VehicleModel` and the dampers'
+//! sector forms, checked three ways:
+//! - exact against the vehicle's right-hand side at random states inside the sectors;
+//! - identical to the hand-derived model of `fuzzy::halfcar_mr::HalfCarMr` (its vertex
+//!   systems, mapped by state name), which it is meant to replace;
+//! - the T-S plant and the nonlinear vehicle driven through the ordinary Runner by the
+//!   same road (a bump, a sine) and the same command table agree within 1e-6 of each
+//!   state's peak.
+#![allow(clippy::unwrap_used)]
+
+mod common;
+use common::scenario;
+use nalgebra::DMatrix;
+use rand_chacha::ChaCha8Rng;
+use rand_core::{Rng, SeedableRng};
+use ridelab::control::OpenLoopTable;
+use ridelab::fuzzy::halfcar_mr::HalfCarMr;
+use ridelab::fuzzy::takagi_sugeno::{build, TsModel};
+use ridelab::sim::{Dopri5Settings, Method, Plant, RunSettings, Runner};
+use ridelab::ts::{TsPlant, VehicleTs};
+use ridelab::TimeTable;
+
+/// Study 002's half car (M = 600 kg, I = 1050 kg·m², a = b = 1.1 m, m_u = 50 kg, k_s =
+/// 18 kN/m, k_t = 180 kN/m, no tyre damping) with the substitute Bouc-Wen damper of
+/// `HalfCarMr::study002_substitute` at both corners; 0.88 m/s puts the rear wheel 2.5 s
+/// behind the front, as in study 000's tests.
+fn half_car_mr(road: &str) -> String {
+    format!(
+        r#"schema_version = 1
+[vehicle]
+preset = "study002-half-pitch"
+[vehicle.body]
+mass = 600.0
+pitch_inertia = 1050.0
+[vehicle.corner_defaults]
+tire = {{ stiffness = 180000.0, damping = 0.0, lift_off = false }}
+[vehicle.corner_defaults.damper]
+type = "mr-bouc-wen"
+command_unit = "A"
+command_min = 0.18
+command_max = 1.75
+eta = 100.0
+c = {{ a = 800.0, b = 1800.0 }}
+k = {{ a = 300.0, b = 600.0 }}
+alpha = {{ a = 8000.0, b = 40000.0 }}
+gamma = 3.0e5
+beta = 3.0e5
+delta = 60.0
+n = 2.0
+[road]
+speed = 0.88
+profile = {road}
+[simulation]
+duration = 5.0
+output_rate = 500.0
+"#
+    )
+}
+
+const BUMP: &str = r#"{ type = "bump", start = 0.44, length = 0.22, height = 0.04 }"#;
+const SINE: &str = r#"{ type = "sine", start = 0.0, amplitude = 0.01, wavelength = 0.44 }"#;
+const I0: f64 = 0.965;
+
+/// Sectors wide enough for the test motions (ρ in N/A, ε in 1/s).
+fn bounds() -> Vec<(f64, f64)> {
+    vec![
+        (-4000.0, 4000.0),
+        (-2.0e4, 0.0),
+        (-4000.0, 4000.0),
+        (-2.0e4, 0.0),
+    ]
+}
+
+fn ts_of(road: &str) -> (ridelab::scenario::Scenario, VehicleTs) {
+    let s = scenario(&half_car_mr(road));
+    let ts = VehicleTs::new(&s.model, &[I0, I0])
+        .unwrap()
+        .with_bounds(&bounds())
+        .unwrap();
+    (s, ts)
+}
+
+#[test]
+fn the_vehicle_ts_model_names_the_simulators_states_and_premises() {
+    let (s, ts) = ts_of(BUMP);
+    assert_eq!(ts.states(), s.model.state_names());
+    assert_eq!(ts.inputs(), vec!["front.command", "rear.command"]);
+    assert_eq!(ts.disturbances(), vec!["front.road", "rear.road"]);
+    let p: Vec<String> = ts.premises().into_iter().map(|p| p.name).collect();
+    assert_eq!(
+        p,
+        [
+            "front.force_per_amp",
+            "front.epsilon",
+            "rear.force_per_amp",
+            "rear.epsilon"
+        ]
+    );
+    // ε ≤ 0 whatever the motion (γ ≥ |β|); ρ unbounded.
+    assert_eq!(ts.premise_range(1), (f64::NEG_INFINITY, 0.0));
+    assert_eq!(ts.premise_range(0), (f64::NEG_INFINITY, f64::INFINITY));
+    let (xs, us) = ts.operating_point();
+    assert_eq!(us, [I0, I0]);
+    let i = s
+        .model
+        .state_names()
+        .iter()
+        .position(|n| n == "front.damper.i")
+        .unwrap();
+    assert_eq!(xs[i], I0);
+    assert_eq!(build(&ts).unwrap().rules.len(), 16);
+}
+
+#[test]
+fn the_ts_model_is_exact_against_the_vehicle_inside_the_sectors() {
+    let (s, ts) = ts_of(BUMP);
+    let sys = build(&ts).unwrap();
+    let names = s.model.state_names().to_vec();
+    let (xs, us) = ts.operating_point();
+    let mut rng = ChaCha8Rng::seed_from_u64(2024);
+    let mut rnd = |a: f64| a * (((rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0);
+    let mut checked = 0;
+    for _ in 0..400 {
+        let mut x = xs.to_vec();
+        for (k, n) in names.iter().enumerate() {
+            x[k] += if n.ends_with("damper.i") {
+                rnd(0.7)
+            } else if n.ends_with("damper.z") {
+                rnd(0.01)
+            } else if n.ends_with("_vel") {
+                rnd(0.5)
+            } else {
+                rnd(0.05)
+            };
+        }
+        let u = [I0 + rnd(0.7), I0 + rnd(0.7)];
+        let w = [(rnd(0.04), 0.0), (rnd(0.04), 0.0)];
+        let xt: Vec<f64> = x.iter().zip(xs).map(|(a, b)| a - b).collect();
+        let ut: Vec<f64> = u.iter().zip(us).map(|(a, b)| a - b).collect();
+        let theta = ts.premise_values(&xt, &ut);
+        if !sys.memberships(&theta).1.is_empty() {
+            continue;
+        }
+        let mut f = vec![0.0; x.len()];
+        s.model.rhs_explicit(&x, &u, &w, [0.0; 3], &mut f);
+        let g = sys.rhs(&theta, &xt, &ut, &[w[0].0, w[1].0]);
+        for k in 0..f.len() {
+            assert!(
+                (f[k] - g[k]).abs() <= 1e-9 * f[k].abs().max(1.0),
+                "{}: vehicle {} vs T-S {}",
+                names[k],
+                f[k],
+                g[k]
+            );
+        }
+        checked += 1;
+    }
+    assert!(checked > 100, "only {checked} points inside the sectors");
+}
+
+/// The hand-written model of the study (fuzzy/halfcar_mr.rs) with the same parameters
+/// and sectors: its 16 vertex systems, re-indexed by state name, are the derived ones.
+#[test]
+fn the_derived_model_equals_the_hand_derived_half_car() {
+    let (_, ts) = ts_of(BUMP);
+    let mut old = HalfCarMr::study002_substitute();
+    old.bounds = [bounds()[0], bounds()[1], bounds()[2], bounds()[3]];
+    let new_sys = build(&ts).unwrap();
+    let old_sys = build(&old).unwrap();
+    // Old names → new: the current offsets are the coil states measured from i₀.
+    let rename = |n: &str| match n {
+        "front.current_offset" => "front.damper.i".to_string(),
+        "rear.current_offset" => "rear.damper.i".to_string(),
+        other => other.to_string(),
+    };
+    let map: Vec<usize> = old_sys
+        .states
+        .iter()
+        .map(|n| new_sys.states.iter().position(|m| *m == rename(n)).unwrap())
+        .collect();
+    let premap: Vec<usize> = old_sys
+        .premises
+        .iter()
+        .map(|p| {
+            new_sys
+                .premises
+                .iter()
+                .position(|q| q.name == p.name)
+                .unwrap()
+        })
+        .collect();
+    assert_eq!(premap, vec![0, 1, 2, 3]);
+    let n = map.len();
+    for (ro, rn) in old_sys.rules.iter().zip(&new_sys.rules) {
+        assert_eq!(ro.vertex, rn.vertex);
+        let a = DMatrix::from_fn(n, n, |i, j| rn.a[(map[i], map[j])]);
+        let b = DMatrix::from_fn(n, 2, |i, j| rn.b[(map[i], j)]);
+        let e = DMatrix::from_fn(n, 2, |i, j| rn.e[(map[i], j)]);
+        for (name, new, old) in [("A", &a, &ro.a), ("B", &b, &ro.b), ("E", &e, &ro.e)] {
+            let d = (new - old).amax();
+            assert!(d <= 1e-9 * old.amax(), "rule {:?} {name}: {d}", ro.vertex);
+        }
+    }
+}
+
+/// The current command of study 000's validation, as a table: a slow sweep across the
+/// range, front and rear in opposite phase.
+fn command_sweep() -> OpenLoopTable {
+    let t: Vec<f64> = (0..=50).map(|k| 0.1 * k as f64).collect();
+    let sweep = |sign: f64| -> Vec<f64> {
+        t.iter()
+            .map(|s| 0.965 + sign * 0.45 * 1.57 * (std::f64::consts::PI * s).sin())
+            .collect()
+    };
+    let tab = |v: Vec<f64>| Some(TimeTable::new(t.clone(), v, "test").unwrap());
+    OpenLoopTable::new(
+        0.001,
+        vec![tab(sweep(1.0)), tab(sweep(-1.0))],
+        vec!["front.command".into(), "rear.command".into()],
+    )
+    .unwrap()
+}
+
+#[test]
+fn the_ts_plant_follows_the_nonlinear_vehicle_through_the_runner() {
+    for road in [BUMP, SINE] {
+        let (s, ts) = ts_of(road);
+        let sys = build(&ts).unwrap();
+        let settings = RunSettings {
+            duration: 5.0,
+            output_rate: 500.0,
+            method: Method::Dopri5(Dopri5Settings {
+                rtol: 1e-10,
+                atol: 1e-13,
+                max_step: 0.005,
+            }),
+        };
+        let nl = Runner::run(&s.model, &mut command_sweep(), &settings).unwrap();
+        let plant = TsPlant::new(&ts, &sys);
+        let tsr = Runner::run(&plant, &mut command_sweep(), &settings).unwrap();
+        assert_eq!(nl.t, tsr.t);
+        let mut outside = 0;
+        for name in s.model.state_names() {
+            let a = nl
+                .channel(name)
+                .unwrap_or_else(|| panic!("no channel {name}"));
+            let b = tsr.channel(name).unwrap();
+            let peak = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            assert!(peak > 0.0, "{name} never moves");
+            let err = a
+                .iter()
+                .zip(b)
+                .map(|(p, q)| (p - q).abs())
+                .fold(0.0, f64::max);
+            assert!(err <= 1e-6 * peak, "{road}: {name}: {err} of {peak}");
+        }
+        // The nonlinear motion stays inside the sectors (else exactness is not the claim).
+        let names = s.model.state_names().to_vec();
+        for k in 0..nl.t.len() {
+            let x: Vec<f64> = names.iter().map(|n| nl.channel(n).unwrap()[k]).collect();
+            outside += usize::from(!sys.memberships(&ts.premises_at(&x)).1.is_empty());
+        }
+        assert_eq!(outside, 0, "{road}: premises left their sectors");
+        assert!(plant
+            .channels()
+            .iter()
+            .any(|c| c.name == "premise.front.epsilon"));
+    }
+}
+
+#[test]
+fn dampers_without_a_sector_form_and_tyre_lift_off_are_refused_by_name() {
+    // A Spencer damper (from its preset) has no sector form.
+    let text = format!(
+        "schema_version = 1\n[vehicle]\npreset = \"study002-half-pitch\"\n[vehicle.corner_defaults]\ntire = {{ stiffness = 180000.0, damping = 0.0, lift_off = false }}\ndamper = {{ preset = \"spencer1997\" }}\n[road]\nspeed = 0.88\nprofile = {BUMP}\n[simulation]\nduration = 1.0\noutput_rate = 100.0\n"
+    );
+    let s = scenario(&text);
+    let n = s.model.n_commands();
+    let e = VehicleTs::new(&s.model, &vec![1.0; n])
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        e.contains("no sector form") && e.contains("mr-spencer"),
+        "{e}"
+    );
+    // Lift-off makes the tyre force nonlinear.
+    let text = half_car_mr(BUMP).replace("lift_off = false", "lift_off = true");
+    let s = scenario(&text);
+    let e = VehicleTs::new(&s.model, &[I0, I0])
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("lift-off"), "{e}");
+    // One operating command per command of the model.
+    let s = scenario(&half_car_mr(BUMP));
+    assert!(VehicleTs::new(&s.model, &[I0]).is_err());
+}
