@@ -391,3 +391,75 @@ fn infeasible_synthesis_is_a_status_not_a_controller() {
     assert!(c["X"].is_null() && c["P"].is_null());
     assert!(!Path::new(&out).join("closed_loop.csv").exists());
 }
+
+const VEHICLE: &str = "studies/halfcar-mr-ts/vehicle-ts.toml";
+
+/// `[model] type = "vehicle"`: the T-S model of halfcar.toml's vehicle, in the
+/// simulator's state names, meets the same 1e-6 exactness bar against the simulator
+/// itself on both tests, and its vertex systems are the hand-derived model's (the same
+/// 16 rules; tests/ts_from_vehicle.rs checks them entry by entry).
+#[test]
+fn ts_on_a_scenarios_vehicle_builds_and_validates_in_the_simulators_names() {
+    let out = out_dir("vehicle-build");
+    ok(&ridelab(&["ts", "build", VEHICLE, "--out", &out]));
+    let m = read_json(&Path::new(&out).join("ts_model.json"));
+    assert_eq!(m["rules"].as_array().unwrap().len(), 16);
+    let states: Vec<&str> = m["states"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s.as_str().unwrap())
+        .collect();
+    assert!(states.contains(&"front.damper.z") && states.contains(&"rear.damper.i"));
+    assert_eq!(
+        m["inputs"],
+        serde_json::json!(["front.command", "rear.command"])
+    );
+    let out = out_dir("vehicle-validate");
+    ok(&ridelab(&["ts", "validate", VEHICLE, "--out", &out]));
+    let v = read_json(&Path::new(&out).join("validation.json"));
+    for case in ["bump", "sine"] {
+        let per = v[case].as_object().unwrap();
+        assert!(per.contains_key("body.heave_acc") && per.contains_key("front.damper.i"));
+        for (state, e) in per {
+            let rel = e["max_rel_error"].as_f64().unwrap();
+            assert!(rel < 1e-6, "{case}/{state}: {rel}");
+            assert!(
+                e["peak"].as_f64().unwrap() > 0.0,
+                "{case}/{state} never moves"
+            );
+        }
+        let csv = std::fs::read_to_string(Path::new(&out).join(format!("validation-{case}.csv")))
+            .unwrap();
+        let header = csv.lines().next().unwrap();
+        assert!(
+            header.contains("nonlinear.front.damper.z") && header.contains("ts.front.damper.z")
+        );
+    }
+    let exits = read_json(&Path::new(&out).join("sector_exits.json"));
+    assert_eq!(exits["bump"], serde_json::json!([]));
+    // Synthesis on this path is refused by name, with no output.
+    let out = out_dir("vehicle-synth");
+    let o = ridelab(&["ts", "synthesize", VEHICLE, "--out", &out]);
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("not built yet"), "{e}");
+    assert!(!Path::new(&out).exists());
+    // Errors are located: an unknown command name in the operating command.
+    let out = out_dir("vehicle-bad");
+    let o = ridelab(&[
+        "ts",
+        "validate",
+        VEHICLE,
+        "--out",
+        &out,
+        "--set",
+        "model.operating_command={ wheel = 1.0 }",
+    ]);
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("model.operating_command") && e.contains("front.command"),
+        "{e}"
+    );
+}

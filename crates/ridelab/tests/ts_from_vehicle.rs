@@ -298,3 +298,66 @@ fn dampers_without_a_sector_form_and_tyre_lift_off_are_refused_by_name() {
     let s = scenario(&half_car_mr(BUMP));
     assert!(VehicleTs::new(&s.model, &[I0]).is_err());
 }
+
+/// The same construction on the full car with four Bouc-Wen dampers: 8 premises, 256
+/// rules, exact against the vehicle at random states inside the sectors. No code is
+/// specific to the half car.
+#[test]
+fn a_full_car_with_four_mr_dampers_gets_an_exact_256_rule_model() {
+    let text = half_car_mr(BUMP)
+        .replace("study002-half-pitch", "study002-full")
+        .replace(
+            "pitch_inertia = 1050.0",
+            "pitch_inertia = 2100.0\nroll_inertia = 460.0",
+        );
+    let s = scenario(&text);
+    let ts = VehicleTs::new(&s.model, &[I0; 4]).unwrap();
+    let b: Vec<(f64, f64)> = (0..4)
+        .flat_map(|_| [(-4000.0, 4000.0), (-2.0e4, 0.0)])
+        .collect();
+    let ts = ts.with_bounds(&b).unwrap();
+    let sys = build(&ts).unwrap();
+    assert_eq!(sys.rules.len(), 256);
+    assert_eq!(ts.states(), s.model.state_names());
+    let (xs, us) = ts.operating_point();
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let mut rnd = |a: f64| a * (((rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0);
+    let mut checked = 0;
+    for _ in 0..200 {
+        let x: Vec<f64> = xs
+            .iter()
+            .zip(ts.states())
+            .map(|(v, n)| {
+                v + if n.ends_with("damper.i") {
+                    rnd(0.7)
+                } else if n.ends_with("damper.z") {
+                    rnd(0.005)
+                } else if n.ends_with("_vel") {
+                    rnd(0.3)
+                } else {
+                    rnd(0.03)
+                }
+            })
+            .collect();
+        let u: Vec<f64> = (0..4).map(|_| I0 + rnd(0.7)).collect();
+        let w: Vec<(f64, f64)> = (0..4).map(|_| (rnd(0.03), 0.0)).collect();
+        let xt: Vec<f64> = x.iter().zip(xs).map(|(a, b)| a - b).collect();
+        let ut: Vec<f64> = u.iter().zip(us).map(|(a, b)| a - b).collect();
+        let theta = ts.premise_values(&xt, &ut);
+        if !sys.memberships(&theta).1.is_empty() {
+            continue;
+        }
+        let mut f = vec![0.0; x.len()];
+        s.model.rhs_explicit(&x, &u, &w, [0.0; 3], &mut f);
+        let wh: Vec<f64> = w.iter().map(|r| r.0).collect();
+        let g = sys.rhs(&theta, &xt, &ut, &wh);
+        for k in 0..f.len() {
+            assert!(
+                (f[k] - g[k]).abs() <= 1e-9 * f[k].abs().max(1.0),
+                "state {k}"
+            );
+        }
+        checked += 1;
+    }
+    assert!(checked > 50, "only {checked} points inside the sectors");
+}

@@ -12,3 +12,4 @@ pub mod train;
 pub mod ts;
 pub mod ts_affine;
 pub mod ts_synthesize;
+pub mod ts_vehicle;

@@ -25,6 +25,21 @@ pub(crate) struct Loaded {
 /// `--set PATH=VALUE` overrides, applied to the file's tree before it is read.
 pub type Overrides = [(String, toml::Value)];
 
+/// The file's name and its tree with the overrides applied, if it is a study on a
+/// scenario's vehicle (`[model] type = "vehicle"`, handled by `ts_vehicle`).
+pub(crate) fn vehicle_study(
+    file: &Path,
+    sets: &Overrides,
+) -> CliResult<Option<(String, toml::Value)>> {
+    let f = file.display().to_string();
+    let err = |e: ridelab::Error| CliError::new(&f, e);
+    let mut tree = read_tree(file).map_err(err)?;
+    for (path, value) in sets {
+        ridelab::scenario::path::set(&mut tree, path, value.clone()).map_err(err)?;
+    }
+    Ok(ridelab::ts::study::is_vehicle_study(&tree).then_some((f, tree)))
+}
+
 /// The file's name (for messages) and its parsed study spec, with the overrides applied.
 pub(crate) fn parse_file(file: &Path, sets: &Overrides) -> CliResult<(String, TsStudySpec)> {
     let f = file.display().to_string();
@@ -52,6 +67,9 @@ pub(crate) fn load(file: &Path, sets: &Overrides) -> CliResult<Loaded> {
 }
 
 pub fn build(file: &Path, out: &OutDir, sets: &Overrides) -> CliResult<()> {
+    if let Some((f, tree)) = vehicle_study(file, sets)? {
+        return super::ts_vehicle::build(&f, file, tree, out);
+    }
     let (f, spec) = parse_file(file, sets)?;
     let err = |e: ridelab::Error| CliError::new(&f, e);
     let model = spec.study_model().map_err(err)?;
@@ -248,7 +266,7 @@ pub(crate) fn write_controller(
 
 /// Each premise along the nonlinear motion with its sector's ends (where the T-S model is
 /// exact).
-fn premise_figure(
+pub(crate) fn premise_figure(
     case: &str,
     run: &ValidationRun,
     sectors: &[ridelab::fuzzy::takagi_sugeno::Premise],
@@ -278,7 +296,7 @@ fn premise_figure(
 }
 
 /// The six variables of the paper's Figures 4–6, nonlinear against T-S.
-fn figure(case: &str, run: &ValidationRun) -> Figure {
+pub(crate) fn figure(case: &str, run: &ValidationRun) -> Figure {
     let panels = [
         ("body.heave", "chassis displacement [m]"),
         ("body.heave_acc", "chassis acceleration [m/s²]"),
@@ -305,6 +323,9 @@ fn figure(case: &str, run: &ValidationRun) -> Figure {
 }
 
 pub fn validate(file: &Path, out: &OutDir, sets: &Overrides) -> CliResult<()> {
+    if let Some((f, tree)) = vehicle_study(file, sets)? {
+        return super::ts_vehicle::validate(&f, file, tree, out);
+    }
     let (f, spec) = parse_file(file, sets)?;
     if spec.model_type().map_err(|e| CliError::new(&f, e))? == "affine" {
         return super::ts_affine::validate(&f, &spec, out);

@@ -19,6 +19,16 @@ use serde_json::{json, Map, Value};
 use std::path::Path;
 
 pub fn synthesize(file: &Path, out: &OutDir, sets: &Overrides) -> CliResult<()> {
+    if let Some((f, tree)) = super::ts::vehicle_study(file, sets)? {
+        // The file is checked first, so that its own errors come before this one.
+        ridelab::ts::study::VehicleTsStudy::load(tree, file).map_err(|e| CliError::new(&f, e))?;
+        return Err(CliError::new(
+            &f,
+            ridelab::Error::Unsupported(
+                "ts synthesize: PDC synthesis on a scenario's vehicle (model.type = \"vehicle\") is not built yet; the half-car study (model.type = \"halfcar-mr\") has it".into(),
+            ),
+        ));
+    }
     let (f, spec) = parse_file(file, sets)?;
     if spec.model_type().map_err(|e| CliError::new(&f, e))? == "affine" {
         return super::ts_affine::synthesize(&f, &spec, out);

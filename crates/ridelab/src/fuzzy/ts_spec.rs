@@ -492,7 +492,7 @@ impl SynthesisSpec {
 
 /// A test name names output files: letters, digits, '-', '_', unique, and none of the
 /// names the outputs use themselves (`gamma`, `decay_rate`, `<case>-paper`).
-fn check_test_name<T>(p: &str, name: &str, seen: &[(String, T)]) -> Result<()> {
+pub fn check_test_name<T>(p: &str, name: &str, seen: &[(String, T)]) -> Result<()> {
     if name == "gamma" || name == "decay_rate" || name.ends_with("-paper") {
         return Err(Error::invalid(
             format!("{p}.name"),

@@ -263,7 +263,7 @@ pub fn validate_design(
 }
 
 /// The premises along a recorded motion, checked against the sectors of a T-S model.
-pub(crate) struct PremiseTrace {
+pub struct PremiseTrace {
     /// `values[j][k]`: premise j at sample k.
     pub values: Vec<Vec<f64>>,
     /// Per premise that left its sector: the first time, and its largest exit.
@@ -273,7 +273,7 @@ pub(crate) struct PremiseTrace {
 }
 
 /// Evaluates θ at every sample time (`theta_at(k)`) and checks it against `ts`'s sectors.
-pub(crate) fn trace_premises(
+pub fn trace_premises(
     ts: &TsSystem,
     t: &[f64],
     theta_at: impl Fn(usize) -> Vec<f64>,

@@ -6,10 +6,15 @@
 //! - [`from_vehicle`]: [`VehicleTs`], the T-S model of a vehicle, in the vehicle's own
 //!   state names and order, about an operating point;
 //! - [`plant`]: [`TsPlant`], that T-S model as a `Plant`, driven through the ordinary
-//!   `Runner` by the same road and controllers as the nonlinear vehicle.
+//!   `Runner` by the same road and controllers as the nonlinear vehicle;
+//! - [`validate`]: the two side by side on test roads, and sectors from the envelope;
+//! - [`study`]: the study file of `ridelab ts build | validate` with
+//!   `[model] type = "vehicle"`.
 
 pub mod from_vehicle;
 pub mod plant;
+pub mod study;
+pub mod validate;
 
 pub use from_vehicle::VehicleTs;
 pub use plant::TsPlant;

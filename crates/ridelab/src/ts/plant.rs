@@ -12,11 +12,14 @@ pub struct TsPlant<'a> {
     model: &'a VehicleTs,
     system: &'a TsSystem,
     channels: Vec<Channel>,
+    /// State index of each `<q>_vel` whose derivative is recorded as `<q>_acc`.
+    acc: Vec<usize>,
 }
 
 impl<'a> TsPlant<'a> {
     /// The T-S model `system` (built from `model`) as a plant. Its channels are the
-    /// vehicle's states, then `premise.<name>` for every premise.
+    /// vehicle's states, `<q>_acc` for every state `<q>_vel` (as the vehicle names
+    /// `body.heave_acc`), then `premise.<name>` for every premise.
     pub fn new(model: &'a VehicleTs, system: &'a TsSystem) -> Self {
         let v = model.vehicle();
         let mut channels: Vec<Channel> = v
@@ -24,6 +27,17 @@ impl<'a> TsPlant<'a> {
             .iter()
             .map(|s| Channel::new(s.clone(), "", "state"))
             .collect();
+        let mut acc = Vec::new();
+        for (k, s) in v.state_names().iter().enumerate() {
+            if let Some(q) = s.strip_suffix("_vel") {
+                channels.push(Channel::new(
+                    format!("{q}_acc"),
+                    "",
+                    "derivative of a state",
+                ));
+                acc.push(k);
+            }
+        }
         channels.extend(
             system
                 .premises
@@ -34,6 +48,7 @@ impl<'a> TsPlant<'a> {
             model,
             system,
             channels,
+            acc,
         }
     }
 
@@ -69,11 +84,17 @@ impl Plant for TsPlant<'_> {
     fn channels(&self) -> &[Channel] {
         &self.channels
     }
-    fn outputs(&self, _t: f64, x: &[f64], _u: &[f64], y: &mut [f64]) {
+    fn outputs(&self, t: f64, x: &[f64], u: &[f64], y: &mut [f64]) {
         let n = x.len();
         y[..n].copy_from_slice(x);
+        let mut dx = vec![0.0; n];
+        self.rhs(t, x, u, &mut dx);
+        for (j, &k) in self.acc.iter().enumerate() {
+            y[n + j] = dx[k];
+        }
+        let m = n + self.acc.len();
         let theta = self.model.premises_at(x);
-        y[n..n + theta.len()].copy_from_slice(&theta);
+        y[m..m + theta.len()].copy_from_slice(&theta);
     }
     fn breakpoints(&self, t0: f64, t1: f64) -> Vec<f64> {
         self.model.vehicle().breakpoints(t0, t1)

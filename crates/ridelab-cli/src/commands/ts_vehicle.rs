@@ -1,0 +1,108 @@
+//! `ridelab ts build | validate` on a scenario's vehicle (`[model] type = "vehicle"`):
+//! the T-S model derived from the simulator's own plant (`ridelab::ts`), validated
+//! against that plant through the ordinary Runner. Same outputs as the half-car study
+//! (docs/outputs.md), with the simulator's state names.
+
+use super::ts::{figure, premise_figure, ValidationOutputs};
+use crate::error::{CliError, CliResult};
+use crate::figures::write_figure;
+use crate::output::{json, num, OutDir, Staging};
+use crate::report::Block;
+use ridelab::ts::study::VehicleTsStudy;
+use ridelab::ts::validate::validate_case;
+use std::path::Path;
+use std::time::Instant;
+
+fn load(f: &str, file: &Path, tree: toml::Value) -> CliResult<VehicleTsStudy> {
+    VehicleTsStudy::load(tree, file).map_err(|e| CliError::new(f, e))
+}
+
+pub fn build(f: &str, file: &Path, tree: toml::Value, out: &OutDir) -> CliResult<()> {
+    let study = load(f, file, tree)?;
+    let stage = Staging::new(out)?;
+    stage.write("ts_model.json", json(&study.system.to_json()))?;
+    let dir = stage.commit()?;
+    println!(
+        "{} rules over {} premises; wrote {}",
+        study.system.rules.len(),
+        study.system.premises.len(),
+        dir.join("ts_model.json").display()
+    );
+    Ok(())
+}
+
+pub fn validate(f: &str, file: &Path, tree: toml::Value, out: &OutDir) -> CliResult<()> {
+    let study = load(f, file, tree)?;
+    let v = &study.spec.validation;
+    let t0 = Instant::now();
+    let mut runs = Vec::new();
+    for (name, s) in &study.cases {
+        let (run, _) = validate_case(
+            &s.model,
+            &study.command0,
+            &study.bounds,
+            v.duration,
+            v.output_rate,
+        )
+        .map_err(|e| CliError::new(f, e))?;
+        runs.push((name.clone(), run));
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    let stage = Staging::new(out)?;
+    let mut outputs = ValidationOutputs::default();
+    let mut blocks = vec![Block::Paragraph(
+        study.spec.description.clone().unwrap_or_default(),
+    )];
+    for (case, run) in &runs {
+        outputs.add(&stage, case, run)?;
+        let svg = write_figure(&stage, &format!("validation-{case}"), &figure(case, run))?;
+        blocks.push(Block::Heading(format!("Case {case}")));
+        blocks.push(Block::Svg(svg));
+        let svg = write_figure(
+            &stage,
+            &format!("premises-{case}"),
+            &premise_figure(case, run, &study.system.premises),
+        )?;
+        blocks.push(Block::Svg(svg));
+    }
+    let sim_time = v.duration * runs.len() as f64 * 2.0;
+    blocks.insert(
+        1,
+        Block::KeyValues(vec![
+            ("model".into(), f.to_string()),
+            ("scenario".into(), study.spec.model.scenario.clone()),
+            (
+                "operating command".into(),
+                study
+                    .command0
+                    .iter()
+                    .map(|v| num(*v))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            ),
+            (
+                "premises".into(),
+                study
+                    .system
+                    .premises
+                    .iter()
+                    .map(|p| format!("{} ∈ [{}, {}]", p.name, num(p.min), num(p.max)))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            ),
+            (
+                "wall time".into(),
+                format!(
+                    "{:.3} s for {} runs of {} s (real-time factor {:.1})",
+                    wall,
+                    runs.len() * 2,
+                    num(v.duration),
+                    sim_time / wall.max(1e-12)
+                ),
+            ),
+            ("generated".into(), crate::commands::run::timestamp()),
+        ]),
+    );
+    let title = study.spec.name.clone().unwrap_or_else(|| f.to_string());
+    outputs.finish(stage, &title, blocks, 2)
+}

@@ -1,0 +1,177 @@
+//! A T-S study on a vehicle scenario (`[model] type = "vehicle"`,
+//! docs/takagi-sugeno.md, "T-S models of a scenario's vehicle"): the vehicle comes from an
+//! ordinary scenario file, the test inputs are ordinary road profiles (each replaces the
+//! scenario's `road.profile`), and the T-S model is derived from the simulator's own
+//! plant (`ts::VehicleTs`), in its state names and order.
+
+use super::validate::envelope_bounds;
+use super::VehicleTs;
+use crate::error::{Error, Result};
+use crate::fuzzy::takagi_sugeno::{build, TsModel, TsSystem};
+use crate::fuzzy::ts_spec::{check_test_name, override_bounds, BoundsSpec, ValidationSpec};
+use crate::scenario::{read_tree, Scenario};
+use crate::sim::Plant;
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// The study file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VehicleTsSpec {
+    pub schema_version: i64,
+    #[serde(default)]
+    pub name: Option<String>,
+    #[serde(default)]
+    pub description: Option<String>,
+    pub model: VehicleModelSpec,
+    #[serde(default)]
+    pub bounds: BoundsSpec,
+    pub tests: Vec<VehicleTestSpec>,
+    #[serde(default)]
+    pub validation: ValidationSpec,
+    /// Synthesis on a scenario's vehicle is not built yet (the half-car study's own
+    /// model has it); present only to say so by name.
+    #[serde(default)]
+    pub synthesis: Option<toml::Value>,
+}
+
+/// `[model]`: `type = "vehicle"`, the scenario file (relative to the study file) and
+/// the operating command the T-S model is written about: one value for every command,
+/// or one per command name (`{ "front.command" = 0.965, … }`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VehicleModelSpec {
+    #[serde(rename = "type")]
+    pub kind: String,
+    pub scenario: String,
+    pub operating_command: OperatingCommand,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+pub enum OperatingCommand {
+    All(f64),
+    ByName(BTreeMap<String, f64>),
+}
+
+/// `[[tests]]`: a name and the road profile of that test (any `road.profile` table).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VehicleTestSpec {
+    pub name: String,
+    pub profile: toml::Value,
+}
+
+/// The study loaded: one scenario per test (the vehicle on that test's road), the
+/// operating command, the sectors from the envelope (then `bounds.given`), and the T-S
+/// model with its vertex systems.
+pub struct VehicleTsStudy {
+    pub spec: VehicleTsSpec,
+    pub cases: Vec<(String, Scenario)>,
+    pub command0: Vec<f64>,
+    pub bounds: Vec<(f64, f64)>,
+    pub model: VehicleTs,
+    pub system: TsSystem,
+}
+
+/// Whether a study tree is a vehicle study (`[model] type = "vehicle"`).
+pub fn is_vehicle_study(tree: &toml::Value) -> bool {
+    tree.get("model")
+        .and_then(|m| m.get("type"))
+        .and_then(|t| t.as_str())
+        == Some("vehicle")
+}
+
+impl VehicleTsStudy {
+    /// Reads the study tree of `file`: every error names its key path (scenario errors
+    /// are located in the scenario file, under the test that set the road).
+    pub fn load(tree: toml::Value, file: &Path) -> Result<Self> {
+        let spec: VehicleTsSpec = crate::scenario::deserialize_located(tree)?;
+        if spec.schema_version != 1 {
+            return Err(Error::invalid("schema_version", "unsupported; allowed: 1"));
+        }
+        if spec.synthesis.is_some() {
+            return Err(Error::Unsupported(
+                "synthesis: PDC synthesis on a scenario's vehicle (type = \"vehicle\") is not built yet; the half-car study (type = \"halfcar-mr\") has it".into(),
+            ));
+        }
+        if spec.tests.is_empty() {
+            return Err(Error::invalid("tests", "needs at least one test input"));
+        }
+        let v = &spec.validation;
+        crate::error::require_positive("validation.duration", v.duration)?;
+        crate::error::require_positive("validation.output_rate", v.output_rate)?;
+        let samples = v.duration * v.output_rate;
+        if v.duration > 1e4 || !(10.0..=1e7).contains(&samples) {
+            return Err(Error::invalid(
+                "validation",
+                format!(
+                    "duration {} s at {} Hz: allowed at most 10000 s and 10 to 10⁷ samples",
+                    v.duration, v.output_rate
+                ),
+            ));
+        }
+        let scen_file = crate::study::beside(file, &spec.model.scenario);
+        let sf = scen_file.display().to_string();
+        let base_tree = read_tree(&scen_file).map_err(|e| e.in_file(&sf))?;
+        let base_dir = scen_file
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_default();
+        let mut cases = Vec::new();
+        let mut seen: Vec<(String, ())> = Vec::new();
+        for (k, t) in spec.tests.iter().enumerate() {
+            let p = format!("tests[{k}]");
+            check_test_name(&p, &t.name, &seen)?;
+            seen.push((t.name.clone(), ()));
+            let overrides = vec![("road.profile".to_string(), t.profile.clone())];
+            let s = Scenario::from_tree(base_tree.clone(), &base_dir, &t.name, &overrides, 0)
+                .map_err(|e| e.in_file(&format!("{sf} (test `{}`)", t.name)))?;
+            cases.push((t.name.clone(), s));
+        }
+        let model0 = &cases[0].1.model;
+        let command0: Vec<f64> = match &spec.model.operating_command {
+            OperatingCommand::All(v) => vec![*v; model0.n_commands()],
+            OperatingCommand::ByName(m) => {
+                for name in m.keys() {
+                    if !model0.command_names().contains(name) {
+                        return Err(Error::invalid(
+                            format!("model.operating_command.\"{name}\""),
+                            format!(
+                                "unknown command; allowed: {}",
+                                model0.command_names().join(", ")
+                            ),
+                        ));
+                    }
+                }
+                model0
+                    .command_names()
+                    .iter()
+                    .map(|c| {
+                        m.get(c).copied().ok_or_else(|| {
+                            Error::invalid("model.operating_command", format!("missing `{c}`"))
+                        })
+                    })
+                    .collect::<Result<_>>()?
+            }
+        };
+        let models: Vec<&crate::vehicle::VehicleModel> =
+            cases.iter().map(|(_, s)| &s.model).collect();
+        let mut bounds = envelope_bounds(&models, &command0, v.duration, spec.bounds.margin)?;
+        let model = VehicleTs::new(model0, &command0).map_err(|e| e.within("model"))?;
+        let names: Vec<String> = model.premises().into_iter().map(|p| p.name).collect();
+        let refs: Vec<&str> = names.iter().map(String::as_str).collect();
+        override_bounds(&refs, &mut bounds, &spec.bounds.given, "bounds.given")?;
+        let model = model.with_bounds(&bounds)?;
+        let system = build(&model)?;
+        Ok(Self {
+            spec,
+            cases,
+            command0,
+            bounds,
+            model,
+            system,
+        })
+    }
+}

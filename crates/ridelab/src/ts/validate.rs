@@ -1,0 +1,168 @@
+//! Validation of a vehicle's T-S model against the vehicle itself: both driven through
+//! the ordinary `Runner` by the same road and the same command sweep, compared state by
+//! state; the premises along the nonlinear motion checked against the sectors, and the
+//! sectors themselves set from the envelope of those motions.
+
+use super::{TsPlant, VehicleTs};
+use crate::control::OpenLoopTable;
+use crate::error::{Error, Result};
+use crate::fuzzy::takagi_sugeno::{build, TsModel, TsSystem};
+use crate::fuzzy::ts_validation::{trace_premises, ValidationRun};
+use crate::sim::{Dopri5Settings, Method, Plant, Recording, RunSettings, Runner};
+use crate::vehicle::VehicleModel;
+use crate::TimeTable;
+
+/// The validation runs' integrator: DOPRI5 at rtol 1e-10, atol 1e-13 and steps of at most
+/// 5 ms, so that integration error sits far below the 1e-6 exactness bar.
+pub fn reference_settings(duration: f64, output_rate: f64) -> RunSettings {
+    RunSettings {
+        duration,
+        output_rate,
+        method: Method::Dopri5(Dopri5Settings {
+            rtol: 1e-10,
+            atol: 1e-13,
+            max_step: 0.005,
+        }),
+    }
+}
+
+/// The command during validation (source study 000's): a slow sweep across each
+/// commanded damper's range, v(t) = mid ± 0.45 (max − min) sin(π t), neighbouring
+/// commands in opposite phase, as a table with knots every 10 ms sampled every 1 ms, so
+/// that the current moves the dampers through their whole range. A command without a
+/// range (an actuator) stays at its operating value.
+pub fn command_sweep(
+    model: &VehicleModel,
+    command0: &[f64],
+    duration: f64,
+) -> Result<OpenLoopTable> {
+    let n = (duration / 0.01).ceil() as usize + 1;
+    let t: Vec<f64> = (0..n).map(|k| 0.01 * k as f64).collect();
+    let mut tables = Vec::new();
+    for (k, name) in model.command_names().iter().enumerate() {
+        let range = model
+            .vehicle
+            .corners
+            .iter()
+            .zip(model.command_index())
+            .find(|(_, ci)| **ci == Some(k))
+            .and_then(|(c, _)| c.damper.as_ref().and_then(|d| d.command_range()));
+        let values: Vec<f64> = match range {
+            Some((lo, hi)) => {
+                let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+                t.iter()
+                    .map(|s| {
+                        0.5 * (lo + hi) + sign * 0.45 * (hi - lo) * (std::f64::consts::PI * s).sin()
+                    })
+                    .collect()
+            }
+            None => vec![command0[k]; n],
+        };
+        tables.push(Some(TimeTable::new(
+            t.clone(),
+            values,
+            &format!("command.{name}"),
+        )?));
+    }
+    OpenLoopTable::new(0.001, tables, model.command_names().to_vec())
+}
+
+/// The nonlinear vehicle under the command sweep.
+fn nonlinear_run(model: &VehicleModel, command0: &[f64], s: &RunSettings) -> Result<Recording> {
+    let mut c = command_sweep(model, command0, s.duration)?;
+    Runner::run(model, &mut c, s)
+}
+
+/// Premise sectors from the envelope of the nonlinear runs of `cases` (each the vehicle
+/// on one test road): each premise spans its simulated [min, max] widened by `margin`
+/// (relative) of its range on both sides, then clipped to where it can be at all
+/// (`TsModel::premise_range`).
+pub fn envelope_bounds(
+    cases: &[&VehicleModel],
+    command0: &[f64],
+    duration: f64,
+    margin: f64,
+) -> Result<Vec<(f64, f64)>> {
+    if !(margin.is_finite() && margin >= 0.0) {
+        return Err(Error::invalid("bounds.margin", "must be finite and ≥ 0"));
+    }
+    let Some(first) = cases.first() else {
+        return Err(Error::invalid("tests", "needs at least one test input"));
+    };
+    let ts = VehicleTs::new(first, command0)?;
+    let np = ts.premises().len();
+    let (mut lo, mut hi) = (vec![f64::INFINITY; np], vec![f64::NEG_INFINITY; np]);
+    for m in cases {
+        let rec = nonlinear_run(m, command0, &reference_settings(duration, 1000.0))?;
+        let cols: Vec<&[f64]> = m
+            .state_names()
+            .iter()
+            .map(|n| rec.channel(n).unwrap_or(&[]))
+            .collect();
+        for k in 0..rec.t.len() {
+            let x: Vec<f64> = cols
+                .iter()
+                .map(|c| c.get(k).copied().unwrap_or(0.0))
+                .collect();
+            for (j, v) in ts.premises_at(&x).iter().enumerate() {
+                lo[j] = lo[j].min(*v);
+                hi[j] = hi[j].max(*v);
+            }
+        }
+    }
+    Ok((0..np)
+        .map(|j| {
+            // A premise that never moves still gets a sector of nonzero width.
+            let floor = 1e-6 * lo[j].abs().max(hi[j].abs()).max(1.0);
+            let r = (hi[j] - lo[j]).max(floor);
+            let (pmin, pmax) = ts.premise_range(j);
+            let w = (margin * r).max(floor);
+            ((lo[j] - w).max(pmin), (hi[j] + w).min(pmax))
+        })
+        .collect())
+}
+
+/// The vehicle `model` (on one test road) and its T-S model with the sectors `bounds`,
+/// side by side under the command sweep: states and the accelerations both record, and
+/// the premises along the nonlinear motion with their sector exits.
+pub fn validate_case(
+    model: &VehicleModel,
+    command0: &[f64],
+    bounds: &[(f64, f64)],
+    duration: f64,
+    output_rate: f64,
+) -> Result<(ValidationRun, TsSystem)> {
+    let ts = VehicleTs::new(model, command0)?.with_bounds(bounds)?;
+    let system = build(&ts)?;
+    let settings = reference_settings(duration, output_rate);
+    let nl = nonlinear_run(model, command0, &settings)?;
+    let plant = TsPlant::new(&ts, &system);
+    let mut c = command_sweep(model, command0, duration)?;
+    let tr = Runner::run(&plant, &mut c, &settings)?;
+    let mut names: Vec<String> = model.state_names().to_vec();
+    names.extend(
+        plant
+            .channels()
+            .iter()
+            .map(|c| c.name.clone())
+            .filter(|n| n.ends_with("_acc") && nl.channel(n).is_some()),
+    );
+    let col = |r: &Recording, n: &str| r.channel(n).map(<[f64]>::to_vec).unwrap_or_default();
+    let nonlinear: Vec<Vec<f64>> = names.iter().map(|n| col(&nl, n)).collect();
+    let tsd: Vec<Vec<f64>> = names.iter().map(|n| col(&tr, n)).collect();
+    let nx = model.state_names().len();
+    let trace = trace_premises(&system, &nl.t, |k| {
+        let x: Vec<f64> = (0..nx).map(|j| nonlinear[j][k]).collect();
+        ts.premises_at(&x)
+    });
+    let run = ValidationRun {
+        t: nl.t,
+        names,
+        nonlinear,
+        ts: tsd,
+        premise_names: system.premises.iter().map(|p| p.name.clone()).collect(),
+        premises: trace.values,
+        exits: trace.exits,
+    };
+    Ok((run, system))
+}
