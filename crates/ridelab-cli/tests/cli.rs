@@ -1142,3 +1142,35 @@ fn tune_pid_improves_or_keeps_its_objective() {
     let best = column(&h, &rows, "best_objective");
     assert!(best.windows(2).all(|w| w[1] <= w[0] + 1e-15));
 }
+
+/// Issue 9, item 6: `network.hidden = [0]` used to panic (index out of bounds); sizes that
+/// cannot finish are refused up front with their key.
+#[test]
+fn train_nn_refuses_impossible_network_and_training_sizes() {
+    let dir = Scratch::new("nn-sizes");
+    let text = read(&root().join("studies/active-quarter-car/nn-train.toml"));
+    for (from, to, key) in [
+        ("hidden = [8]", "hidden = [0]", "network.hidden[0]"),
+        ("hidden = [8]", "hidden = [5000]", "network.hidden[0]"),
+        ("population = 8", "population = 1000000000", "training"),
+    ] {
+        assert!(text.contains(from));
+        // The cases' scenario, made absolute so that the copy reads the shipped one.
+        let pid = root().join("studies/active-quarter-car/pid.toml");
+        let edited = text
+            .replacen(from, to, 1)
+            .replace("\"pid.toml\"", &format!("{:?}", pid.display().to_string()));
+        let spec = dir.write("nn.toml", &edited);
+        let out = dir.join("out");
+        let o = ridelab(&[
+            "train",
+            "nn",
+            spec.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let line = one_error_line(&o);
+        assert!(line.contains(key) && line.contains("allowed"), "{line}");
+        assert!(!out.exists());
+    }
+}

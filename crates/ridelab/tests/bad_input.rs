@@ -917,3 +917,35 @@ fn diverging_model_names_the_state() {
 fn half_roll_needs_only_its_own_track() {
     common::scenario("schema_version = 1\n[vehicle]\ntopology = \"half-roll\"\n[vehicle.body]\nmass = 600.0\nroll_inertia = 900.0\n[vehicle.geometry]\ntrack_front = 1.5\n[vehicle.corner_defaults]\nunsprung_mass = 50.0\ntire = { stiffness = 180000.0 }\nspring = { stiffness = 18000.0 }\n[road]\nspeed = 10.0\n[simulation]\nduration = 1.0\n");
 }
+
+/// Issue 9, item 4: a recording that could not fit in memory is refused when the
+/// scenario is built, naming the key, instead of aborting on a failed allocation.
+#[test]
+fn a_run_too_long_to_record_is_refused_up_front() {
+    for duration in ["1e9", "1e5", "1e300"] {
+        let text = with("duration = 1.0", &format!("duration = {duration}"));
+        rejected_at(
+            &text,
+            "simulation.duration",
+            &["records", "allowed: at most", "output_rate"],
+        );
+    }
+    // An hour at the default rate is still fine for the quarter car.
+    let text = with("duration = 1.0", "duration = 3600.0\noutput_rate = 100.0");
+    assert!(
+        Scenario::from_tree(parse_text(&text).unwrap(), &PathBuf::from("."), "t", &[], 0).is_ok()
+    );
+}
+
+/// Issue 9, item 6: a parameter path of thousands of keys is refused, not a stack overflow.
+#[test]
+fn an_absurdly_deep_parameter_path_is_refused() {
+    let mut tree = parse_text(BASE).unwrap();
+    let deep = vec!["a"; 5000].join(".");
+    let e = path::set(&mut tree, &deep, Value::Float(1.0)).unwrap_err();
+    let (p, m) = invalid(e);
+    assert!(p.starts_with("a.a.a") && p.len() < 100, "{p}");
+    assert!(m.contains("at most 64 keys"), "{m}");
+    let ok = vec!["a"; 64].join(".");
+    assert!(path::parse(&ok).is_ok());
+}

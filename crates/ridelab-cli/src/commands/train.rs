@@ -340,6 +340,13 @@ fn normal(r: &mut ChaCha8Rng) -> f64 {
     (-2.0 * a.ln()).sqrt() * (2.0 * std::f64::consts::PI * b).cos()
 }
 
+/// Limits of `train nn` (docs/scenarios.md): sizes beyond them cannot finish in any
+/// reasonable time or memory, so they are refused up front with the key.
+pub const MAX_ITERATIONS: usize = 100_000;
+pub const MAX_POPULATION: usize = 10_000;
+pub const MAX_HIDDEN_UNITS: usize = 1024;
+pub const MAX_HIDDEN_LAYERS: usize = 8;
+
 pub fn nn(file: &Path, out: &OutDir) -> CliResult<()> {
     let f = file.display().to_string();
     let err = |p: &str, m: String| CliError::new(&f, ridelab::Error::invalid(p, m));
@@ -357,6 +364,33 @@ pub fn nn(file: &Path, out: &OutDir) -> CliResult<()> {
         return Err(err(
             "training",
             "iterations, population, sigma, learning_rate and max_force must be > 0".into(),
+        ));
+    }
+    // Sizes a run can finish: every iteration simulates 2 × population × cases runs.
+    if t.iterations > MAX_ITERATIONS || t.population > MAX_POPULATION {
+        return Err(err(
+            "training",
+            format!(
+                "iterations {} and population {}: allowed at most {MAX_ITERATIONS} iterations and {MAX_POPULATION} antithetic pairs",
+                t.iterations, t.population
+            ),
+        ));
+    }
+    for (k, &h) in spec.network.hidden.iter().enumerate() {
+        if !(1..=MAX_HIDDEN_UNITS).contains(&h) {
+            return Err(err(
+                &format!("network.hidden[{k}]"),
+                format!("a layer of {h} units; allowed: 1 to {MAX_HIDDEN_UNITS}"),
+            ));
+        }
+    }
+    if spec.network.hidden.len() > MAX_HIDDEN_LAYERS {
+        return Err(err(
+            "network.hidden",
+            format!(
+                "{} hidden layers; allowed: at most {MAX_HIDDEN_LAYERS}",
+                spec.network.hidden.len()
+            ),
         ));
     }
     if spec.case.is_empty() {

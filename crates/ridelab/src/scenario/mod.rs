@@ -402,6 +402,8 @@ impl Scenario {
             .map_err(|e| rename_err(e, &renames))?;
         let loads = build::loads(&spec.loads)?;
         let model = VehicleModel::new(vehicle, road, loads)?;
+        // The recording's size is known now: refuse a run that could not hold it.
+        crate::sim::runner::recorded_samples(&settings, crate::sim::Plant::channels(&model).len())?;
         let design = designs::controller_design(&spec, &model)?;
         // Build and bind the controller once now, so that bad input (unknown channels,
         // command counts) fails before any run.

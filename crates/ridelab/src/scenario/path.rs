@@ -14,8 +14,23 @@ pub enum Segment {
     Index(usize),
 }
 
-/// Parses `a.b[2].c` into segments. Keys are non-empty runs of `[A-Za-z0-9_-]`.
+/// The longest parameter path accepted: no scenario nests deeper than a few levels, and a
+/// path of thousands of keys would build a table nested as deep (and overflow the stack
+/// of every recursive reader of it).
+pub const MAX_SEGMENTS: usize = 64;
+/// The longest parameter path accepted, in bytes.
+pub const MAX_PATH_BYTES: usize = 4096;
+
+/// Parses `a.b[2].c` into segments. Keys are non-empty runs of `[A-Za-z0-9_-]`; at most
+/// [`MAX_SEGMENTS`] keys and [`MAX_PATH_BYTES`] bytes.
 pub fn parse(path: &str) -> Result<Vec<Segment>> {
+    if path.len() > MAX_PATH_BYTES || path.split('.').count() > MAX_SEGMENTS {
+        let shown: String = path.chars().take(60).collect();
+        return Err(Error::invalid(
+            format!("{shown}…"),
+            format!("not a parameter path: {} bytes in {} keys; allowed: at most {MAX_SEGMENTS} keys and {MAX_PATH_BYTES} bytes", path.len(), path.split('.').count()),
+        ));
+    }
     let bad = |why: &str| {
         Error::invalid(
             path,

@@ -352,9 +352,9 @@ impl<'a> Runner<'a> {
         settings: &RunSettings,
     ) -> Result<Recording> {
         validate_settings(settings)?;
-        let mut r = Runner::new(plant, controller, settings.method, settings.duration)?;
-        let n_out = (settings.duration * settings.output_rate + 1e-9).floor() as usize + 1;
         let n_ch = plant.channels().len();
+        let n_out = recorded_samples(settings, n_ch)?;
+        let mut r = Runner::new(plant, controller, settings.method, settings.duration)?;
         let mut sampler = Sampler {
             rate: settings.output_rate,
             n: n_out,
@@ -379,6 +379,33 @@ impl<'a> Runner<'a> {
             duration: settings.duration,
         })
     }
+}
+
+/// The most samples (times) a recording holds, and the most values (samples × channels):
+/// 4 GB of f64. A run that would record more is refused before anything is allocated,
+/// instead of aborting on a failed allocation (lower `simulation.output_rate` or
+/// `simulation.duration`).
+pub const MAX_RECORDED_SAMPLES: f64 = 1e8;
+pub const MAX_RECORDED_VALUES: f64 = 5e8;
+
+/// The number of output samples of a run, refused with the key path when the recording
+/// would exceed [`MAX_RECORDED_SAMPLES`] or [`MAX_RECORDED_VALUES`].
+pub fn recorded_samples(s: &RunSettings, n_channels: usize) -> Result<usize> {
+    let n = (s.duration * s.output_rate + 1e-9).floor() + 1.0;
+    let values = n * n_channels as f64;
+    if !(n <= MAX_RECORDED_SAMPLES && values <= MAX_RECORDED_VALUES) {
+        return Err(Error::invalid(
+            "simulation.duration",
+            format!(
+                "{} s at {} Hz records {n:.3e} samples of {n_channels} channels ({:.3e} values, {:.1} GB); allowed: at most {MAX_RECORDED_SAMPLES:.0e} samples and {MAX_RECORDED_VALUES:.0e} values: lower simulation.output_rate or simulation.duration",
+                s.duration,
+                s.output_rate,
+                values,
+                values * 8.0 / 1e9
+            ),
+        ));
+    }
+    Ok(n as usize)
 }
 
 /// Checks duration, output rate and method settings; errors name the scenario key.
