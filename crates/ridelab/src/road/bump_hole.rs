@@ -10,9 +10,9 @@ use super::{shape, Profile};
 /// with curvature jumps at the eight segment ends (its breakpoints).
 ///
 /// With `edge` = 0 the edges are abrupt (the study's version, whose road rate "momentarily
-/// reaches infinite speed"): the profile jumps and the Dirac part of the rate is not
-/// represented (slope 0). Abrupt profiles are non-smooth by design; integrators lose
-/// their order at the jumps unless a step lands on them, which the Runner does.
+/// reaches infinite speed"): the profile jumps (slope 0 on both sides); the Runner ends a
+/// step one ulp before each jump and the vehicle applies the tyre damper's impulse there
+/// (`Plant::apply_jump`, docs/models.md).
 #[derive(Debug, Clone, PartialEq)]
 pub struct BumpHole {
     pub start: f64,

@@ -5,8 +5,9 @@ use super::{shape, Profile};
 /// A step of `height` (m) at distance `at` (m).
 ///
 /// With `rise_length` = 0 the step is abrupt: h jumps from 0 to `height` at `at` and the
-/// slope is 0 on both sides (the Dirac in the road rate is not represented, so a tyre
-/// damper sees no impulse). With `rise_length` L > 0 the height follows
+/// slope is 0 on both sides; the Dirac in the road rate reaches a tyre damper as an
+/// impulse applied at the jump (`Plant::apply_jump`, docs/models.md). With `rise_length`
+/// L > 0 the height follows
 /// h(s) = height · (1 − cos(π (s − at)/L))/2 on [at, at + L].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Step {

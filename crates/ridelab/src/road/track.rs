@@ -28,6 +28,46 @@ impl Road {
         }
     }
 
+    /// The first time (s) at which a wheel `lag` behind the front axle reads its track at
+    /// or past distance `s`, exactly as `input` evaluates it: the time from
+    /// `Motion::time_at`, moved by ulps until s(t) − lag ≥ s holds there and not one ulp
+    /// earlier, so that a step ending one ulp before it sees the road before an abrupt
+    /// edge and a step starting at it sees the road after.
+    pub fn crossing_time(&self, s: f64, lag: f64) -> f64 {
+        let pos = |t: f64| self.motion.distance(t) - lag;
+        let mut t = self.motion.time_at(s + lag);
+        for _ in 0..64 {
+            if pos(t) >= s {
+                break;
+            }
+            t = t.next_up();
+        }
+        for _ in 0..64 {
+            if pos(t.next_down()) >= s {
+                t = t.next_down();
+            } else {
+                break;
+            }
+        }
+        t
+    }
+
+    /// The times in (t0, t1) at which wheel k (of `wheels`) crosses a jump of its track,
+    /// as (time, wheel index, Δh in m), sorted by time.
+    pub fn jump_times(&self, wheels: &[(f64, Side)], t0: f64, t1: f64) -> Vec<(f64, usize, f64)> {
+        let mut out = Vec::new();
+        for (k, (lag, side)) in wheels.iter().enumerate() {
+            for (s, dh) in self.track(*side).jumps() {
+                let t = self.crossing_time(s, *lag);
+                if t > t0 && t < t1 {
+                    out.push((t, k, dh));
+                }
+            }
+        }
+        out.sort_by(|a, b| a.0.total_cmp(&b.0));
+        out
+    }
+
     /// Road height (m) and rate ż_r = V(t)·dh/ds (m/s) under a wheel.
     pub fn input(&self, t: f64, lag: f64, side: Side) -> (f64, f64) {
         let s = self.motion.distance(t) - lag;
@@ -48,8 +88,14 @@ impl Road {
         let mut sides: Vec<(f64, Side)> = wheels.to_vec();
         sides.dedup();
         for (lag, side) in sides {
+            let jumps: Vec<f64> = self.track(side).jumps().into_iter().map(|j| j.0).collect();
             for s in self.track(side).breakpoints() {
-                let t = self.motion.time_at(s + lag);
+                // At an abrupt edge the exact crossing time (see `crossing_time`).
+                let t = if jumps.contains(&s) {
+                    self.crossing_time(s, lag)
+                } else {
+                    self.motion.time_at(s + lag)
+                };
                 if t > t0 && t < t1 {
                     out.push(t);
                 }

@@ -42,6 +42,15 @@ pub trait Plant: Sync {
     fn outputs(&self, t: f64, x: &[f64], u: &[f64], y: &mut [f64]);
     /// Times in (t0, t1) where f is not smooth in t (road edges, load-table knots).
     fn breakpoints(&self, t0: f64, t1: f64) -> Vec<f64>;
+    /// The breakpoints in (t0, t1) where an input of f jumps (an abrupt road edge): the
+    /// Runner ends the step before one a ulp early, so that it integrates the input's
+    /// left limit, applies [`Plant::apply_jump`] and restarts the method on the right.
+    fn jumps(&self, _t0: f64, _t1: f64) -> Vec<f64> {
+        Vec::new()
+    }
+    /// The state change at a jump time `t` (an impulse), applied once by the Runner when
+    /// it reaches `t`. Default: none.
+    fn apply_jump(&self, _t: f64, _x: &mut [f64]) {}
     /// Number of event functions.
     fn n_events(&self) -> usize {
         0

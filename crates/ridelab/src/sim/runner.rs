@@ -50,6 +50,9 @@ pub struct Runner<'a> {
     next_sample: u64,
     breakpoints: Vec<f64>,
     next_break: usize,
+    /// Times where an input jumps (`Plant::jumps`), and the next one to apply.
+    jumps: Vec<f64>,
+    next_jump: usize,
     g_old: Vec<f64>,
     g_new: Vec<f64>,
     y: Vec<f64>,
@@ -131,6 +134,8 @@ impl<'a> Runner<'a> {
             next_sample: 0,
             breakpoints: plant.breakpoints(0.0, horizon),
             next_break: 0,
+            jumps: plant.jumps(0.0, horizon),
+            next_jump: 0,
             g_old: vec![0.0; plant.n_events()],
             g_new: vec![0.0; plant.n_events()],
             y: vec![0.0; plant.channels().len()],
@@ -207,8 +212,23 @@ impl<'a> Runner<'a> {
     fn advance_sampled(&mut self, target: f64, sampler: &mut Option<&mut Sampler>) -> Result<()> {
         while !same(self.t, target) && self.t < target {
             let end = self.segment_end(target);
-            self.integrate_segment(end, sampler)?;
+            // An input jumps at the end of this segment (an abrupt road edge): integrate to
+            // one ulp before it, on the input's left limit, then apply the jump's state
+            // change and restart at the jump time itself, on the right limit. Landing on
+            // it any other way puts the jump inside a step, which no error control passes.
+            let jump = self
+                .jumps
+                .get(self.next_jump)
+                .copied()
+                .filter(|&j| j <= end || same(j, end));
+            let stop = jump.map_or(end, |j| end.min(j.next_down()));
+            self.integrate_segment(stop, sampler)?;
             self.t = end;
+            if let Some(j) = jump {
+                self.plant.apply_jump(j, &mut self.x);
+                self.t = end.max(j);
+                self.next_jump += 1;
+            }
             self.sample_controller()?;
             if let Some(s) = sampler.as_deref_mut() {
                 while s.k < s.n && same(s.time(s.k), self.t) {

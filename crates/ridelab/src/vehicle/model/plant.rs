@@ -38,6 +38,43 @@ impl Plant for VehicleModel {
             y,
         );
     }
+    fn jumps(&self, t0: f64, t1: f64) -> Vec<f64> {
+        let mut j: Vec<f64> = self
+            .road
+            .jump_times(&self.wheels, t0, t1)
+            .into_iter()
+            .map(|j| j.0)
+            .collect();
+        j.dedup();
+        j
+    }
+    /// An abrupt road edge of height Δh under a tyre with damping c_t: the road rate is
+    /// Δh·δ(t − t_e), so the tyre damper's force c_t ż_r is an impulse c_t Δh on the
+    /// unsprung mass, whose velocity jumps by c_t Δh / m_u (momentum over the instant; the
+    /// body, the spring and every other force are finite and do not change then). The
+    /// tyre spring's step k_t Δh is an ordinary jump of the force, not of the state. A
+    /// tyre that has lifted off (contact force ≤ 0 just before) takes no impulse. The
+    /// McPherson corner takes none (its wheel moves on the arm; not modelled).
+    fn apply_jump(&self, t: f64, x: &mut [f64]) {
+        if self.mcp.is_some() {
+            return;
+        }
+        let tol = 1e-9 * t.abs().max(1.0);
+        for (_, k, dh) in self.road.jump_times(&self.wheels, t - tol, t + tol) {
+            let c = &self.vehicle.corners[k];
+            if c.tire.damping == 0.0 {
+                continue;
+            }
+            let q = self.lay.wheel(k);
+            let (lag, side) = self.wheels[k];
+            let before = self.road.input(t.next_down(), lag, side).0;
+            let contact = self.static_loads[k] + c.tire.stiffness * (before - x[q]);
+            if c.tire.lift_off && contact <= 0.0 {
+                continue;
+            }
+            x[self.lay.nq + q] += c.tire.damping * dh / c.unsprung_mass;
+        }
+    }
     fn breakpoints(&self, t0: f64, t1: f64) -> Vec<f64> {
         let mut b = self.road.breakpoint_times(&self.wheels, t0, t1);
         for tab in [
