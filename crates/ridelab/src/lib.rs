@@ -8,6 +8,7 @@ pub mod design;
 pub mod element;
 pub mod error;
 pub mod fuzzy;
+pub mod input;
 pub mod linalg;
 pub mod lmi;
 pub mod metrics;

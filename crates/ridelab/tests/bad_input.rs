@@ -949,3 +949,44 @@ fn an_absurdly_deep_parameter_path_is_refused() {
     let ok = vec!["a"; 64].join(".");
     assert!(path::parse(&ok).is_ok());
 }
+
+/// Issue 9, item 5: a controller sample time that cannot finish is refused when the
+/// scenario is built (1e-300 s used to hang).
+#[test]
+fn a_controller_sample_time_that_cannot_finish_is_refused() {
+    let lqr =
+        std::fs::read_to_string(common::repo_root().join("studies/active-quarter-car/lqr.toml"))
+            .unwrap();
+    for ts in ["1e-300", "1e-9"] {
+        let text = lqr.replace("sample_time = 0.001", &format!("sample_time = {ts}"));
+        rejected_at(
+            &text,
+            "control.sample_time",
+            &["controller samples", "allowed: at most"],
+        );
+    }
+}
+
+/// Issue 9, items 5 and 9: a directory, a FIFO or a device as the scenario file is
+/// refused before any read (a FIFO used to hang, /dev/zero to exhaust memory).
+#[test]
+fn inputs_that_are_not_regular_files_are_refused() {
+    for p in [std::env::temp_dir(), PathBuf::from("/dev/zero")] {
+        if !p.exists() {
+            continue;
+        }
+        let e = Scenario::from_file(&p, &[]).err().unwrap().to_string();
+        assert!(e.contains("not a regular file"), "{e}");
+    }
+}
+
+/// Issue 9, item 5: a road wavelength no integrator can resolve over the run is refused.
+#[test]
+fn a_sine_of_a_nanometre_wavelength_is_refused() {
+    let text = with_profile(r#"profile = { type = "sine", amplitude = 0.01, wavelength = 1e-9 }"#);
+    rejected_at(
+        &text,
+        "road.profile.wavelength",
+        &["cycles", "allowed: at most"],
+    );
+}

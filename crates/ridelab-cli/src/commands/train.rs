@@ -206,6 +206,15 @@ pub fn pid(file: &Path, out: &OutDir) -> CliResult<()> {
             "needs at least one [[case]] and tuning.iterations >= 1".into(),
         ));
     }
+    if spec.tuning.iterations > MAX_ITERATIONS {
+        return Err(err(
+            "tuning.iterations",
+            format!(
+                "{}; allowed: at most {MAX_ITERATIONS}",
+                spec.tuning.iterations
+            ),
+        ));
+    }
     let cases = load_cases(file, &spec.case)?;
     let n_filter = p.derivative_filter.unwrap_or(f64::INFINITY);
     let pid_of = |g: &[f64]| {

@@ -57,9 +57,9 @@ pub fn parse_text(text: &str) -> Result<Value> {
 
 /// Reads a scenario file into a tree.
 pub fn read_tree(file: &Path) -> Result<Value> {
-    let text = std::fs::read_to_string(file).map_err(|e| Error::Io {
+    let text = crate::input::read_text(file).map_err(|message| Error::Io {
         path: file.display().to_string(),
-        message: e.to_string(),
+        message,
     })?;
     parse_text(&text)
 }
@@ -415,6 +415,9 @@ impl Scenario {
             design.as_ref(),
         )?;
         probe.bind(&crate::control::Signature::of(&model))?;
+        if let Some(ts) = probe.sample_time() {
+            crate::sim::runner::controller_samples(ts, settings.duration)?;
+        }
         let name = spec
             .name
             .clone()

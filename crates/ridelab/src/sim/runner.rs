@@ -115,12 +115,7 @@ impl<'a> Runner<'a> {
         controller.bind(&crate::control::Signature::of(plant))?;
         let sample_time = controller.sample_time();
         if let Some(ts) = sample_time {
-            if !(ts.is_finite() && ts > 0.0) {
-                return Err(Error::invalid(
-                    "control.sample_time",
-                    format!("must be a finite number > 0 s, got {ts}"),
-                ));
-            }
+            controller_samples(ts, horizon)?;
         }
         let mut r = Self {
             plant,
@@ -426,6 +421,32 @@ pub fn recorded_samples(s: &RunSettings, n_channels: usize) -> Result<usize> {
         ));
     }
     Ok(n as usize)
+}
+
+/// The most controller samples a run may take: each is a controller update and a
+/// restart of the integrator, so beyond this a run cannot finish in reasonable time.
+pub const MAX_CONTROLLER_SAMPLES: f64 = 1e8;
+
+/// The number of controller samples over `duration` at `sample_time`, refused with the
+/// key path when the sample time is not a finite positive number or the count exceeds
+/// [`MAX_CONTROLLER_SAMPLES`] (a 1e-300 s sample time used to hang).
+pub fn controller_samples(sample_time: f64, duration: f64) -> Result<u64> {
+    if !(sample_time.is_finite() && sample_time > 0.0) {
+        return Err(Error::invalid(
+            "control.sample_time",
+            format!("must be a finite number > 0 s, got {sample_time}"),
+        ));
+    }
+    let n = (duration / sample_time).ceil();
+    if n.is_nan() || n > MAX_CONTROLLER_SAMPLES {
+        return Err(Error::invalid(
+            "control.sample_time",
+            format!(
+                "{sample_time} s over {duration} s is {n:.3e} controller samples; allowed: at most {MAX_CONTROLLER_SAMPLES:.0e} (raise control.sample_time or lower simulation.duration)"
+            ),
+        ));
+    }
+    Ok(n as u64)
 }
 
 /// Checks duration, output rate and method settings; errors name the scenario key.

@@ -115,7 +115,7 @@ pub fn controller(
         } => {
             require_positive("control.sample_time", *sample_time)?;
             let file = base_dir.join(weights);
-            let text = std::fs::read_to_string(&file).map_err(|e| {
+            let text = crate::input::read_text(&file).map_err(|e| {
                 Error::invalid(
                     "control.weights",
                     format!("cannot read `{}`: {e}", file.display()),

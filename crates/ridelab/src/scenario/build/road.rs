@@ -31,7 +31,7 @@ pub fn motion(spec: &RoadSpec) -> Result<Motion> {
 
 /// Reads a CSV road (distance, left height, right height; SI; optional header line).
 pub fn read_csv_road(file: &Path, path: &str) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>)> {
-    let text = std::fs::read_to_string(file)
+    let text = crate::input::read_text(file)
         .map_err(|e| Error::invalid(path, format!("cannot read `{}`: {e}", file.display())))?;
     let (mut s, mut l, mut r) = (Vec::new(), Vec::new(), Vec::new());
     let mut header_seen = false;
@@ -71,6 +71,30 @@ pub const DEFAULT_FADE_IN: f64 = 10.0;
 /// One profile part; `start` is the front axle's distance at t = 0 (random profiles
 /// fade in from there).
 #[allow(clippy::too_many_arguments)]
+/// The most road wavelengths a run may drive over: the integrator resolves each, so a
+/// 1e-9 m sine (which used to hang) is refused with its key.
+const MAX_ROAD_CYCLES: f64 = 1e7;
+
+/// `wavelength` (m) if the road span `range` holds at most [`MAX_ROAD_CYCLES`] of it.
+fn cycles_ok(path: &str, wavelength: f64, range: (f64, f64)) -> Result<f64> {
+    let cycles = (range.1 - range.0).abs() / wavelength;
+    if cycles > MAX_ROAD_CYCLES {
+        return Err(Error::invalid(
+            path,
+            format!(
+                "a wavelength of {wavelength} m over the {:.0} m the wheels drive is {cycles:.3e} cycles; allowed: at most {MAX_ROAD_CYCLES:.0e}",
+                (range.1 - range.0).abs()
+            ),
+        ));
+    }
+    Ok(wavelength)
+}
+
+/// A spatial frequency n (cycles/m) checked as the wavelength 1/n, returned unchanged.
+fn spatial_frequency(path: &str, n: f64, range: (f64, f64)) -> Result<f64> {
+    cycles_ok(path, 1.0 / n, range).map(|_| n)
+}
+
 fn profile(
     p: &ProfileSpec,
     start: f64,
@@ -133,7 +157,11 @@ fn profile(
                 None => f64::INFINITY,
             },
             amplitude: f("amplitude", *amplitude)?,
-            wavelength: pos("wavelength", *wavelength)?,
+            wavelength: cycles_ok(
+                &format!("{path}.wavelength"),
+                pos("wavelength", *wavelength)?,
+                range,
+            )?,
             phase: f("phase", *phase)?,
         }),
         ProfileSpec::Chirp {
@@ -146,8 +174,12 @@ fn profile(
             start: f("start", *start)?,
             length: pos("length", *length)?,
             amplitude: f("amplitude", *amplitude)?,
-            n_start: pos("n_start", *n_start)?,
-            n_end: pos("n_end", *n_end)?,
+            n_start: spatial_frequency(
+                &format!("{path}.n_start"),
+                pos("n_start", *n_start)?,
+                range,
+            )?,
+            n_end: spatial_frequency(&format!("{path}.n_end"), pos("n_end", *n_end)?, range)?,
         }),
         ProfileSpec::Iso8608 {
             class,
