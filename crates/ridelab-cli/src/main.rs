@@ -39,11 +39,11 @@ enum Command {
         scenario: PathBuf,
         #[command(flatten)]
         out: OutArgs,
-        /// Lowest frequency in Hz.
-        #[arg(long, default_value_t = 0.1)]
+        /// Lowest frequency in Hz (a negative value is read as a number and refused).
+        #[arg(long, default_value_t = 0.1, allow_negative_numbers = true)]
         from: f64,
         /// Highest frequency in Hz.
-        #[arg(long, default_value_t = 50.0)]
+        #[arg(long, default_value_t = 50.0, allow_negative_numbers = true)]
         to: f64,
         /// Number of log-spaced points.
         #[arg(long, default_value_t = 200)]
@@ -219,6 +219,14 @@ fn parse_sets(sets: &[String]) -> CliResult<Vec<(String, toml::Value)>> {
                     "--set {s}: expected PATH=VALUE, e.g. vehicle.body.mass=350"
                 ))
             })?;
+            // A line break would let the rest of the value be read as more TOML lines
+            // and silently dropped.
+            if v.contains('\n') || v.contains('\r') {
+                return Err(CliError::plain(format!(
+                    "--set {}: the value has a line break; allowed: one line (an inline table or array for structured values)",
+                    k.trim()
+                )));
+            }
             let value = match format!("x = {v}").parse::<toml::Table>() {
                 Ok(t) => t
                     .get("x")

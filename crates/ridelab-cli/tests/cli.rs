@@ -1174,3 +1174,123 @@ fn train_nn_refuses_impossible_network_and_training_sizes() {
         assert!(!out.exists());
     }
 }
+
+/// Issue 9: `compare` and `sweep` write the same bytes on 1 and 2 threads (results are
+/// collected in plan order), timings excepted (they are only in report.html and the
+/// progress lines).
+#[test]
+fn compare_and_sweep_do_not_depend_on_the_thread_count() {
+    let dir = Scratch::new("threads");
+    for (cmd, file, table) in [
+        (
+            "sweep",
+            "studies/sensitivity/suspension-damping.toml",
+            "results.csv",
+        ),
+        (
+            "compare",
+            "studies/model-comparison/compare-random.toml",
+            "comparison.csv",
+        ),
+    ] {
+        let mut tables = Vec::new();
+        for threads in ["1", "2"] {
+            let out = dir.join(&format!("{cmd}-{threads}"));
+            let o = Command::new(env!("CARGO_BIN_EXE_ridelab"))
+                .args([cmd, file, "--out", out.to_str().unwrap()])
+                .env("RAYON_NUM_THREADS", threads)
+                .current_dir(root())
+                .output()
+                .unwrap();
+            ok(&o, cmd);
+            assert!(
+                stderr(&o).contains(&format!("on {threads} threads")),
+                "{}",
+                stderr(&o)
+            );
+            tables.push(read(&out.join(table)));
+        }
+        assert_eq!(
+            tables[0], tables[1],
+            "{cmd}: {table} depends on the thread count"
+        );
+    }
+}
+
+/// Issue 9, item 10: a line break in a `--set` value used to drop the rest silently;
+/// `freq --from -1` used to be read as a flag.
+#[test]
+fn set_values_with_line_breaks_and_negative_freq_bounds_are_refused_clearly() {
+    let dir = Scratch::new("set-newline");
+    let out = dir.join("out");
+    let o = run_scenario(BUMP_HOLE, &out, &["--set", "vehicle.body.mass=300\nseed=1"]);
+    let line = one_error_line(&o);
+    assert!(
+        line.contains("line break") && line.contains("vehicle.body.mass"),
+        "{line}"
+    );
+    let o = ridelab(&[
+        "freq",
+        BUMP_HOLE,
+        "--out",
+        out.to_str().unwrap(),
+        "--from",
+        "-1",
+    ]);
+    let line = one_error_line(&o);
+    assert!(line.contains("--from"), "{line}");
+    assert!(!out.exists());
+}
+
+/// Issue 9, item 8: values that used to give `inf` in a summary or fail late, naming no
+/// key, are refused up front with their key.
+#[test]
+fn late_failures_are_refused_up_front_with_their_key() {
+    let dir = Scratch::new("late-failures");
+    let damper = read(&root().join("studies/mr-damper/spencer1997.toml")).replacen(
+        "amplitude = 0.015",
+        "amplitude = 1e-300",
+        1,
+    );
+    let f = dir.write("d.toml", &damper);
+    let out = dir.join("out");
+    let o = ridelab(&[
+        "characterize",
+        f.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let line = one_error_line(&o);
+    assert!(
+        line.contains("test.amplitude") && line.contains("allowed"),
+        "{line}"
+    );
+    let pid = root().join("studies/active-quarter-car/pid.toml");
+    let tune = read(&root().join("studies/active-quarter-car/pid-tune.toml"))
+        .replace("\"pid.toml\"", &format!("{:?}", pid.display().to_string()));
+    for (from, to, key) in [
+        (
+            "derivative_filter = 628.3",
+            "derivative_filter = 0.0",
+            "pid.derivative_filter",
+        ),
+        (
+            "force_weight = 0.05",
+            "force_weight = nan",
+            "tuning.force_weight",
+        ),
+    ] {
+        assert!(tune.contains(from), "{from}");
+        let f = dir.write("tune.toml", &tune.replacen(from, to, 1));
+        let o = ridelab(&[
+            "tune",
+            "pid",
+            f.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let line = one_error_line(&o);
+        assert!(line.contains(key), "{line}");
+    }
+    assert!(!out.exists());
+}

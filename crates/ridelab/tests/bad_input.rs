@@ -990,3 +990,17 @@ fn a_sine_of_a_nanometre_wavelength_is_refused() {
         &["cycles", "allowed: at most"],
     );
 }
+
+/// Issue 9, item 10: rows of 2 and of 3 columns mixed in one CSV road used to be read.
+#[test]
+fn csv_road_with_ragged_rows_is_refused() {
+    let csv = TempCsv::new(
+        "ragged",
+        "distance,left,right\n0.0,0.0,0.0\n1.0,0.01\n2.0,0.0,0.0\n",
+    );
+    rejected_at(
+        &with_profile(&format!("profile = [{}]", csv.profile())),
+        "road.profile[0].file",
+        &["line 3", "2 columns where the rows before have 3"],
+    );
+}

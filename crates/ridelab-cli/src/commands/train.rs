@@ -206,6 +206,16 @@ pub fn pid(file: &Path, out: &OutDir) -> CliResult<()> {
             "needs at least one [[case]] and tuning.iterations >= 1".into(),
         ));
     }
+    if let Some(n) = p.derivative_filter {
+        ridelab::error::require_positive("pid.derivative_filter", n)
+            .map_err(|e| CliError::new(&f, e))?;
+    }
+    objective_weights(
+        &f,
+        "tuning",
+        spec.tuning.force_weight,
+        spec.tuning.tyre_weight,
+    )?;
     if spec.tuning.iterations > MAX_ITERATIONS {
         return Err(err(
             "tuning.iterations",
@@ -349,6 +359,16 @@ fn normal(r: &mut ChaCha8Rng) -> f64 {
     (-2.0 * a.ln()).sqrt() * (2.0 * std::f64::consts::PI * b).cos()
 }
 
+/// The objective's weights: finite and ≥ 0 (NaN used to train for 10 s and then fail in
+/// a plot, naming no key).
+fn objective_weights(f: &str, table: &str, force: f64, tyre: f64) -> CliResult<()> {
+    for (k, v) in [("force_weight", force), ("tyre_weight", tyre)] {
+        ridelab::error::require_non_negative(&format!("{table}.{k}"), v)
+            .map_err(|e| CliError::new(f, e))?;
+    }
+    Ok(())
+}
+
 /// Limits of `train nn` (docs/scenarios.md): sizes beyond them cannot finish in any
 /// reasonable time or memory, so they are refused up front with the key.
 pub const MAX_ITERATIONS: usize = 100_000;
@@ -375,6 +395,7 @@ pub fn nn(file: &Path, out: &OutDir) -> CliResult<()> {
             "iterations, population, sigma, learning_rate and max_force must be > 0".into(),
         ));
     }
+    objective_weights(&f, "training", t.force_weight, t.tyre_weight)?;
     // Sizes a run can finish: every iteration simulates 2 × population × cases runs.
     if t.iterations > MAX_ITERATIONS || t.population > MAX_POPULATION {
         return Err(err(

@@ -95,6 +95,24 @@ pub fn characterize(
     require_positive("test.amplitude", test.amplitude)?;
     require_positive("test.cycles", test.cycles)?;
     require_positive("test.sample_rate", test.sample_rate)?;
+    // Sizes a test can resolve and finish: the equivalent damping divides by A², so an
+    // amplitude of 1e-300 m wrote "inf"; and every sample is held in memory.
+    if !(1e-9..=10.0).contains(&test.amplitude) {
+        return Err(Error::invalid(
+            "test.amplitude",
+            format!("{} m; allowed: 1e-9 to 10 m", test.amplitude),
+        ));
+    }
+    let samples = test.cycles / test.frequency * test.sample_rate;
+    if samples > 1e7 || test.cycles > 1e5 {
+        return Err(Error::invalid(
+            "test",
+            format!(
+                "{} cycles at {} Hz sampled at {} Hz is {samples:.3e} samples per command level; allowed: at most 1e7 samples and 1e5 cycles",
+                test.cycles, test.frequency, test.sample_rate
+            ),
+        ));
+    }
     if test.cycles < 1.0 {
         return Err(Error::invalid(
             "test.cycles",

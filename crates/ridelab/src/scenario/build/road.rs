@@ -35,6 +35,7 @@ pub fn read_csv_road(file: &Path, path: &str) -> Result<(Vec<f64>, Vec<f64>, Vec
         .map_err(|e| Error::invalid(path, format!("cannot read `{}`: {e}", file.display())))?;
     let (mut s, mut l, mut r) = (Vec::new(), Vec::new(), Vec::new());
     let mut header_seen = false;
+    let mut columns: Option<usize> = None;
     for (k, line) in text.lines().enumerate() {
         let line = line.trim();
         if line.is_empty() || line.starts_with('#') {
@@ -44,7 +45,11 @@ pub fn read_csv_road(file: &Path, path: &str) -> Result<(Vec<f64>, Vec<f64>, Vec
         let nums: std::result::Result<Vec<f64>, _> =
             cols.iter().map(|c| c.parse::<f64>()).collect();
         match nums {
+            Ok(n) if (n.len() == 2 || n.len() == 3) && columns.is_some_and(|c| c != n.len()) => {
+                return Err(Error::invalid(path, format!("`{}` line {}: {} columns where the rows before have {}; every row needs the same columns", file.display(), k + 1, n.len(), columns.unwrap_or(0))))
+            }
             Ok(n) if n.len() == 2 || n.len() == 3 => {
+                columns = Some(n.len());
                 s.push(n[0]);
                 l.push(n[1]);
                 r.push(*n.get(2).unwrap_or(&n[1]));
