@@ -136,3 +136,91 @@ fn dopri5_and_rk4_agree_across_abrupt_edges() {
         assert!(err <= 1e-4 * peak, "{ch}: {err} of {peak}");
     }
 }
+
+/// Wheel velocity change across `t` (1 µs before to the jump instant).
+fn dv_at(s: &ridelab::scenario::Scenario, state: &str, t: f64) -> f64 {
+    let k = s
+        .model
+        .state_names()
+        .iter()
+        .position(|n| n == state)
+        .unwrap();
+    let method = Method::Dopri5(Dopri5Settings {
+        rtol: 1e-10,
+        atol: 1e-12,
+        max_step: 1e-3,
+    });
+    let at = |t: f64| {
+        let mut p = Passive;
+        let mut r = Runner::new(&s.model, &mut p, method, 4.0).unwrap();
+        r.advance(t).unwrap();
+        r.state()[k]
+    };
+    at(t) - at(t - 1e-6)
+}
+
+/// Front wheels leaving the bump (Δh = −0.1 m) and rear wheels reaching it (+0.1 m) one
+/// ulp apart: one instant, each wheel's impulse applied once, no time skipped.
+#[test]
+fn crossings_an_ulp_apart_are_one_instant_with_each_impulse_once() {
+    let text = full(QUARTER)
+        .replace("speed = 30.0", "speed = 20.0")
+        .replace("start = 3.0, edge = 0.0", "start = 1.3, edge = 0.0")
+        .replace("bump_length = 3.0", "bump_length = 2.2");
+    let s = scenario(&text);
+    let rec = s.run().unwrap();
+    assert_eq!(rec.t.len(), 4001);
+    assert!(rec.data.iter().flatten().all(|v| v.is_finite()));
+    let c = &s.model.vehicle.corners[0];
+    let dv = c.tire.damping * 0.1 / c.unsprung_mass;
+    let t = s
+        .model
+        .jumps(0.1, 0.3)
+        .into_iter()
+        .find(|t| (t - 0.175).abs() < 1e-6)
+        .unwrap();
+    let (front, rear) = (dv_at(&s, "fl.wheel_vel", t), dv_at(&s, "rl.wheel_vel", t));
+    assert!(
+        (front + dv).abs() < 1e-3 * dv,
+        "front {front}, expected {}",
+        -dv
+    );
+    assert!((rear - dv).abs() < 1e-3 * dv, "rear {rear}, expected {dv}");
+}
+
+/// With lift-off the contact force cannot pull: a downward edge gives no impulse, an
+/// upward edge the full c_t Δh.
+#[test]
+fn with_lift_off_a_downward_edge_gives_no_impulse() {
+    let text = QUARTER.replace(
+        "[road]",
+        "[vehicle.corner_defaults.tire]\nlift_off = true\n[road]",
+    );
+    let s = scenario(&text);
+    let c = &s.model.vehicle.corners[0];
+    let full = c.tire.damping * 0.1 / c.unsprung_mass;
+    let j = s.model.jumps(0.0, 4.0);
+    // 0.1 s: onto the bump (+0.1 m); 0.3 s: down into the hole (−0.1 m).
+    let up = dv_at(&s, "wheel.wheel_vel", j[0]);
+    let down = dv_at(&s, "wheel.wheel_vel", j[2]);
+    assert!((up - full).abs() < 1e-3 * full, "up {up}, expected {full}");
+    assert!(down.abs() < 1e-3 * full, "down {down}, expected 0");
+}
+
+/// Far from the origin of distance (road.start = 100 m) the crossing time is still the
+/// first float past the edge, so the step before it sees the road before the edge.
+#[test]
+fn the_crossing_time_is_exact_far_from_the_start() {
+    let text = QUARTER
+        .replace("speed = 30.0", "speed = 20.0\nstart = 100.0")
+        .replace(
+            r#"profile = { type = "bump-hole", start = 3.0, edge = 0.0, height = 0.1, bump_length = 3.0, gap = 6.0, depth = 0.1, hole_length = 3.0 }"#,
+            r#"profile = { type = "step", at = 100.2, height = 0.1 }"#,
+        );
+    let s = scenario(&text);
+    let j = s.model.jumps(0.0, 4.0);
+    assert_eq!(j.len(), 1);
+    assert!(s.model.road_at(j[0].next_down())[0].0 == 0.0);
+    assert!(s.model.road_at(j[0])[0].0 == 0.1);
+    assert!(s.run().unwrap().stats.steps < 1000);
+}

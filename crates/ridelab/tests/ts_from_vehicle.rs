@@ -361,3 +361,36 @@ fn a_full_car_with_four_mr_dampers_gets_an_exact_256_rule_model() {
     }
     assert!(checked > 50, "only {checked} points inside the sectors");
 }
+
+/// A vehicle whose states are not all channels (a lagged actuator's force) validates
+/// without panicking: the states are recorded by name, not looked up in the channel table.
+#[test]
+fn validation_records_every_state_even_without_a_channel() {
+    let text = r#"schema_version = 1
+[vehicle]
+preset = "study002-quarter"
+[vehicle.corner_defaults]
+tire = { stiffness = 190000.0, damping = 0.0, lift_off = false }
+actuator = { bandwidth = 20.0 }
+[road]
+speed = 10.0
+profile = { type = "bump", start = 2.0, length = 2.0, height = 0.05 }
+[simulation]
+duration = 2.0
+output_rate = 200.0
+"#;
+    let s = scenario(text);
+    assert!(s.model.state_names().iter().any(|n| n.contains("actuator")));
+    let (run, sys) =
+        ridelab::ts::validate::validate_case(&s.model, &[0.0], &[], 2.0, 200.0).unwrap();
+    assert_eq!(sys.rules.len(), 1);
+    for (k, n) in run.names.iter().enumerate() {
+        let peak = run.nonlinear[k].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let err = run.nonlinear[k]
+            .iter()
+            .zip(&run.ts[k])
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(err <= 1e-6 * peak.max(1e-12), "{n}: {err} of {peak}");
+    }
+}

@@ -44,7 +44,7 @@ pub fn validate(f: &str, file: &Path, tree: toml::Value, out: &OutDir) -> CliRes
             v.duration,
             v.output_rate,
         )
-        .map_err(|e| CliError::new(f, e))?;
+        .map_err(|e| CliError::new(format!("{f} (test `{name}`)"), e))?;
         runs.push((name.clone(), run));
     }
     let wall = t0.elapsed().as_secs_f64();

@@ -35,21 +35,39 @@ impl Road {
     /// edge and a step starting at it sees the road after.
     pub fn crossing_time(&self, s: f64, lag: f64) -> f64 {
         let pos = |t: f64| self.motion.distance(t) - lag;
-        let mut t = self.motion.time_at(s + lag);
-        for _ in 0..64 {
-            if pos(t) >= s {
+        let t0 = self.motion.time_at(s + lag);
+        // Bracket [lo, hi] with pos(lo) < s <= pos(hi), widening by doubling steps (pos(t)
+        // can stay flat over many ulps of t), then bisect to adjacent floats.
+        let mut step = t0.abs().max(1e-9) * 1e-15;
+        let mut hi = t0;
+        for _ in 0..200 {
+            if pos(hi) >= s {
                 break;
             }
-            t = t.next_up();
+            hi += step;
+            step *= 2.0;
         }
-        for _ in 0..64 {
-            if pos(t.next_down()) >= s {
-                t = t.next_down();
+        let mut step = t0.abs().max(1e-9) * 1e-15;
+        let mut lo = hi;
+        for _ in 0..200 {
+            if pos(lo) < s {
+                break;
+            }
+            lo -= step;
+            step *= 2.0;
+        }
+        for _ in 0..200 {
+            let mid = lo + 0.5 * (hi - lo);
+            if mid <= lo || mid >= hi {
+                break;
+            }
+            if pos(mid) >= s {
+                hi = mid;
             } else {
-                break;
+                lo = mid;
             }
         }
-        t
+        hi
     }
 
     /// The times in (t0, t1) at which wheel k (of `wheels`) crosses a jump of its track,

@@ -129,7 +129,8 @@ impl<'a> Runner<'a> {
             next_sample: 0,
             breakpoints: plant.breakpoints(0.0, horizon),
             next_break: 0,
-            jumps: plant.jumps(0.0, horizon),
+            // A jump exactly at the horizon is landed on like any other.
+            jumps: plant.jumps(0.0, horizon + SAME_TIME * horizon.abs().max(1.0)),
             next_jump: 0,
             g_old: vec![0.0; plant.n_events()],
             g_new: vec![0.0; plant.n_events()],
@@ -216,13 +217,20 @@ impl<'a> Runner<'a> {
                 .get(self.next_jump)
                 .copied()
                 .filter(|&j| j <= end || same(j, end));
-            let stop = jump.map_or(end, |j| end.min(j.next_down()));
-            self.integrate_segment(stop, sampler)?;
-            self.t = end;
-            if let Some(j) = jump {
-                self.plant.apply_jump(j, &mut self.x);
-                self.t = end.max(j);
-                self.next_jump += 1;
+            match jump {
+                None => {
+                    self.integrate_segment(end, sampler)?;
+                    self.t = end;
+                }
+                Some(j) => {
+                    // Never before now: a jump within the "same instant" of the current
+                    // time is applied here, without integrating.
+                    let stop = end.min(j.next_down()).max(self.t);
+                    self.integrate_segment(stop, sampler)?;
+                    self.plant.apply_jump(j, &mut self.x);
+                    self.next_jump += 1;
+                    self.t = j.max(stop);
+                }
             }
             self.sample_controller()?;
             if let Some(s) = sampler.as_deref_mut() {

@@ -80,8 +80,9 @@ struct Columns {
     f0: Vec<f64>,
 }
 
+/// Located at the model (callers add the table, e.g. `model`).
 fn refuse(message: impl Into<String>) -> Error {
-    Error::invalid("model", message)
+    Error::invalid("", message)
 }
 
 impl VehicleTs {
@@ -124,6 +125,12 @@ impl VehicleTs {
             if c.tire.lift_off {
                 return Err(refuse(format!(
                     "corner `{}`: tyre lift-off is not linear; set vehicle.corners.{}.tire.lift_off = false",
+                    c.id, c.id
+                )));
+            }
+            if c.actuator.is_some_and(|a| a.max_force.is_finite()) {
+                return Err(refuse(format!(
+                    "corner `{}`: actuator saturation is not linear; remove vehicle.corners.{}.actuator.max_force for the T-S model",
                     c.id, c.id
                 )));
             }
@@ -401,7 +408,24 @@ impl VehicleTs {
             rows.push((c, d, f));
         }
         let (c0, d0, f0) = &rows[0];
+        // One combined perturbation as well: a channel bilinear in two states (e.g. an
+        // actuator's power F·Δ̇) has zero unit-perturbation rows but is not linear.
+        let weights: Vec<f64> = (0..nx).map(|k| 0.5 + 0.25 * (k % 3) as f64).collect();
+        let fm0 = self.frozen(&vec![0.0; np])?;
+        let y_base = y_at(&fm0, &self.x_star, &self.u_star, zero_road);
+        let x_comb: Vec<f64> = self
+            .x_star
+            .iter()
+            .zip(&weights)
+            .map(|(x, w)| x + w)
+            .collect();
+        let y_comb = y_at(&fm0, &x_comb, &self.u_star, zero_road);
         for (r, name) in channels.iter().enumerate() {
+            let predicted: f64 = y_base[r] + (0..nx).map(|k| c0[(r, k)] * weights[k]).sum::<f64>();
+            if (y_comb[r] - predicted).abs() > 1e-9 * y_comb[r].abs().max(predicted.abs()).max(1.0)
+            {
+                continue;
+            }
             let scale = c0.row(r).amax().max(f0.row(r).amax()).max(1.0);
             let same = rows.iter().skip(1).all(|(c, _, f)| {
                 (c.row(r) - c0.row(r)).amax() <= 1e-12 * scale

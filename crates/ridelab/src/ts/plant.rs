@@ -99,4 +99,12 @@ impl Plant for TsPlant<'_> {
     fn breakpoints(&self, t0: f64, t1: f64) -> Vec<f64> {
         self.model.vehicle().breakpoints(t0, t1)
     }
+    /// The vehicle's abrupt edges: the T-S model's road-rate column E carries the same
+    /// c_t/m_u as the vehicle, so the same impulse is its Dirac response.
+    fn jumps(&self, t0: f64, t1: f64) -> Vec<f64> {
+        self.model.vehicle().jumps(t0, t1)
+    }
+    fn apply_jump(&self, t: f64, x: &mut [f64]) {
+        self.model.vehicle().apply_jump(t, x);
+    }
 }

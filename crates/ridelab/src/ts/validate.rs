@@ -8,7 +8,7 @@ use crate::control::OpenLoopTable;
 use crate::error::{Error, Result};
 use crate::fuzzy::takagi_sugeno::{build, TsModel, TsSystem};
 use crate::fuzzy::ts_validation::{trace_premises, ValidationRun};
-use crate::sim::{Dopri5Settings, Method, Plant, Recording, RunSettings, Runner};
+use crate::sim::{Channel, Dopri5Settings, Method, Plant, Recording, RunSettings, Runner};
 use crate::vehicle::VehicleModel;
 use crate::TimeTable;
 
@@ -67,10 +67,77 @@ pub fn command_sweep(
     OpenLoopTable::new(0.001, tables, model.command_names().to_vec())
 }
 
-/// The nonlinear vehicle under the command sweep.
+/// The vehicle with every state recorded as a channel of its own name (the vehicle's
+/// channel table does not name every state, e.g. a lagged actuator's force), then the
+/// vehicle's own channels.
+struct WithStates<'a> {
+    model: &'a VehicleModel,
+    channels: Vec<Channel>,
+}
+
+impl<'a> WithStates<'a> {
+    fn new(model: &'a VehicleModel) -> Self {
+        let mut channels: Vec<Channel> = model
+            .state_names()
+            .iter()
+            .map(|s| Channel::new(format!("state.{s}"), "", "state"))
+            .collect();
+        channels.extend(model.channels().iter().cloned());
+        Self { model, channels }
+    }
+}
+
+impl Plant for WithStates<'_> {
+    fn state_names(&self) -> &[String] {
+        self.model.state_names()
+    }
+    fn command_names(&self) -> &[String] {
+        self.model.command_names()
+    }
+    fn initial_state(&self) -> Vec<f64> {
+        self.model.initial_state()
+    }
+    fn rhs(&self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+        self.model.rhs(t, x, u, dx);
+    }
+    fn channels(&self) -> &[Channel] {
+        &self.channels
+    }
+    fn outputs(&self, t: f64, x: &[f64], u: &[f64], y: &mut [f64]) {
+        let n = x.len();
+        y[..n].copy_from_slice(x);
+        self.model.outputs(t, x, u, &mut y[n..]);
+    }
+    fn breakpoints(&self, t0: f64, t1: f64) -> Vec<f64> {
+        self.model.breakpoints(t0, t1)
+    }
+    fn n_events(&self) -> usize {
+        self.model.n_events()
+    }
+    fn events(&self, t: f64, x: &[f64], u: &[f64], g: &mut [f64]) {
+        self.model.events(t, x, u, g);
+    }
+    fn jumps(&self, t0: f64, t1: f64) -> Vec<f64> {
+        self.model.jumps(t0, t1)
+    }
+    fn apply_jump(&self, t: f64, x: &mut [f64]) {
+        self.model.apply_jump(t, x);
+    }
+}
+
+/// The nonlinear vehicle under the command sweep; states recorded as `state.<name>`.
 fn nonlinear_run(model: &VehicleModel, command0: &[f64], s: &RunSettings) -> Result<Recording> {
     let mut c = command_sweep(model, command0, s.duration)?;
-    Runner::run(model, &mut c, s)
+    Runner::run(&WithStates::new(model), &mut c, s)
+}
+
+/// The state trajectories of a nonlinear run, in state order.
+fn states_of<'r>(model: &VehicleModel, rec: &'r Recording) -> Vec<&'r [f64]> {
+    model
+        .state_names()
+        .iter()
+        .map(|n| rec.channel(&format!("state.{n}")).unwrap_or(&[]))
+        .collect()
 }
 
 /// Premise sectors from the envelope of the nonlinear runs of `cases` (each the vehicle
@@ -89,16 +156,12 @@ pub fn envelope_bounds(
     let Some(first) = cases.first() else {
         return Err(Error::invalid("tests", "needs at least one test input"));
     };
-    let ts = VehicleTs::new(first, command0)?;
+    let ts = VehicleTs::new(first, command0).map_err(|e| e.within("model"))?;
     let np = ts.premises().len();
     let (mut lo, mut hi) = (vec![f64::INFINITY; np], vec![f64::NEG_INFINITY; np]);
     for m in cases {
         let rec = nonlinear_run(m, command0, &reference_settings(duration, 1000.0))?;
-        let cols: Vec<&[f64]> = m
-            .state_names()
-            .iter()
-            .map(|n| rec.channel(n).unwrap_or(&[]))
-            .collect();
+        let cols = states_of(m, &rec);
         for k in 0..rec.t.len() {
             let x: Vec<f64> = cols
                 .iter()
@@ -148,9 +211,20 @@ pub fn validate_case(
             .filter(|n| n.ends_with("_acc") && nl.channel(n).is_some()),
     );
     let col = |r: &Recording, n: &str| r.channel(n).map(<[f64]>::to_vec).unwrap_or_default();
-    let nonlinear: Vec<Vec<f64>> = names.iter().map(|n| col(&nl, n)).collect();
-    let tsd: Vec<Vec<f64>> = names.iter().map(|n| col(&tr, n)).collect();
     let nx = model.state_names().len();
+    let nl_states = states_of(model, &nl);
+    let nonlinear: Vec<Vec<f64>> = names
+        .iter()
+        .enumerate()
+        .map(|(k, n)| {
+            if k < nx {
+                nl_states[k].to_vec()
+            } else {
+                col(&nl, n)
+            }
+        })
+        .collect();
+    let tsd: Vec<Vec<f64>> = names.iter().map(|n| col(&tr, n)).collect();
     let trace = trace_premises(&system, &nl.t, |k| {
         let x: Vec<f64> = (0..nx).map(|j| nonlinear[j][k]).collect();
         ts.premises_at(&x)

@@ -3,6 +3,12 @@
 use super::*;
 use crate::sim::Plant;
 
+/// Wheel crossings closer than this after the first form one instant (the Runner's
+/// `same` tolerance).
+fn jump_window(t: f64) -> f64 {
+    1e-9 * t.abs().max(1.0)
+}
+
 impl Plant for VehicleModel {
     fn state_names(&self) -> &[String] {
         &self.state_names
@@ -38,40 +44,45 @@ impl Plant for VehicleModel {
             y,
         );
     }
+    /// The instants at which some wheel crosses an abrupt edge. Crossings closer than
+    /// the Runner's "same instant" (1e-9 s, relative above 1 s) form one instant, named by
+    /// its first time: [`Plant::apply_jump`] at that time applies all of them, once.
     fn jumps(&self, t0: f64, t1: f64) -> Vec<f64> {
-        let mut j: Vec<f64> = self
-            .road
-            .jump_times(&self.wheels, t0, t1)
-            .into_iter()
-            .map(|j| j.0)
-            .collect();
-        j.dedup();
-        j
+        let mut out: Vec<f64> = Vec::new();
+        for (t, _, _) in self.road.jump_times(&self.wheels, t0, t1) {
+            match out.last() {
+                Some(&first) if t - first <= jump_window(first) => {}
+                _ => out.push(t),
+            }
+        }
+        out
     }
     /// An abrupt road edge of height Δh under a tyre with damping c_t: the road rate is
     /// Δh·δ(t − t_e), so the tyre damper's force c_t ż_r is an impulse c_t Δh on the
     /// unsprung mass, whose velocity jumps by c_t Δh / m_u (momentum over the instant; the
     /// body, the spring and every other force are finite and do not change then). The
-    /// tyre spring's step k_t Δh is an ordinary jump of the force, not of the state. A
-    /// tyre that has lifted off (contact force ≤ 0 just before) takes no impulse. The
+    /// tyre spring's step k_t Δh is an ordinary jump of the force, not of the state. With
+    /// lift-off the contact force is max(0, …): in the Dirac limit an upward edge pushes
+    /// (c_t Δh, in contact or not) and a downward edge cannot pull (no impulse). The
     /// McPherson corner takes none (its wheel moves on the arm; not modelled).
     fn apply_jump(&self, t: f64, x: &mut [f64]) {
         if self.mcp.is_some() {
             return;
         }
-        let tol = 1e-9 * t.abs().max(1.0);
-        for (_, k, dh) in self.road.jump_times(&self.wheels, t - tol, t + tol) {
+        let window = jump_window(t);
+        for (tj, k, dh) in self
+            .road
+            .jump_times(&self.wheels, t.next_down(), t + 2.0 * window)
+        {
+            if tj < t || tj - t > window {
+                continue;
+            }
             let c = &self.vehicle.corners[k];
-            if c.tire.damping == 0.0 {
+            let dh = if c.tire.lift_off { dh.max(0.0) } else { dh };
+            if c.tire.damping == 0.0 || dh == 0.0 {
                 continue;
             }
             let q = self.lay.wheel(k);
-            let (lag, side) = self.wheels[k];
-            let before = self.road.input(t.next_down(), lag, side).0;
-            let contact = self.static_loads[k] + c.tire.stiffness * (before - x[q]);
-            if c.tire.lift_off && contact <= 0.0 {
-                continue;
-            }
             x[self.lay.nq + q] += c.tire.damping * dh / c.unsprung_mass;
         }
     }
