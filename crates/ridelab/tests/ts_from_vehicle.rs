@@ -394,3 +394,71 @@ output_rate = 200.0
         assert!(err <= 1e-6 * peak.max(1e-12), "{n}: {err} of {peak}");
     }
 }
+
+/// A PDC law on the derived T-S model runs on the nonlinear vehicle itself, bound by
+/// name, about the operating point: the held command is u* + Σ h_i K_i (x − x*) clipped
+/// to the current range offsets, computed here independently at every controller sample.
+#[test]
+fn a_pdc_law_about_the_operating_point_drives_the_vehicle_by_name() {
+    use ridelab::control::PdcController;
+    let (s, ts) = ts_of(BUMP);
+    let sys = build(&ts).unwrap();
+    let (n, m) = (sys.states.len(), sys.inputs.len());
+    // Rule-dependent gains: a damping-like gain on each wheel's velocity, scaled by rule.
+    let gains: Vec<DMatrix<f64>> = (0..sys.rules.len())
+        .map(|i| {
+            let mut k = DMatrix::zeros(m, n);
+            let fv = sys
+                .states
+                .iter()
+                .position(|x| x == "front.wheel_vel")
+                .unwrap();
+            let rv = sys
+                .states
+                .iter()
+                .position(|x| x == "rear.wheel_vel")
+                .unwrap();
+            k[(0, fv)] = -2.0 - 0.1 * i as f64;
+            k[(1, rv)] = -2.0 - 0.05 * i as f64;
+            k
+        })
+        .collect();
+    let (xs, us) = ts.operating_point();
+    let (xs, us) = (xs.to_vec(), us.to_vec());
+    let range = vec![(0.18 - I0, 1.75 - I0); 2];
+    let mut pdc = PdcController::new(
+        "pdc",
+        ts.clone(),
+        sys.clone(),
+        gains.clone(),
+        0.001,
+        Some(range.clone()),
+        true,
+    )
+    .unwrap()
+    .with_operating_point(&xs, &us)
+    .unwrap();
+    let method = Method::Dopri5(Dopri5Settings::default());
+    let mut r = Runner::new(&s.model, &mut pdc, method, 2.0).unwrap();
+    let mut moved = false;
+    for k in 1..=1500 {
+        r.advance(k as f64 * 0.001).unwrap();
+        let x = r.state().to_vec();
+        let xt: Vec<f64> = x.iter().zip(&xs).map(|(a, b)| a - b).collect();
+        let (h, _) = sys.memberships(&ts.premise_values(&xt, &[]));
+        for j in 0..m {
+            let v: f64 = h
+                .iter()
+                .zip(&gains)
+                .map(|(hi, g)| hi * (0..n).map(|c| g[(j, c)] * xt[c]).sum::<f64>())
+                .sum();
+            let expected = us[j] + v.clamp(range[j].0, range[j].1);
+            assert!(
+                (r.commands()[j] - expected).abs() < 1e-12,
+                "sample {k} command {j}"
+            );
+            moved |= v.abs() > 1e-3;
+        }
+    }
+    assert!(moved, "the law never acted");
+}

@@ -25,6 +25,9 @@ pub struct PdcController<M: TsModel + Send> {
     state_index: Vec<usize>,
     command_index: Vec<usize>,
     x: Vec<f64>,
+    /// The operating point (x*, u*) of a T-S model written about one (`ts::VehicleTs`):
+    /// the law acts on x − x* and adds u*; `None` for a model written about the origin.
+    operating_point: Option<(Vec<f64>, Vec<f64>)>,
 }
 
 impl<M: TsModel + Send> PdcController<M> {
@@ -69,8 +72,27 @@ impl<M: TsModel + Send> PdcController<M> {
             state_index: Vec::new(),
             command_index: Vec::new(),
             x: Vec::new(),
+            operating_point: None,
         })
     }
+    /// The same law about an operating point (x*, u*), in the T-S model's state and input
+    /// order (e.g. `VehicleTs::operating_point`): the plant's absolute state x gives
+    /// u = u* + clip(Σ h_j(θ(x − x*)) K_j (x − x*)), the range applying to the offset.
+    pub fn with_operating_point(mut self, x_star: &[f64], u_star: &[f64]) -> Result<Self> {
+        let (n, m) = (self.ts.states.len(), self.ts.inputs.len());
+        if x_star.len() != n
+            || u_star.len() != m
+            || x_star.iter().chain(u_star).any(|v| !v.is_finite())
+        {
+            return Err(Error::invalid(
+                "operating_point",
+                format!("needs {n} finite states and {m} finite inputs"),
+            ));
+        }
+        self.operating_point = Some((x_star.to_vec(), u_star.to_vec()));
+        Ok(self)
+    }
+
     /// u = Σ h_j K_j x, unclipped.
     pub fn law(&self, x: &[f64]) -> Vec<f64> {
         let theta = self.model.premise_values(x, &[]);
@@ -106,22 +128,29 @@ impl<M: TsModel + Send> Controller for PdcController<M> {
     }
     fn update(&mut self, m: &Measurement, commands: &mut [f64]) -> Result<()> {
         gather(m.state, &self.state_index, &mut self.x);
+        if let Some((xs, _)) = &self.operating_point {
+            for (x, s) in self.x.iter_mut().zip(xs) {
+                *x -= s;
+            }
+        }
         let u = self.law(&self.x);
+        let u0 = |k: usize| self.operating_point.as_ref().map_or(0.0, |(_, us)| us[k]);
         self.samples += 1;
         let mut hit = false;
         for (k, v) in u.into_iter().enumerate() {
-            commands[self.command_index[k]] = match &self.range {
-                Some(r) => {
-                    let (lo, hi) = r[k];
-                    hit |= v < lo || v > hi;
-                    if self.clip {
-                        v.clamp(lo, hi)
-                    } else {
-                        v
+            commands[self.command_index[k]] = u0(k)
+                + match &self.range {
+                    Some(r) => {
+                        let (lo, hi) = r[k];
+                        hit |= v < lo || v > hi;
+                        if self.clip {
+                            v.clamp(lo, hi)
+                        } else {
+                            v
+                        }
                     }
-                }
-                None => v,
-            };
+                    None => v,
+                };
         }
         self.clipped += usize::from(hit);
         Ok(())
