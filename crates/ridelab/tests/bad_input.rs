@@ -1004,3 +1004,14 @@ fn csv_road_with_ragged_rows_is_refused() {
         &["line 3", "2 columns where the rows before have 3"],
     );
 }
+
+/// Issue 9, item 8: a run too short for its metrics is refused when the scenario is
+/// built (it used to fail after the run, and in a compare after the other runs).
+#[test]
+fn a_run_too_short_for_metrics_is_refused_up_front() {
+    rejected_at(
+        &with("duration = 1.0", "duration = 1e-300"),
+        "simulation.duration",
+        &["1 output sample", "allowed: at least 2"],
+    );
+}

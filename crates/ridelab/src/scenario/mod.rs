@@ -402,8 +402,22 @@ impl Scenario {
             .map_err(|e| rename_err(e, &renames))?;
         let loads = build::loads(&spec.loads)?;
         let model = VehicleModel::new(vehicle, road, loads)?;
-        // The recording's size is known now: refuse a run that could not hold it.
-        crate::sim::runner::recorded_samples(&settings, crate::sim::Plant::channels(&model).len())?;
+        // The recording's size is known now: refuse a run that could not hold it, or one
+        // too short for its metrics (which used to fail only after the run, and in a
+        // compare only after the other configurations had run).
+        let samples = crate::sim::runner::recorded_samples(
+            &settings,
+            crate::sim::Plant::channels(&model).len(),
+        )?;
+        if samples < 2 {
+            return Err(Error::invalid(
+                "simulation.duration",
+                format!(
+                    "{} s at {} Hz gives {samples} output sample; allowed: at least 2 (duration ≥ 1 / output_rate)",
+                    settings.duration, settings.output_rate
+                ),
+            ));
+        }
         let design = designs::controller_design(&spec, &model)?;
         // Build and bind the controller once now, so that bad input (unknown channels,
         // command counts) fails before any run.
