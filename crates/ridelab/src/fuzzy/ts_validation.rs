@@ -330,16 +330,29 @@ pub fn envelope_bounds(
             }
         }
     }
-    Ok((0..np)
+    Ok(widen_envelope(&lo, &hi, margin, |j| {
+        design.premise_range(j)
+    }))
+}
+
+/// Sectors from a simulated envelope [lo_j, hi_j]: each widened by `margin` (relative) of
+/// its range on both sides, then clipped to `range(j)`, where premise j can be at all. A
+/// premise that never moves still gets a sector of nonzero width.
+pub fn widen_envelope(
+    lo: &[f64],
+    hi: &[f64],
+    margin: f64,
+    range: impl Fn(usize) -> (f64, f64),
+) -> Vec<(f64, f64)> {
+    (0..lo.len())
         .map(|j| {
-            // A premise that never moves still gets a sector of nonzero width.
             let floor = 1e-6 * lo[j].abs().max(hi[j].abs()).max(1.0);
             let r = (hi[j] - lo[j]).max(floor);
-            let (pmin, pmax) = design.premise_range(j);
+            let (pmin, pmax) = range(j);
             let w = (margin * r).max(floor);
             ((lo[j] - w).max(pmin), (hi[j] + w).min(pmax))
         })
-        .collect())
+        .collect()
 }
 
 /// ẋ = f(x) from x₀, recorded at `output_rate` (DOPRI5, rtol 1e-10, atol 1e-13).
@@ -397,7 +410,7 @@ pub fn free_response(
 
 /// The validation runs' integrator: DOPRI5 at rtol 1e-10, atol 1e-13, so that integration
 /// error sits far below the 1e-6 exactness bar the T-S comparison is held to.
-fn reference_settings(duration: f64, output_rate: f64, max_step: f64) -> RunSettings {
+pub fn reference_settings(duration: f64, output_rate: f64, max_step: f64) -> RunSettings {
     RunSettings {
         duration,
         output_rate,

@@ -7,23 +7,15 @@ use super::{TsPlant, VehicleTs};
 use crate::control::OpenLoopTable;
 use crate::error::{Error, Result};
 use crate::fuzzy::takagi_sugeno::{build, TsModel, TsSystem};
-use crate::fuzzy::ts_validation::{trace_premises, ValidationRun};
-use crate::sim::{Channel, Dopri5Settings, Method, Plant, Recording, RunSettings, Runner};
+use crate::fuzzy::ts_validation::{trace_premises, widen_envelope, ValidationRun};
+use crate::sim::{Channel, Plant, Recording, RunSettings, Runner};
 use crate::vehicle::VehicleModel;
 use crate::TimeTable;
 
-/// The validation runs' integrator: DOPRI5 at rtol 1e-10, atol 1e-13 and steps of at most
-/// 5 ms, so that integration error sits far below the 1e-6 exactness bar.
+/// The validation runs' integrator (`fuzzy::ts_validation::reference_settings`: DOPRI5
+/// at rtol 1e-10, atol 1e-13) with steps of at most 5 ms.
 pub fn reference_settings(duration: f64, output_rate: f64) -> RunSettings {
-    RunSettings {
-        duration,
-        output_rate,
-        method: Method::Dopri5(Dopri5Settings {
-            rtol: 1e-10,
-            atol: 1e-13,
-            max_step: 0.005,
-        }),
-    }
+    crate::fuzzy::ts_validation::reference_settings(duration, output_rate, 0.005)
 }
 
 /// The command during validation (source study 000's): a slow sweep across each
@@ -173,16 +165,7 @@ pub fn envelope_bounds(
             }
         }
     }
-    Ok((0..np)
-        .map(|j| {
-            // A premise that never moves still gets a sector of nonzero width.
-            let floor = 1e-6 * lo[j].abs().max(hi[j].abs()).max(1.0);
-            let r = (hi[j] - lo[j]).max(floor);
-            let (pmin, pmax) = ts.premise_range(j);
-            let w = (margin * r).max(floor);
-            ((lo[j] - w).max(pmin), (hi[j] + w).min(pmax))
-        })
-        .collect())
+    Ok(widen_envelope(&lo, &hi, margin, |j| ts.premise_range(j)))
 }
 
 /// The vehicle `model` (on one test road) and its T-S model with the sectors `bounds`,
