@@ -64,7 +64,7 @@ REPEATS = 3
 
 STATE_NAMES = ["body.heave", "body.pitch", "front.wheel", "rear.wheel",
                "body.heave_vel", "body.pitch_vel", "front.wheel_vel", "rear.wheel_vel",
-               "front.damper.z", "rear.damper.z", "front.current_offset", "rear.current_offset"]
+               "front.damper.z", "rear.damper.z", "front.damper.i", "rear.damper.i"]
 VALIDATION_CSV = "/tmp/ts-validate/validation-bump.csv"
 
 TWO_PI_OVER_T = 2.0 * math.pi / T_BUMP
@@ -177,6 +177,9 @@ def cross_check(Y):
     per_state = {}
     for k, name in enumerate(STATE_NAMES):
         r = ref[:, header.index("nonlinear." + name)]
+        # ridelab records the coil current itself; here it is the offset from i0 = MID.
+        if name.endswith(".damper.i"):
+            r = r - MID
         peak = np.max(np.abs(r))
         diff = np.max(np.abs(Y[:, k] - r))
         per_state[name] = (float(diff / peak) if peak > 0 else float(diff), float(peak), float(diff))

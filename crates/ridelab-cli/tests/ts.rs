@@ -1,7 +1,9 @@
 //! `ridelab ts build | validate | synthesize` end to end on studies/halfcar-mr-ts/model.toml
-//! (docs/outputs.md): files and names, the exactness bar of issue 4 (1e-6 of each state's
-//! peak), the paper variant reported separately, located errors for bad models, and (with
-//! the `lmi` feature) the synthesised controller re-checked from controller.json.
+//! (the T-S model of the scenario halfcar.toml's vehicle, docs/outputs.md): files and
+//! names (the simulator's), the exactness bar of issue 4 (1e-6 of each state's peak)
+//! against the simulator itself, the paper variant reported separately, located errors
+//! for bad models, and (with the `lmi` feature) the synthesised controller re-checked
+//! from controller.json alone.
 #![allow(clippy::unwrap_used)]
 
 use serde_json::Value;
@@ -43,6 +45,19 @@ fn ts_build_writes_sixteen_rules() {
     ok(&ridelab(&["ts", "build", MODEL, "--out", &out]));
     let v = read_json(&Path::new(&out).join("ts_model.json"));
     assert_eq!(v["rules"].as_array().unwrap().len(), 16);
+    // The simulator's names: its states (the coil state is the absolute current) and
+    // commands.
+    let states: Vec<&str> = v["states"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s.as_str().unwrap())
+        .collect();
+    assert!(states.contains(&"front.damper.z") && states.contains(&"rear.damper.i"));
+    assert_eq!(
+        v["inputs"],
+        serde_json::json!(["front.command", "rear.command"])
+    );
     let names: Vec<&str> = v["premises"]
         .as_array()
         .unwrap()
@@ -86,7 +101,7 @@ fn ts_validate_meets_the_exactness_bar_and_reports_the_paper_variant() {
             .unwrap()
             .to_string();
         assert!(header.starts_with("t,nonlinear.body.heave,"), "{header}");
-        assert!(header.contains(",ts.front.current_offset,"), "{header}");
+        assert!(header.contains(",ts.front.damper.i,"), "{header}");
         assert!(dir.join(format!("plots/validation-{case}.svg")).exists());
         assert!(dir.join(format!("plots/premises-{case}.png")).exists());
         // The paper variant (no coil lag, changed constants) is reported on its own and
@@ -107,7 +122,14 @@ fn ts_validate_meets_the_exactness_bar_and_reports_the_paper_variant() {
 /// Bad models get one located message naming the file and the key path.
 #[test]
 fn bad_t_s_models_are_rejected_with_located_messages() {
-    let text = std::fs::read_to_string(root().join(MODEL)).unwrap();
+    // Written to a temporary directory, so the scenario is named by its full path.
+    let scenario = root().join("studies/halfcar-mr-ts/halfcar.toml");
+    let text = std::fs::read_to_string(root().join(MODEL))
+        .unwrap()
+        .replace(
+            "scenario = \"halfcar.toml\"",
+            &format!("scenario = {:?}", scenario.display().to_string()),
+        );
     let cases = [
         (
             text.replace(
@@ -124,20 +146,23 @@ fn bad_t_s_models_are_rejected_with_located_messages() {
             "bounds.given.\"front.speed\": unknown premise; allowed: front.force_per_amp",
         ),
         (
-            text.replace("type = \"halfcar-mr\"", "type = \"quarter-mr\""),
-            "model.type: unknown model `quarter-mr`; allowed: halfcar-mr",
+            text.replace("type = \"vehicle\"", "type = \"quarter-mr\""),
+            "model.type: unknown model `quarter-mr`; allowed: vehicle, affine",
         ),
         (
-            text.replace("premises = \"force-per-ampere\"", "premises = \"voltage\""),
-            "model.premises: unknown premise set `voltage`",
+            text.replace("margin = 0.25", "margin = -0.5"),
+            "bounds.margin: must be finite and ≥ 0",
         ),
         (
-            text.replace("[model]", "[model]\ncurrent_range = [1.75, 0.18]"),
-            "model.current_range: must be [min, max] A with 0 ≤ min < max",
+            text.replace(
+                "operating_command = 0.965",
+                "operating_command = { wheel = 1.0 }",
+            ),
+            "model.operating_command.\"wheel\": unknown command; allowed: front.command",
         ),
         (
-            text.replace("width = 0.25", "width = -0.25"),
-            "tests[0].width",
+            text.replace("length = 0.22", "length = -0.22"),
+            "road.profile.length",
         ),
         (
             text.replace("name = \"sine\"", "name = \"bump-paper\""),
@@ -145,7 +170,14 @@ fn bad_t_s_models_are_rejected_with_located_messages() {
         ),
         (
             text.replace("output_rate = 500.0", "output_rate = 1.0"),
-            "validation.output_rate: gives 5 samples over the duration; allowed: 10 to 10⁷",
+            "validation: duration 5 s at 1 Hz",
+        ),
+        (
+            text.replace(
+                "\"vehicle.corner_defaults.damper.gamma\" = 1.5e5",
+                "\"vehicle.corner_defaults.damper.gama\" = 1.5e5",
+            ),
+            "(paper_variant.set): vehicle.corner_defaults.damper.gama: unknown field `gama`",
         ),
     ];
     let dir = std::env::temp_dir().join(format!("ridelab-ts-bad-{}", std::process::id()));
@@ -173,17 +205,16 @@ fn bad_t_s_models_are_rejected_with_located_messages() {
     }
 }
 
-/// Issue 4's Must-show for synthesis: X and K_i from controller.json satisfy the stated LMIs
-/// (each Ψ_ii rebuilt here from the vertex matrices, with the performance rows written out
-/// by hand), every closed-loop vertex has H∞ norm ≤ γ (frequency sweep), and the unclipped
-/// T-S closed loop attains an attenuation no worse than γ on both inputs.
+/// Issue 4's Must-show for synthesis, re-checked from controller.json alone (issue 14:
+/// its `design_model` holds the vertex systems on the design sectors): X and K_i satisfy
+/// the stated LMIs (each Ψ_ii rebuilt here from the vertex matrices, with the performance
+/// rows written out by hand from the state names), every closed-loop vertex has H∞ norm
+/// ≤ γ (frequency sweep), the unclipped T-S closed loop attains an attenuation no worse
+/// than γ on both inputs, and γ is the 8 879 of the hand-derived model to 0.5 %.
 #[cfg(feature = "lmi")]
 #[test]
 fn ts_synthesize_returns_a_verified_controller() {
     use nalgebra::{Complex, DMatrix};
-    use ridelab::fuzzy::halfcar_mr::HalfCarMr;
-    use ridelab::fuzzy::takagi_sugeno::build;
-    use ridelab::fuzzy::ts_spec::parse;
     let out = out_dir("synth");
     ok(&ridelab(&["ts", "synthesize", MODEL, "--out", &out]));
     let dir = Path::new(&out);
@@ -191,6 +222,10 @@ fn ts_synthesize_returns_a_verified_controller() {
     assert_eq!(c["status"], "feasible");
     assert_eq!(c["problem"], "hinf");
     let gamma = c["gamma"].as_f64().unwrap();
+    assert!(
+        (gamma / 8879.0 - 1.0).abs() < 0.005,
+        "γ = {gamma}, not within 0.5 % of 8 879"
+    );
     let mat = |v: &Value| {
         let rows: Vec<Vec<f64>> = serde_json::from_value(v.clone()).unwrap();
         let (r, k) = (rows.len(), rows[0].len());
@@ -200,16 +235,22 @@ fn ts_synthesize_returns_a_verified_controller() {
     let gains: Vec<DMatrix<f64>> = c["gains"].as_array().unwrap().iter().map(mat).collect();
     assert_eq!(gains.len(), 16);
     assert_eq!(gains[0].shape(), (2, 12));
-    // The vertex systems at the design sectors controller.json lists.
-    let spec = parse(ridelab::scenario::read_tree(&root().join(MODEL)).unwrap()).unwrap();
-    let base = spec.base_model().unwrap();
-    let mut bounds = base.bounds;
-    for (j, p) in c["premises"].as_array().unwrap().iter().enumerate() {
-        bounds[j] = (p["min"].as_f64().unwrap(), p["max"].as_f64().unwrap());
-    }
-    let design = HalfCarMr { bounds, ..base };
-    let ts = build(&design).unwrap();
-    // z = (z̈, θ̈, 10 Δ_f, 10 Δ_r): the acceleration rows of A_i and the travel forms.
+    let dm = &c["design_model"];
+    assert_eq!(dm["states"], c["states"]);
+    assert_eq!(dm["inputs"], c["inputs"]);
+    assert_eq!(dm["premises"], c["premises"]);
+    let states: Vec<String> = serde_json::from_value(c["states"].clone()).unwrap();
+    let ix = |n: &str| states.iter().position(|s| s == n).unwrap();
+    // The design sectors: ε stops at −20 1/s (design_bounds).
+    let eps = c["premises"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["name"] == "front.epsilon")
+        .unwrap();
+    assert_eq!(eps["max"].as_f64(), Some(-20.0));
+    // z = (z̈, θ̈, 10 Δ_f, 10 Δ_r): the acceleration rows of A_i and the travel forms
+    // Δ_f = z + aθ − z_uf, Δ_r = z − bθ − z_ur (a = b = 1.1 m).
     let weights: Vec<f64> = c["performance"]
         .as_array()
         .unwrap()
@@ -217,33 +258,38 @@ fn ts_synthesize_returns_a_verified_controller() {
         .map(|p| p["weight"].as_f64().unwrap())
         .collect();
     assert_eq!(weights, [1.0, 1.0, 10.0, 10.0]);
+    let (heave, pitch) = (ix("body.heave"), ix("body.pitch"));
     let perf_c = |a: &DMatrix<f64>| {
         let mut cz = DMatrix::zeros(4, 12);
         for k in 0..12 {
-            cz[(0, k)] = a[(4, k)];
-            cz[(1, k)] = a[(5, k)];
+            cz[(0, k)] = a[(ix("body.heave_vel"), k)];
+            cz[(1, k)] = a[(ix("body.pitch_vel"), k)];
         }
-        cz[(2, 0)] = 10.0;
-        cz[(2, 1)] = 10.0 * design.a;
-        cz[(2, 2)] = -10.0;
-        cz[(3, 0)] = 10.0;
-        cz[(3, 1)] = -10.0 * design.b;
-        cz[(3, 3)] = -10.0;
+        cz[(2, heave)] = 10.0;
+        cz[(2, pitch)] = 10.0 * 1.1;
+        cz[(2, ix("front.wheel"))] = -10.0;
+        cz[(3, heave)] = 10.0;
+        cz[(3, pitch)] = -10.0 * 1.1;
+        cz[(3, ix("rear.wheel"))] = -10.0;
         cz
     };
     let lam_x = x.clone().symmetric_eigenvalues().min();
     assert!(lam_x > 0.0, "X must be positive definite: {lam_x:e}");
-    for (i, r) in ts.rules.iter().enumerate() {
+    let rules = dm["rules"].as_array().unwrap();
+    assert_eq!(rules.len(), 16);
+    let b0 = mat(&rules[0]["B"]);
+    for (i, r) in rules.iter().enumerate() {
+        let (ra, rb, re) = (mat(&r["A"]), mat(&r["B"]), mat(&r["E"]));
         // B is the same in every rule, so the diagonal blocks are the whole condition.
-        assert_eq!(r.b, ts.rules[0].b);
+        assert_eq!(rb, b0);
         let m = &gains[i] * &x;
-        let q = &r.a * &x + &r.b * &m;
-        let cz = perf_c(&r.a) * &x; // D_i = row of B = 0 for these outputs
+        let q = &ra * &x + &rb * &m;
+        let cz = perf_c(&ra) * &x; // D_i = row of B = 0 for these outputs
         let mut psi = DMatrix::zeros(18, 18);
         psi.view_mut((0, 0), (12, 12))
             .copy_from(&(&q + q.transpose()));
-        psi.view_mut((0, 12), (12, 2)).copy_from(&r.e);
-        psi.view_mut((12, 0), (2, 12)).copy_from(&r.e.transpose());
+        psi.view_mut((0, 12), (12, 2)).copy_from(&re);
+        psi.view_mut((12, 0), (2, 12)).copy_from(&re.transpose());
         psi.view_mut((0, 14), (12, 4)).copy_from(&cz.transpose());
         psi.view_mut((14, 0), (4, 12)).copy_from(&cz);
         for k in 12..18 {
@@ -252,8 +298,8 @@ fn ts_synthesize_returns_a_verified_controller() {
         let top = psi.symmetric_eigenvalues().max();
         assert!(top < 0.0, "Ψ_{i}{i}: largest eigenvalue {top:e}");
         // The closed-loop vertex (A_i + B K_i, E, C_i) has H∞ norm ≤ γ: σ_max over a sweep.
-        let acl = &r.a + &r.b * &gains[i];
-        let cc = perf_c(&r.a);
+        let acl = &ra + &rb * &gains[i];
+        let cc = perf_c(&ra);
         let mut peak = 0.0f64;
         for k in 0..=300 {
             let w = 10f64.powf(-1.0 + 5.0 * k as f64 / 300.0); // 0.1 to 10⁴ rad/s
@@ -265,7 +311,7 @@ fn ts_synthesize_returns_a_verified_controller() {
                 };
                 d - Complex::new(acl[(p, q)], 0.0)
             });
-            let e = r.e.map(|v| Complex::new(v, 0.0));
+            let e = re.map(|v| Complex::new(v, 0.0));
             let g = cc.map(|v| Complex::new(v, 0.0)) * jw.lu().solve(&e).unwrap();
             peak = peak.max(g.singular_values().max());
         }
@@ -295,7 +341,18 @@ fn ts_synthesize_returns_a_verified_controller() {
             acc("passive-on@nonlinear") > acc("passive-off@nonlinear"),
             "{case}"
         );
+        // Skyhook sits between the two for comfort.
+        assert!(
+            acc("skyhook@nonlinear") < acc("passive-on@nonlinear"),
+            "{case}"
+        );
     }
+    let csv = std::fs::read_to_string(dir.join("closed_loop.csv")).unwrap();
+    assert_eq!(
+        csv.lines().next().unwrap(),
+        "case,controller,plant,rms.body.heave_acc,rms.body.pitch_acc,rms.front.travel,rms.rear.travel,attenuation,clip_fraction,outside_sectors"
+    );
+    assert_eq!(csv.lines().count(), 1 + 2 * 5);
 }
 
 const AFFINE: &str = "studies/ts-affine-example/model.toml";
@@ -390,76 +447,4 @@ fn infeasible_synthesis_is_a_status_not_a_controller() {
     assert_eq!(c["gains"].as_array().unwrap().len(), 0);
     assert!(c["X"].is_null() && c["P"].is_null());
     assert!(!Path::new(&out).join("closed_loop.csv").exists());
-}
-
-const VEHICLE: &str = "studies/halfcar-mr-ts/vehicle-ts.toml";
-
-/// `[model] type = "vehicle"`: the T-S model of halfcar.toml's vehicle, in the
-/// simulator's state names, meets the same 1e-6 exactness bar against the simulator
-/// itself on both tests, and its vertex systems are the hand-derived model's (the same
-/// 16 rules; tests/ts_from_vehicle.rs checks them entry by entry).
-#[test]
-fn ts_on_a_scenarios_vehicle_builds_and_validates_in_the_simulators_names() {
-    let out = out_dir("vehicle-build");
-    ok(&ridelab(&["ts", "build", VEHICLE, "--out", &out]));
-    let m = read_json(&Path::new(&out).join("ts_model.json"));
-    assert_eq!(m["rules"].as_array().unwrap().len(), 16);
-    let states: Vec<&str> = m["states"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|s| s.as_str().unwrap())
-        .collect();
-    assert!(states.contains(&"front.damper.z") && states.contains(&"rear.damper.i"));
-    assert_eq!(
-        m["inputs"],
-        serde_json::json!(["front.command", "rear.command"])
-    );
-    let out = out_dir("vehicle-validate");
-    ok(&ridelab(&["ts", "validate", VEHICLE, "--out", &out]));
-    let v = read_json(&Path::new(&out).join("validation.json"));
-    for case in ["bump", "sine"] {
-        let per = v[case].as_object().unwrap();
-        assert!(per.contains_key("body.heave_acc") && per.contains_key("front.damper.i"));
-        for (state, e) in per {
-            let rel = e["max_rel_error"].as_f64().unwrap();
-            assert!(rel < 1e-6, "{case}/{state}: {rel}");
-            assert!(
-                e["peak"].as_f64().unwrap() > 0.0,
-                "{case}/{state} never moves"
-            );
-        }
-        let csv = std::fs::read_to_string(Path::new(&out).join(format!("validation-{case}.csv")))
-            .unwrap();
-        let header = csv.lines().next().unwrap();
-        assert!(
-            header.contains("nonlinear.front.damper.z") && header.contains("ts.front.damper.z")
-        );
-    }
-    let exits = read_json(&Path::new(&out).join("sector_exits.json"));
-    assert_eq!(exits["bump"], serde_json::json!([]));
-    // Synthesis on this path is refused by name, with no output.
-    let out = out_dir("vehicle-synth");
-    let o = ridelab(&["ts", "synthesize", VEHICLE, "--out", &out]);
-    assert!(!o.status.success());
-    let e = String::from_utf8_lossy(&o.stderr);
-    assert!(e.contains("not built yet"), "{e}");
-    assert!(!Path::new(&out).exists());
-    // Errors are located: an unknown command name in the operating command.
-    let out = out_dir("vehicle-bad");
-    let o = ridelab(&[
-        "ts",
-        "validate",
-        VEHICLE,
-        "--out",
-        &out,
-        "--set",
-        "model.operating_command={ wheel = 1.0 }",
-    ]);
-    assert!(!o.status.success());
-    let e = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        e.contains("model.operating_command") && e.contains("front.command"),
-        "{e}"
-    );
 }

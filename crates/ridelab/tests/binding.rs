@@ -161,7 +161,9 @@ fn a_gain_on_other_state_names_is_refused_with_both_lists() {
 
 #[test]
 fn a_pdc_law_designed_on_the_ts_half_car_is_refused_by_a_plant_without_its_states() {
-    let model = ridelab::fuzzy::halfcar_mr::HalfCarMr::study002_substitute();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let half = Scenario::from_file(&root.join("studies/halfcar-mr-ts/halfcar.toml"), &[]).unwrap();
+    let model = ridelab::ts::VehicleTs::new(&half.model, &[0.965, 0.965]).unwrap();
     let ts = ridelab::fuzzy::takagi_sugeno::build(&model).unwrap();
     let gains = vec![nalgebra::DMatrix::zeros(ts.inputs.len(), ts.states.len()); ts.rules.len()];
     let mut pdc = PdcController::new("pdc", model, ts, gains, 0.001, None, false).unwrap();

@@ -3,8 +3,9 @@
 //! with coils), its 16-rule T-S model read from the `VehicleModel` and the dampers'
 //! sector forms, checked three ways:
 //! - exact against the vehicle's right-hand side at random states inside the sectors;
-//! - identical to the hand-derived model of `fuzzy::halfcar_mr::HalfCarMr` (its vertex
-//!   systems, mapped by state name), which it is meant to replace;
+//! - identical to an independent derivation of study 000's equations (a Python fixture,
+//!   tests/fixtures/ts/), vertex by vertex and by state name, with and without the coil
+//!   lag;
 //! - the T-S plant and the nonlinear vehicle driven through the ordinary Runner by the
 //!   same road (a bump, a sine) and the same command table agree within 1e-6 of each
 //!   state's peak.
@@ -16,7 +17,6 @@ use nalgebra::DMatrix;
 use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};
 use ridelab::control::OpenLoopTable;
-use ridelab::fuzzy::halfcar_mr::HalfCarMr;
 use ridelab::fuzzy::takagi_sugeno::{build, TsModel};
 use ridelab::sim::{Dopri5Settings, Method, Plant, RunSettings, Runner};
 use ridelab::ts::{TsPlant, VehicleTs};
@@ -24,7 +24,7 @@ use ridelab::TimeTable;
 
 /// Study 002's half car (M = 600 kg, I = 1050 kg·m², a = b = 1.1 m, m_u = 50 kg, k_s =
 /// 18 kN/m, k_t = 180 kN/m, no tyre damping) with the substitute Bouc-Wen damper of
-/// `HalfCarMr::study002_substitute` at both corners; 0.88 m/s puts the rear wheel 2.5 s
+/// docs/takagi-sugeno.md at both corners; 0.88 m/s puts the rear wheel 2.5 s
 /// behind the front, as in study 000's tests.
 fn half_car_mr(road: &str) -> String {
     format!(
@@ -160,47 +160,74 @@ fn the_ts_model_is_exact_against_the_vehicle_inside_the_sectors() {
     assert!(checked > 100, "only {checked} points inside the sectors");
 }
 
-/// The hand-written model of the study (fuzzy/halfcar_mr.rs) with the same parameters
-/// and sectors: its 16 vertex systems, re-indexed by state name, are the derived ones.
+/// An independent derivation (tests/fixtures/ts/make_halfcar_vertices.py, study 000's
+/// equations in plain Python) gives the same 16 vertex systems, compared by state name:
+/// with the coil lag (the simulator's model), and without it (`without_coil_lag`, the
+/// paper's simplification, where the coil column becomes the input column).
 #[test]
-fn the_derived_model_equals_the_hand_derived_half_car() {
+fn the_derived_model_equals_an_independent_derivation_of_study_000() {
+    let text = include_str!("fixtures/ts/halfcar_vertices.json");
+    let fx: serde_json::Value = serde_json::from_str(text).unwrap();
+    let fixed: Vec<(f64, f64)> = fx["bounds"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|b| (b[0].as_f64().unwrap(), b[1].as_f64().unwrap()))
+        .collect();
+    assert_eq!(fixed, bounds());
     let (_, ts) = ts_of(BUMP);
-    let mut old = HalfCarMr::study002_substitute();
-    old.bounds = [bounds()[0], bounds()[1], bounds()[2], bounds()[3]];
-    let new_sys = build(&ts).unwrap();
-    let old_sys = build(&old).unwrap();
-    // Old names → new: the current offsets are the coil states measured from i₀.
-    let rename = |n: &str| match n {
-        "front.current_offset" => "front.damper.i".to_string(),
-        "rear.current_offset" => "rear.damper.i".to_string(),
-        other => other.to_string(),
-    };
-    let map: Vec<usize> = old_sys
-        .states
-        .iter()
-        .map(|n| new_sys.states.iter().position(|m| *m == rename(n)).unwrap())
-        .collect();
-    let premap: Vec<usize> = old_sys
-        .premises
-        .iter()
-        .map(|p| {
-            new_sys
-                .premises
-                .iter()
-                .position(|q| q.name == p.name)
-                .unwrap()
-        })
-        .collect();
-    assert_eq!(premap, vec![0, 1, 2, 3]);
-    let n = map.len();
-    for (ro, rn) in old_sys.rules.iter().zip(&new_sys.rules) {
-        assert_eq!(ro.vertex, rn.vertex);
-        let a = DMatrix::from_fn(n, n, |i, j| rn.a[(map[i], map[j])]);
-        let b = DMatrix::from_fn(n, 2, |i, j| rn.b[(map[i], j)]);
-        let e = DMatrix::from_fn(n, 2, |i, j| rn.e[(map[i], j)]);
-        for (name, new, old) in [("A", &a, &ro.a), ("B", &b, &ro.b), ("E", &e, &ro.e)] {
-            let d = (new - old).amax();
-            assert!(d <= 1e-9 * old.amax(), "rule {:?} {name}: {d}", ro.vertex);
+    let reduced = ts.without_coil_lag().unwrap();
+    for (key, model) in [("with_coil_lag", &ts), ("without_coil_lag", &reduced)] {
+        let sys = build(model).unwrap();
+        let want = &fx[key];
+        let names: Vec<&str> = want["states"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|s| s.as_str().unwrap())
+            .collect();
+        assert_eq!(names.len(), sys.states.len(), "{key}");
+        let map: Vec<usize> = names
+            .iter()
+            .map(|n| sys.states.iter().position(|m| m == n).unwrap())
+            .collect();
+        let premises: Vec<&str> = sys.premises.iter().map(|p| p.name.as_str()).collect();
+        assert_eq!(
+            serde_json::json!(premises),
+            want["premises"],
+            "{key}: premise order"
+        );
+        assert_eq!(
+            serde_json::json!(sys.inputs),
+            want["inputs"],
+            "{key}: inputs"
+        );
+        let mat = |v: &serde_json::Value| {
+            let rows: Vec<Vec<f64>> = serde_json::from_value(v.clone()).unwrap();
+            let (r, c) = (rows.len(), rows[0].len());
+            DMatrix::from_row_iterator(r, c, rows.into_iter().flatten())
+        };
+        let n = map.len();
+        let rules = want["rules"].as_array().unwrap();
+        assert_eq!(rules.len(), sys.rules.len());
+        for (rw, rn) in rules.iter().zip(&sys.rules) {
+            let vertex: Vec<u8> = serde_json::from_value(rw["vertex"].clone()).unwrap();
+            assert_eq!(vertex, rn.vertex);
+            let a = DMatrix::from_fn(n, n, |i, j| rn.a[(map[i], map[j])]);
+            let b = DMatrix::from_fn(n, 2, |i, j| rn.b[(map[i], j)]);
+            let e = DMatrix::from_fn(n, 2, |i, j| rn.e[(map[i], j)]);
+            for (name, got, w) in [
+                ("A", &a, mat(&rw["A"])),
+                ("B", &b, mat(&rw["B"])),
+                ("E", &e, mat(&rw["E"])),
+            ] {
+                let d = (got - &w).amax();
+                assert!(
+                    d <= 1e-9 * w.amax().max(1.0),
+                    "{key} rule {:?} {name}: {d}",
+                    rn.vertex
+                );
+            }
         }
     }
 }
@@ -381,9 +408,11 @@ output_rate = 200.0
 "#;
     let s = scenario(text);
     assert!(s.model.state_names().iter().any(|n| n.contains("actuator")));
-    let (run, sys) =
-        ridelab::ts::validate::validate_case(&s.model, &[0.0], &[], 2.0, 200.0).unwrap();
+    let ts = VehicleTs::new(&s.model, &[0.0]).unwrap();
+    let sys = build(&ts).unwrap();
     assert_eq!(sys.rules.len(), 1);
+    let run =
+        ridelab::ts::validate::validate_case(&s.model, &ts, &sys, &[0.0], 2.0, 200.0).unwrap();
     for (k, n) in run.names.iter().enumerate() {
         let peak = run.nonlinear[k].iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let err = run.nonlinear[k]

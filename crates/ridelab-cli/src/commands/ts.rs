@@ -1,26 +1,18 @@
 //! `ridelab ts build | validate | synthesize MODEL.toml --out DIR` (docs/takagi-sugeno.md,
-//! docs/outputs.md): the T-S model of a shipped nonlinear model, its validation against
-//! that model on the test inputs, and PDC synthesis by LMIs with closed-loop comparisons.
+//! docs/outputs.md): the T-S model of a scenario's vehicle (`ts_vehicle`) or of a model
+//! written in TOML (`ts_affine`), its validation against the nonlinear model on the test
+//! inputs, and PDC synthesis by LMIs with closed-loop comparisons. This file holds what
+//! both write the same way.
 
 use crate::error::{CliError, CliResult};
-use crate::figures::write_figure;
-use crate::output::{csv, json, num, OutDir, Staging};
+use crate::output::{csv, json, OutDir, Staging};
 use crate::report::{render_html, Block, Figure, PlotSpec, Series};
-use ridelab::fuzzy::halfcar_mr::HalfCarMr;
 use ridelab::fuzzy::takagi_sugeno::{build as build_ts, TsSystem};
 use ridelab::fuzzy::ts_spec::{parse, TsStudySpec};
-use ridelab::fuzzy::ts_validation::{validate_design, ValidationRun};
+use ridelab::fuzzy::ts_validation::ValidationRun;
 use ridelab::scenario::read_tree;
 use serde_json::{json, Map, Value};
 use std::path::Path;
-use std::time::Instant;
-
-pub(crate) struct Loaded {
-    pub file: String,
-    pub spec: TsStudySpec,
-    pub model: HalfCarMr,
-    pub ts: TsSystem,
-}
 
 /// `--set PATH=VALUE` overrides, applied to the file's tree before it is read.
 pub type Overrides = [(String, toml::Value)];
@@ -52,28 +44,15 @@ pub(crate) fn parse_file(file: &Path, sets: &Overrides) -> CliResult<(String, Ts
     Ok((f, spec))
 }
 
-/// A half-car study with its validated sectors and T-S model.
-pub(crate) fn load(file: &Path, sets: &Overrides) -> CliResult<Loaded> {
-    let (f, spec) = parse_file(file, sets)?;
-    let err = |e: ridelab::Error| CliError::new(&f, e);
-    let model = spec.model().map_err(err)?;
-    let ts = build_ts(&model).map_err(err)?;
-    Ok(Loaded {
-        file: f,
-        spec,
-        model,
-        ts,
-    })
-}
-
 pub fn build(file: &Path, out: &OutDir, sets: &Overrides) -> CliResult<()> {
     if let Some((f, tree)) = vehicle_study(file, sets)? {
         return super::ts_vehicle::build(&f, file, tree, out);
     }
     let (f, spec) = parse_file(file, sets)?;
     let err = |e: ridelab::Error| CliError::new(&f, e);
-    let model = spec.study_model().map_err(err)?;
-    let ts = build_ts(model.as_ts_model()).map_err(err)?;
+    spec.model_type().map_err(err)?;
+    let model = spec.affine_model().map_err(err)?;
+    let ts = build_ts(&model).map_err(err)?;
     let stage = Staging::new(out)?;
     stage.write("ts_model.json", json(&ts.to_json()))?;
     let dir = stage.commit()?;
@@ -193,15 +172,7 @@ impl ValidationOutputs {
 
 /// `synthesis.problem`.
 pub(crate) fn problem(name: &str) -> ridelab::Result<ridelab::lmi::PdcProblem> {
-    use ridelab::lmi::PdcProblem;
-    match name {
-        "hinf" => Ok(PdcProblem::Hinf),
-        "stabilisation" | "stabilization" => Ok(PdcProblem::Stabilisation),
-        other => Err(ridelab::Error::invalid(
-            "synthesis.problem",
-            format!("unknown problem `{other}`; allowed: hinf, stabilisation"),
-        )),
-    }
+    ridelab::fuzzy::ts_spec::SynthesisSpec::problem_named(name)
 }
 
 /// The `controller.json` document (docs/outputs.md) of a design.
@@ -227,6 +198,7 @@ pub(crate) fn controller_json(
         "performance": syn.performance.iter().map(|p| json!({"output": p.output, "weight": p.weight})).collect::<Vec<_>>(),
         "input_bound": input_limit,
         "premises": ts.premises.iter().map(|p| json!({"name": p.name, "min": p.min, "max": p.max})).collect::<Vec<_>>(),
+        "design_model": ts.to_json(),
         "lmis": d.n_lmis,
         "variables": d.n_vars,
         "largest_lmi_eigenvalue": d.largest_lmi_eigenvalue(),
@@ -327,80 +299,8 @@ pub fn validate(file: &Path, out: &OutDir, sets: &Overrides) -> CliResult<()> {
         return super::ts_vehicle::validate(&f, file, tree, out);
     }
     let (f, spec) = parse_file(file, sets)?;
-    if spec.model_type().map_err(|e| CliError::new(&f, e))? == "affine" {
-        return super::ts_affine::validate(&f, &spec, out);
-    }
-    let l = load(file, sets)?;
-    let err = |e: ridelab::Error| CliError::new(&l.file, e);
-    let paper = l.spec.paper_model(&l.model).map_err(err)?;
-    let paper_ts = match &paper {
-        Some(p) => Some(build_ts(p).map_err(err)?),
-        None => None,
-    };
-    let v = &l.spec.validation;
-    let t0 = Instant::now();
-    let mut runs: Vec<(String, ValidationRun)> = Vec::new();
-    for (name, input) in l.spec.test_inputs().map_err(err)? {
-        let run = validate_design(&l.model, &l.model, &l.ts, &input, v.duration, v.output_rate)
-            .map_err(err)?;
-        runs.push((name.clone(), run));
-        if let (Some(p), Some(pts)) = (&paper, &paper_ts) {
-            let run = validate_design(&l.model, p, pts, &input, v.duration, v.output_rate)
-                .map_err(err)?;
-            runs.push((format!("{name}-paper"), run));
-        }
-    }
-    let wall = t0.elapsed().as_secs_f64();
-    let stage = Staging::new(out)?;
-    let mut outputs = ValidationOutputs::default();
-    let mut blocks = vec![Block::Paragraph(
-        l.spec.description.clone().unwrap_or_default(),
-    )];
-    for (case, run) in &runs {
-        outputs.add(&stage, case, run)?;
-        let svg = write_figure(&stage, &format!("validation-{case}"), &figure(case, run))?;
-        blocks.push(Block::Heading(format!("Case {case}")));
-        blocks.push(Block::Svg(svg));
-        let sectors = if case.ends_with("-paper") {
-            paper_ts.as_ref().map_or(&l.ts.premises, |t| &t.premises)
-        } else {
-            &l.ts.premises
-        };
-        let svg = write_figure(
-            &stage,
-            &format!("premises-{case}"),
-            &premise_figure(case, run, sectors),
-        )?;
-        blocks.push(Block::Svg(svg));
-    }
-    let sim_time = v.duration * runs.len() as f64 * 2.0;
-    blocks.insert(
-        1,
-        Block::KeyValues(vec![
-            ("model".into(), l.file.clone()),
-            (
-                "premises".into(),
-                l.ts.premises
-                    .iter()
-                    .map(|p| format!("{} ∈ [{}, {}]", p.name, num(p.min), num(p.max)))
-                    .collect::<Vec<_>>()
-                    .join(", "),
-            ),
-            (
-                "wall time".into(),
-                format!(
-                    "{:.3} s for {} runs of {} s (real-time factor {:.1})",
-                    wall,
-                    runs.len() * 2,
-                    num(v.duration),
-                    sim_time / wall.max(1e-12)
-                ),
-            ),
-            ("generated".into(), crate::commands::run::timestamp()),
-        ]),
-    );
-    let title = l.spec.name.clone().unwrap_or_else(|| l.file.clone());
-    outputs.finish(stage, &title, blocks, 2)
+    spec.model_type().map_err(|e| CliError::new(&f, e))?;
+    super::ts_affine::validate(&f, &spec, out)
 }
 
 pub use super::ts_synthesize::synthesize;

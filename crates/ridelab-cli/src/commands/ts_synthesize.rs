@@ -1,235 +1,83 @@
-//! `ridelab ts synthesize MODEL.toml --out DIR`: a PDC controller by LMIs (library
-//! `lmi::pdc`), then closed-loop runs on the T-S model (unclipped: where the guarantee
-//! applies) and on the nonlinear model (commands clipped to the current range), compared
-//! with passive-off, passive-on and skyhook on every test input.
+//! `ridelab ts synthesize MODEL.toml --out DIR`: a PDC controller by LMIs on a vehicle's
+//! T-S model (library `study::ts_synthesize`), then its closed loops on every test road,
+//! written as docs/outputs.md says. Models written in TOML (`type = "affine"`) go to
+//! `ts_affine`.
 
-use super::ts::{controller_json, load, parse_file, problem, write_controller, Overrides};
+use super::ts::{controller_json, parse_file, write_controller, Overrides};
 use crate::error::{CliError, CliResult};
 use crate::output::{json, num, OutDir, Staging};
 use crate::report::{render_html, Block};
-use ridelab::control::{Controller, PdcController};
-use ridelab::fuzzy::takagi_sugeno::build as build_ts;
-use ridelab::fuzzy::ts_closed_loop::{run, Experiment, FixedCurrent, SkyhookOnOff, CHANNELS};
-use ridelab::fuzzy::ts_spec::override_bounds;
-use ridelab::fuzzy::ts_validation::validate;
-use ridelab::lmi::pdc::InputBound;
-use ridelab::lmi::{synthesize as solve, PdcSpec, SdpSettings};
-use ridelab::Error;
+use ridelab::study::ts_synthesize::{synthesize as run_synthesis, TsSynthesis};
+use ridelab::ts::study::VehicleTsStudy;
 use serde_json::{json, Map, Value};
 use std::path::Path;
 
 pub fn synthesize(file: &Path, out: &OutDir, sets: &Overrides) -> CliResult<()> {
     if let Some((f, tree)) = super::ts::vehicle_study(file, sets)? {
-        // The file is checked first, so that its own errors come before this one.
-        ridelab::ts::study::VehicleTsStudy::load(tree, file).map_err(|e| CliError::new(&f, e))?;
-        return Err(CliError::new(
-            &f,
-            ridelab::Error::Unsupported(
-                "ts synthesize: PDC synthesis on a scenario's vehicle (model.type = \"vehicle\") is not built yet; the half-car study (model.type = \"halfcar-mr\") has it".into(),
-            ),
-        ));
+        let study = VehicleTsStudy::load(tree, file).map_err(|e| CliError::new(&f, e))?;
+        return vehicle(&f, &study, out);
     }
     let (f, spec) = parse_file(file, sets)?;
-    if spec.model_type().map_err(|e| CliError::new(&f, e))? == "affine" {
-        return super::ts_affine::synthesize(&f, &spec, out);
-    }
-    let l = load(file, sets)?;
-    let f = l.file.clone();
-    let err = |e: Error| CliError::new(&f, e);
-    let Some(syn) = l.spec.synthesis.clone() else {
-        return Err(err(Error::invalid(
-            "synthesis",
-            "is required for `ts synthesize` (problem, performance, ...)",
-        )));
-    };
-    let problem = problem(&syn.problem).map_err(err)?;
-    let rate = syn.sample_rate.unwrap_or(1000.0);
-    let duration = l.spec.validation.duration;
-    if !(rate.is_finite() && rate * duration >= 10.0 && rate <= 1e6) {
-        return Err(err(Error::invalid(
-            "synthesis.sample_rate",
-            format!(
-                "must give at least 10 samples over the {duration} s run and at most 10⁶ Hz, got {rate}"
-            ),
-        )));
-    }
-    let dt = 1.0 / rate;
-    // Closed-loop attenuation is measured on the recorded channels, so the performance
-    // outputs must be among them.
-    let mut weights = [0.0; 4];
-    for (k, p) in syn.performance.iter().enumerate() {
-        match CHANNELS[..4].iter().position(|c| *c == p.output) {
-            Some(j) => weights[j] = p.weight,
-            None => {
-                return Err(err(Error::invalid(
-                    format!("synthesis.performance[{k}].output"),
-                    format!(
-                        "unknown output `{}`; allowed: {}",
-                        p.output,
-                        CHANNELS[..4].join(", ")
-                    ),
-                )))
-            }
-        }
-    }
-    // The design model: the validated sectors, with `design_bounds` replacing some.
-    let names = l.model.premise_names();
-    let mut design = l.model.clone();
-    override_bounds(
-        &names,
-        &mut design.bounds,
-        &syn.design_bounds,
-        "synthesis.design_bounds",
-    )
-    .map_err(err)?;
-    let ts = build_ts(&design).map_err(err)?;
-    let performance = syn.performance(&design, &ts).map_err(err)?;
-    // State scale and input-bound points: each state's peak over the passive test runs.
-    let tests = l.spec.test_inputs().map_err(err)?;
-    let v = &l.spec.validation;
-    let mut peaks = [0.0f64; 12];
-    for (_, input) in &tests {
-        let r = validate(&l.model, &l.ts, input, v.duration, 200.0).map_err(err)?;
-        for (k, p) in peaks.iter_mut().enumerate() {
-            *p = r.nonlinear[k].iter().fold(*p, |a, x| a.max(x.abs()));
-        }
-    }
-    // A state the tests never move keeps its own unit as scale.
-    let peaks: Vec<f64> = peaks
-        .iter()
-        .map(|&p| if p > 1e-12 { p } else { 1.0 })
-        .collect();
-    let (lo, hi) = design.current_range;
-    let i0 = design.nominal_current;
-    let limit = (hi - i0).min(i0 - lo);
-    if syn.input_bound && limit <= 0.0 {
-        return Err(err(Error::invalid(
-            "model.nominal_current",
-            format!(
-                "is at an end of the current range [{lo}, {hi}] A, so input_bound leaves no \
-                 command; allowed: strictly inside the range"
-            ),
-        )));
-    }
-    let input_bound = syn.input_bound.then(|| InputBound {
-        limit,
-        points: (0..12)
-            .map(|k| {
-                let mut p = vec![0.0; 12];
-                p[k] = peaks[k];
-                p
-            })
-            .collect(),
-    });
-    let spec = PdcSpec {
-        problem,
-        decay_rate: syn.decay_rate,
-        performance,
-        input_bound,
-        margin: None,
-        state_scale: Some(peaks.clone()),
-        fixed_gamma: None,
-        refine_gamma: syn.refine_gamma.unwrap_or(true),
-        settings: SdpSettings::default(),
-    };
-    let d = solve(&ts, &spec).map_err(err)?;
-    let worst = d.largest_lmi_eigenvalue().unwrap_or(f64::NAN);
-    let controller = controller_json(&ts, &d, &syn, syn.input_bound.then_some(limit));
-    let stage = write_controller(Staging::new(out)?, &f, &controller, &d)?;
-    // Closed loops.
-    let clip = vec![(lo - i0, hi - i0); 2];
-    let mut table = Vec::new();
+    spec.model_type().map_err(|e| CliError::new(&f, e))?;
+    super::ts_affine::synthesize(&f, &spec, out)
+}
+
+/// The closed-loop table: one row per (case, controller, plant).
+fn closed_loop_table(s: &TsSynthesis) -> (Vec<String>, Vec<Vec<String>>, Map<String, Value>) {
+    let mut headers: Vec<String> = vec!["case".into(), "controller".into(), "plant".into()];
+    headers.extend(
+        s.spec
+            .performance
+            .iter()
+            .map(|p| format!("rms.{}", p.output)),
+    );
+    headers.extend(["attenuation", "clip_fraction", "outside_sectors"].map(String::from));
+    let mut rows = Vec::new();
     let mut doc = Map::new();
-    // The PDC law, with the command range clamped (the damper) or only counted (T-S plant).
-    let pdc = |clamp: bool| {
-        PdcController::new(
-            "pdc",
-            design.clone(),
-            ts.clone(),
-            d.gains.clone(),
-            dt,
-            Some(clip.clone()),
-            clamp,
-        )
-        .map_err(err)
-    };
-    for (case, input) in &tests {
+    for (case, runs) in &s.closed_loops {
         let mut per = Map::new();
-        let mut runs: Vec<(String, &str, Box<dyn Controller>, bool)> = vec![
-            (
-                "passive-off".into(),
-                "nonlinear",
-                Box::new(FixedCurrent::new("passive-off", &design, lo)),
-                false,
-            ),
-            (
-                "passive-on".into(),
-                "nonlinear",
-                Box::new(FixedCurrent::new("passive-on", &design, hi)),
-                false,
-            ),
-            (
-                "skyhook".into(),
-                "nonlinear",
-                Box::new(SkyhookOnOff::new(design.clone(), dt)),
-                false,
-            ),
-            ("pdc".into(), "nonlinear", Box::new(pdc(true)?), false),
-            ("pdc".into(), "ts", Box::new(pdc(false)?), true),
-        ];
-        for (label, plant, ctl, on_ts) in runs.iter_mut() {
-            let ex = Experiment {
-                input,
-                duration: v.duration,
-                output_rate: v.output_rate,
-                weights,
-            };
-            let r = run(&design, on_ts.then_some(&ts), &ts, ctl.as_mut(), &ex).map_err(err)?;
-            let clip_fraction = r
-                .report
-                .iter()
-                .find(|(k, _)| k == "clip_fraction")
-                .map(|x| x.1);
-            let key = format!("{label}@{plant}");
-            per.insert(
-                key.clone(),
-                json!({
-                    "rms.body.heave_acc": r.rms[0], "rms.body.pitch_acc": r.rms[1],
-                    "rms.front.travel": r.rms[2], "rms.rear.travel": r.rms[3],
-                    "attenuation": r.attenuation, "clip_fraction": clip_fraction,
-                    "outside_sectors_fraction": r.outside_fraction,
-                    "sector_exits": r.exits.iter().map(|(t, e)| json!({"premise": e.premise, "first_exit_t": t, "largest_value": e.value, "largest_distance": e.by})).collect::<Vec<_>>(),
-                }),
+        for r in runs {
+            let mut entry = Map::new();
+            let mut row = vec![case.clone(), r.controller.clone(), r.plant.as_str().into()];
+            for (name, v) in &r.rms {
+                entry.insert(format!("rms.{name}"), json!(v));
+                row.push(format!("{v:.5}"));
+            }
+            entry.insert("attenuation".into(), json!(r.attenuation));
+            entry.insert("clip_fraction".into(), json!(r.clip_fraction));
+            entry.insert("outside_sectors_fraction".into(), json!(r.outside_fraction));
+            entry.insert(
+                "sector_exits".into(),
+                Value::Array(
+                    r.exits
+                        .iter()
+                        .map(|(t, e)| json!({"premise": e.premise, "first_exit_t": t, "largest_value": e.value, "largest_distance": e.by}))
+                        .collect(),
+                ),
             );
-            table.push(vec![
-                case.clone(),
-                label.clone(),
-                plant.to_string(),
-                format!("{:.4}", r.rms[0]),
-                format!("{:.4}", r.rms[1]),
-                format!("{:.5}", r.rms[2]),
-                format!("{:.5}", r.rms[3]),
-                r.attenuation.map_or("".into(), |a| format!("{a:.2}")),
-                clip_fraction.map_or("".into(), |c| format!("{:.3}", c)),
-                format!("{:.3}", r.outside_fraction),
-            ]);
+            row.push(r.attenuation.map_or(String::new(), |a| format!("{a:.2}")));
+            row.push(r.clip_fraction.map_or(String::new(), |c| format!("{c:.3}")));
+            row.push(format!("{:.3}", r.outside_fraction));
+            per.insert(
+                format!("{}@{}", r.controller, r.plant.as_str()),
+                Value::Object(entry),
+            );
+            rows.push(row);
         }
         doc.insert(case.clone(), Value::Object(per));
     }
-    let gamma = d.gamma;
-    doc.insert("gamma".into(), json!(gamma));
-    let headers = [
-        "case",
-        "controller",
-        "plant",
-        "rms.body.heave_acc",
-        "rms.body.pitch_acc",
-        "rms.front.travel",
-        "rms.rear.travel",
-        "attenuation",
-        "clip_fraction",
-        "outside_sectors",
-    ];
+    (headers, rows, doc)
+}
+
+fn vehicle(f: &str, study: &VehicleTsStudy, out: &OutDir) -> CliResult<()> {
+    let err = |e: ridelab::Error| CliError::new(f, e);
+    let s = run_synthesis(study).map_err(err)?;
+    let d = &s.design;
+    let worst = d.largest_lmi_eigenvalue().unwrap_or(f64::NAN);
+    let controller = controller_json(&s.system, d, &s.spec, s.input_limit);
+    let stage = write_controller(Staging::new(out)?, f, &controller, d)?;
+    let (headers, table, mut doc) = closed_loop_table(&s);
+    doc.insert("gamma".into(), json!(d.gamma));
     let mut csv_text = headers.join(",") + "\n";
     for r in &table {
         csv_text.push_str(&r.join(","));
@@ -237,10 +85,13 @@ pub fn synthesize(file: &Path, out: &OutDir, sets: &Overrides) -> CliResult<()> 
     }
     stage.write("closed_loop.csv", csv_text)?;
     stage.write("closed_loop.json", json(&Value::Object(doc)))?;
+    let gamma = d.gamma;
     let blocks = vec![
-        Block::Paragraph(l.spec.description.clone().unwrap_or_default()),
+        Block::Paragraph(study.spec.description.clone().unwrap_or_default()),
         Block::KeyValues(vec![
-            ("problem".into(), syn.problem.clone()),
+            ("model".into(), f.to_string()),
+            ("scenario".into(), study.spec.model.scenario.clone()),
+            ("problem".into(), s.spec.problem.clone()),
             (
                 "status".into(),
                 format!(
@@ -250,6 +101,15 @@ pub fn synthesize(file: &Path, out: &OutDir, sets: &Overrides) -> CliResult<()> 
                 ),
             ),
             ("gamma".into(), gamma.map_or("—".into(), num)),
+            (
+                "design sectors".into(),
+                s.system
+                    .premises
+                    .iter()
+                    .map(|p| format!("{} ∈ [{}, {}]", p.name, num(p.min), num(p.max)))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            ),
             (
                 "LMIs".into(),
                 format!(
@@ -265,7 +125,7 @@ pub fn synthesize(file: &Path, out: &OutDir, sets: &Overrides) -> CliResult<()> 
         ]),
         Block::Heading("Closed loop".into()),
         Block::Table {
-            headers: headers.iter().map(|s| s.to_string()).collect(),
+            headers: headers.clone(),
             rows: table.clone(),
         },
     ];
@@ -274,7 +134,7 @@ pub fn synthesize(file: &Path, out: &OutDir, sets: &Overrides) -> CliResult<()> 
         render_html(
             &format!(
                 "ridelab ts synthesize: {}",
-                l.spec.name.clone().unwrap_or_else(|| f.clone())
+                study.spec.name.clone().unwrap_or_else(|| f.to_string())
             ),
             &blocks,
         ),

@@ -1,7 +1,7 @@
 //! `ridelab ts build | validate` on a scenario's vehicle (`[model] type = "vehicle"`):
 //! the T-S model derived from the simulator's own plant (`ridelab::ts`), validated
-//! against that plant through the ordinary Runner. Same outputs as the half-car study
-//! (docs/outputs.md), with the simulator's state names.
+//! against that plant through the ordinary Runner (and the paper variant, when the file
+//! has one, as `<test>-paper`). Outputs: docs/outputs.md, in the simulator's names.
 
 use super::ts::{figure, premise_figure, ValidationOutputs};
 use crate::error::{CliError, CliResult};
@@ -37,15 +37,30 @@ pub fn validate(f: &str, file: &Path, tree: toml::Value, out: &OutDir) -> CliRes
     let t0 = Instant::now();
     let mut runs = Vec::new();
     for (name, s) in &study.cases {
-        let (run, _) = validate_case(
+        let err = |e| CliError::new(format!("{f} (test `{name}`)"), e);
+        let run = validate_case(
             &s.model,
+            &study.model,
+            &study.system,
             &study.command0,
-            &study.bounds,
             v.duration,
             v.output_rate,
         )
-        .map_err(|e| CliError::new(format!("{f} (test `{name}`)"), e))?;
-        runs.push((name.clone(), run));
+        .map_err(err)?;
+        runs.push((name.clone(), run, &study.system.premises));
+        // The paper variant against the same nonlinear motion: its own case.
+        if let Some(p) = &study.paper {
+            let run = validate_case(
+                &s.model,
+                &p.model,
+                &p.system,
+                &study.command0,
+                v.duration,
+                v.output_rate,
+            )
+            .map_err(err)?;
+            runs.push((format!("{name}-paper"), run, &p.system.premises));
+        }
     }
     let wall = t0.elapsed().as_secs_f64();
     let stage = Staging::new(out)?;
@@ -53,7 +68,7 @@ pub fn validate(f: &str, file: &Path, tree: toml::Value, out: &OutDir) -> CliRes
     let mut blocks = vec![Block::Paragraph(
         study.spec.description.clone().unwrap_or_default(),
     )];
-    for (case, run) in &runs {
+    for (case, run, sectors) in &runs {
         outputs.add(&stage, case, run)?;
         let svg = write_figure(&stage, &format!("validation-{case}"), &figure(case, run))?;
         blocks.push(Block::Heading(format!("Case {case}")));
@@ -61,7 +76,7 @@ pub fn validate(f: &str, file: &Path, tree: toml::Value, out: &OutDir) -> CliRes
         let svg = write_figure(
             &stage,
             &format!("premises-{case}"),
-            &premise_figure(case, run, &study.system.premises),
+            &premise_figure(case, run, sectors),
         )?;
         blocks.push(Block::Svg(svg));
     }

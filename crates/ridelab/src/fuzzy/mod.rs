@@ -105,13 +105,10 @@
 //! its line and column.)
 
 pub mod affine_model;
-pub mod halfcar_mr;
-pub mod halfcar_mr_paper;
 pub mod mamdani;
 pub mod membership;
 pub mod spec;
 pub mod takagi_sugeno;
-pub mod ts_closed_loop;
 pub mod ts_spec;
 pub mod ts_validation;
 

@@ -1,164 +1,17 @@
-//! Side-by-side simulation of a nonlinear model and its T-S model on test inputs (source
-//! study 000: a 0.04 m bump and a sine, rear input delayed by the wheelbase).
+//! What every T-S validation shares: the run record ([`ValidationRun`]), premises traced
+//! against their sectors, sectors from a simulated envelope, the reference integrator,
+//! and the free responses of a model written in TOML (`validate_affine`). A vehicle's
+//! T-S model is validated against the vehicle itself in `ts::validate`.
 
-use super::halfcar_mr::HalfCarMr;
 use super::takagi_sugeno::{SectorExit, TsModel, TsSystem};
 use crate::control::Passive;
 use crate::error::Result;
 use crate::sim::{Channel, Dopri5Settings, Method, Plant, RunSettings, Runner};
-use std::f64::consts::PI;
-
-/// A test input: road heights at the front and rear wheels and the coil commands, as
-/// functions of time, with the times where they are not smooth.
-#[derive(Debug, Clone, PartialEq)]
-pub enum TestInput {
-    /// z_r = (h/2)(1 − cos(2π (t − t₀)/T)) on [t₀, t₀ + T] at the front from `t_front`, at
-    /// the rear from `t_rear` (study 000: h = 0.04 m, 0.5 s and 3.0 s).
-    Bump {
-        height: f64,
-        t_front: f64,
-        t_rear: f64,
-        width: f64,
-    },
-    /// z_r = A sin(2π f t) at the front, the same delayed by `delay` at the rear.
-    Sine {
-        amplitude: f64,
-        frequency: f64,
-        delay: f64,
-    },
-}
-
-impl TestInput {
-    pub fn road(&self, t: f64) -> [f64; 2] {
-        match *self {
-            TestInput::Bump {
-                height,
-                t_front,
-                t_rear,
-                width,
-            } => {
-                let b = |t0: f64| {
-                    let s = (t - t0) / width;
-                    if (0.0..=1.0).contains(&s) {
-                        0.5 * height * (1.0 - (2.0 * PI * s).cos())
-                    } else {
-                        0.0
-                    }
-                };
-                [b(t_front), b(t_rear)]
-            }
-            TestInput::Sine {
-                amplitude,
-                frequency,
-                delay,
-            } => {
-                let s = |t: f64| {
-                    if t >= 0.0 {
-                        amplitude * (2.0 * PI * frequency * t).sin()
-                    } else {
-                        0.0
-                    }
-                };
-                [s(t), s(t - delay)]
-            }
-        }
-    }
-    pub fn breakpoints(&self) -> Vec<f64> {
-        match *self {
-            TestInput::Bump {
-                t_front,
-                t_rear,
-                width,
-                ..
-            } => vec![t_front, t_front + width, t_rear, t_rear + width],
-            TestInput::Sine { delay, .. } => vec![delay],
-        }
-    }
-}
-
-/// The coil commands during validation, as offsets from the nominal current: a slow sweep
-/// across the current range, so that the current moves the dampers through their whole
-/// range: i_cmd = mid ± 0.45 (i_max − i_min) sin(π t), front and rear in opposite phase.
-pub fn command(model: &HalfCarMr, t: f64) -> [f64; 2] {
-    let (lo, hi) = model.current_range;
-    let mid = 0.5 * (lo + hi);
-    let half = 0.45 * (hi - lo);
-    let i0 = model.nominal_current;
-    [
-        mid + half * (PI * t).sin() - i0,
-        mid - half * (PI * t).sin() - i0,
-    ]
-}
-
-/// The nonlinear model, or a T-S model (`design` with its rules) driven by the same road
-/// and commands. The design may have fewer states (the paper variant has no coil states).
-struct Ode<'a> {
-    model: &'a HalfCarMr,
-    design: Option<(&'a dyn TsModel, &'a TsSystem)>,
-    input: &'a TestInput,
-    names: Vec<String>,
-    channels: Vec<Channel>,
-}
-
-impl Ode<'_> {
-    fn premises(&self, x: &[f64], u: &[f64]) -> Vec<f64> {
-        match self.design {
-            Some((d, _)) => d.premise_values(x, u),
-            None => self.model.premise_values(x, u),
-        }
-    }
-}
-
-impl Plant for Ode<'_> {
-    fn state_names(&self) -> &[String] {
-        &self.names
-    }
-    fn command_names(&self) -> &[String] {
-        &[]
-    }
-    fn initial_state(&self) -> Vec<f64> {
-        let mut x = vec![0.0; self.names.len()];
-        if x.len() == 12 {
-            let c = command(self.model, 0.0);
-            x[10] = c[0];
-            x[11] = c[1];
-        }
-        x
-    }
-    fn rhs(&self, t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) {
-        let (w, u) = (self.input.road(t), command(self.model, t));
-        let f = match self.design {
-            Some((d, ts)) => ts.rhs(&d.premise_values(x, &u), x, &u, &w),
-            None => self.model.rhs(x, &u, &w),
-        };
-        dx.copy_from_slice(&f);
-    }
-    fn channels(&self) -> &[Channel] {
-        &self.channels
-    }
-    fn outputs(&self, t: f64, x: &[f64], u: &[f64], y: &mut [f64]) {
-        let n = x.len();
-        let mut dx = vec![0.0; n];
-        self.rhs(t, x, u, &mut dx);
-        y[..n].copy_from_slice(x);
-        y[n] = dx[4];
-        y[n + 1] = dx[5];
-        let th = self.premises(x, &command(self.model, t));
-        y[n + 2..n + 2 + th.len()].copy_from_slice(&th);
-    }
-    fn breakpoints(&self, t0: f64, t1: f64) -> Vec<f64> {
-        self.input
-            .breakpoints()
-            .into_iter()
-            .filter(|&t| t > t0 && t < t1)
-            .collect()
-    }
-}
 
 /// One validation run: both models' recordings and where the premises left their sectors.
 pub struct ValidationRun {
     pub t: Vec<f64>,
-    /// Channels both models have: the states, `body.heave_acc`, `body.pitch_acc`.
+    /// Channels both models have: the T-S states and the accelerations both record.
     pub names: Vec<String>,
     pub nonlinear: Vec<Vec<f64>>,
     pub ts: Vec<Vec<f64>>,
@@ -167,99 +20,6 @@ pub struct ValidationRun {
     pub premises: Vec<Vec<f64>>,
     /// First exit time and largest exit of each premise that left its sector.
     pub exits: Vec<(f64, SectorExit)>,
-}
-
-/// Recorded channels of a model: its states, `body.heave_acc`, `body.pitch_acc`, and
-/// `premise.<name>` for each premise.
-fn channel_names(design: &dyn TsModel) -> Vec<String> {
-    let mut names = design.states();
-    names.push("body.heave_acc".into());
-    names.push("body.pitch_acc".into());
-    names.extend(
-        design
-            .premises()
-            .into_iter()
-            .map(|p| format!("premise.{}", p.name)),
-    );
-    names
-}
-
-/// One DOPRI5 run (rtol 1e-10, atol 1e-13, max step 5 ms) of the nonlinear model
-/// (`design = None`) or of a T-S model.
-fn simulate(
-    model: &HalfCarMr,
-    design: Option<(&dyn TsModel, &TsSystem)>,
-    input: &TestInput,
-    duration: f64,
-    output_rate: f64,
-) -> Result<crate::sim::Recording> {
-    let names = match design {
-        Some((d, _)) => channel_names(d),
-        None => channel_names(model),
-    };
-    let channels: Vec<Channel> = names
-        .iter()
-        .map(|n| Channel::new(n.clone(), "", ""))
-        .collect();
-    let settings = reference_settings(duration, output_rate, 0.005);
-    let plant = Ode {
-        model,
-        design,
-        input,
-        names: design.map_or_else(|| model.states(), |(d, _)| d.states()),
-        channels,
-    };
-    Runner::run(&plant, &mut Passive, &settings)
-}
-
-/// Simulates the nonlinear model and its T-S model (DOPRI5, rtol 1e-10) on `input`.
-pub fn validate(
-    model: &HalfCarMr,
-    ts: &TsSystem,
-    input: &TestInput,
-    duration: f64,
-    output_rate: f64,
-) -> Result<ValidationRun> {
-    validate_design(model, model, ts, input, duration, output_rate)
-}
-
-/// Simulates the nonlinear `model` and the T-S model `ts` of `design` (which may be a
-/// simplified model, e.g. [`super::halfcar_mr_paper::HalfCarMrPaper`]) on `input`, and
-/// compares the channels they share. Sector exits are those of `design`'s premises along
-/// the nonlinear motion.
-pub fn validate_design(
-    model: &HalfCarMr,
-    design: &dyn TsModel,
-    ts: &TsSystem,
-    input: &TestInput,
-    duration: f64,
-    output_rate: f64,
-) -> Result<ValidationRun> {
-    let nl = simulate(model, None, input, duration, output_rate)?;
-    let tsr = simulate(model, Some((design, ts)), input, duration, output_rate)?;
-    let nd = design.states().len();
-    let mut names = design.states();
-    names.push("body.heave_acc".into());
-    names.push("body.pitch_acc".into());
-    let col = |rec: &crate::sim::Recording, n: &str| -> Vec<f64> {
-        rec.channel(n).map(|c| c.to_vec()).unwrap_or_default()
-    };
-    let nonlinear: Vec<Vec<f64>> = names.iter().map(|n| col(&nl, n)).collect();
-    let tsd: Vec<Vec<f64>> = names.iter().map(|n| col(&tsr, n)).collect();
-    let premise_names: Vec<String> = design.premises().into_iter().map(|p| p.name).collect();
-    let trace = trace_premises(ts, &nl.t, |k| {
-        let x: Vec<f64> = (0..nd).map(|j| nl.data[j][k]).collect();
-        design.premise_values(&x, &command(model, nl.t[k]))
-    });
-    Ok(ValidationRun {
-        t: nl.t,
-        names,
-        nonlinear,
-        ts: tsd,
-        premise_names,
-        premises: trace.values,
-        exits: trace.exits,
-    })
 }
 
 /// The premises along a recorded motion, checked against the sectors of a T-S model.
@@ -299,40 +59,6 @@ pub fn trace_premises(
         }
     }
     tr
-}
-
-/// Premise sectors of `design` from the envelope of nonlinear runs of `model` on `inputs`:
-/// each premise spans its simulated [min, max] widened by `margin` (relative) of its range
-/// on both sides, then clipped to where the premise can be at all
-/// ([`TsModel::premise_range`]).
-pub fn envelope_bounds(
-    model: &HalfCarMr,
-    design: &dyn TsModel,
-    inputs: &[TestInput],
-    duration: f64,
-    margin: f64,
-) -> Result<Vec<(f64, f64)>> {
-    let nd = design.states().len();
-    let np = design.premises().len();
-    let mut lo = vec![f64::INFINITY; np];
-    let mut hi = vec![f64::NEG_INFINITY; np];
-    for inp in inputs {
-        let run = simulate(model, None, inp, duration, 1000.0)?;
-        for (k, &t) in run.t.iter().enumerate() {
-            let x: Vec<f64> = (0..nd).map(|j| run.data[j][k]).collect();
-            for (j, v) in design
-                .premise_values(&x, &command(model, t))
-                .iter()
-                .enumerate()
-            {
-                lo[j] = lo[j].min(*v);
-                hi[j] = hi[j].max(*v);
-            }
-        }
-    }
-    Ok(widen_envelope(&lo, &hi, margin, |j| {
-        design.premise_range(j)
-    }))
 }
 
 /// Sectors from a simulated envelope [lo_j, hi_j]: each widened by `margin` (relative) of

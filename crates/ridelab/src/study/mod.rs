@@ -7,12 +7,15 @@
 //! - [`run`]: one scenario run with its metrics and timing ([`RunResult`]);
 //! - [`plan`]: a list of runs ([`RunPlan`]) executed in parallel ([`run_all`]);
 //! - [`compare`]: configurations side by side against a baseline;
-//! - [`sweep`]: parameter variations on a grid or one at a time.
+//! - [`sweep`]: parameter variations on a grid or one at a time;
+//! - [`ts_synthesize`]: a PDC design by LMIs on a vehicle's T-S model, with its closed
+//!   loops on the vehicle and on the T-S model.
 
 pub mod compare;
 pub mod plan;
 pub mod run;
 pub mod sweep;
+pub mod ts_synthesize;
 
 pub use compare::{ComparePlan, CompareSpec, Comparison};
 pub use plan::{run_all, RunPlan};

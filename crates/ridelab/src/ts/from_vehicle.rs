@@ -37,12 +37,17 @@ struct SectorDamper {
 #[derive(Debug, Clone)]
 pub struct VehicleTs {
     model: VehicleModel,
+    /// The T-S states: the vehicle's, or without the coil states
+    /// ([`VehicleTs::without_coil_lag`]).
     states: Vec<String>,
+    /// Index in the vehicle's state vector of each T-S state.
+    keep: Vec<usize>,
     inputs: Vec<String>,
     disturbances: Vec<String>,
     premises: Vec<Premise>,
     ranges: Vec<(f64, f64)>,
     dampers: Vec<SectorDamper>,
+    /// The operating point, over the vehicle's states (all of them).
     x_star: Vec<f64>,
     u_star: Vec<f64>,
     /// Road inputs (height, rate) per corner, as disturbance columns; rates only where the
@@ -53,6 +58,8 @@ pub struct VehicleTs {
     e: Affine,
     /// Linear outputs that do not depend on θ or u: y = c x̃ + f w.
     outputs: BTreeMap<String, OutputRow>,
+    /// Each linear output's value at the operating point (y = y* + c x̃ + f w).
+    output_base: BTreeMap<String, f64>,
 }
 
 /// M(θ) = M₀ + Σ θ_j M_j.
@@ -193,6 +200,7 @@ impl VehicleTs {
         }
         let mut ts = Self {
             model: model.clone(),
+            keep: (0..names.len()).collect(),
             states: names,
             inputs: model.command_names().to_vec(),
             disturbances,
@@ -215,6 +223,7 @@ impl VehicleTs {
                 mj: Vec::new(),
             },
             outputs: BTreeMap::new(),
+            output_base: BTreeMap::new(),
         };
         ts.read_matrices()?;
         Ok(ts)
@@ -239,9 +248,156 @@ impl VehicleTs {
         Ok(self)
     }
 
-    /// The operating point (x*, u*) the T-S coordinates are measured from.
+    /// The operating point (x*, u*) the T-S coordinates are measured from, over the
+    /// vehicle's states (all of them, also those [`VehicleTs::without_coil_lag`] drops)
+    /// and commands.
     pub fn operating_point(&self) -> (&[f64], &[f64]) {
         (&self.x_star, &self.u_star)
+    }
+
+    /// The operating point over the T-S states (x* without the dropped states).
+    pub fn state_operating_point(&self) -> Vec<f64> {
+        self.keep.iter().map(|&k| self.x_star[k]).collect()
+    }
+
+    /// Index in the vehicle's state vector of each T-S state.
+    pub fn state_indices(&self) -> &[usize] {
+        &self.keep
+    }
+
+    /// The vehicle state at the T-S state x̃: x* + x̃ on the kept states, the dropped
+    /// (coil) states at their operating values, which no premise depends on.
+    pub fn vehicle_state(&self, x: &[f64]) -> Vec<f64> {
+        let mut full = self.x_star.clone();
+        for (&k, v) in self.keep.iter().zip(x) {
+            full[k] += v;
+        }
+        full
+    }
+
+    /// The vehicle's channels that are linear outputs of the T-S model (linear in the
+    /// state and the road, independent of θ and the commands): name, row (of ỹ = y − y*)
+    /// and y*, the channel's value at the operating point.
+    pub fn linear_outputs(&self) -> impl Iterator<Item = (&str, &OutputRow, f64)> {
+        self.outputs.iter().map(|(k, v)| {
+            let base = self.output_base.get(k).copied().unwrap_or(0.0);
+            (k.as_str(), v, base)
+        })
+    }
+
+    /// Source study 000's simplified T-S model (Félix-Herrán et al., §1.5): no coil lag,
+    /// the commanded current acts at once. Each coil state i of a commanded damper is
+    /// replaced by its command, i = u (so i − i₀ = ũ): with the coil rows dropped,
+    /// ẋ_k = A_kk x̃_k + (B_k + A_kc) ũ + E_k w, exactly the model's equations with the
+    /// coil settled. Not exact against the vehicle (its coil lags), so `ts validate`
+    /// reports it as its own case. The premises must not depend on the coil states
+    /// (those of `mr-bouc-wen` do not: ρ and ε are functions of Δ, Δ̇ and z).
+    pub fn without_coil_lag(&self) -> Result<Self> {
+        if self.keep.len() != self.model.state_names().len() {
+            return Err(refuse("the coil lag is already removed"));
+        }
+        let nx = self.states.len();
+        let mut coil: Vec<(usize, usize)> = Vec::new();
+        for (i, c) in self.model.vehicle.corners.iter().enumerate() {
+            let Some(d) = &c.damper else { continue };
+            let (Some(k), Some(ci)) = (d.coil_state(), self.model.command_index()[i]) else {
+                continue;
+            };
+            let name = format!("{}.damper.{}", c.id, d.state_names()[k]);
+            let s = self.states.iter().position(|m| *m == name).ok_or_else(|| {
+                Error::invalid("model", format!("no state `{name}` in the vehicle"))
+            })?;
+            coil.push((s, ci));
+        }
+        if coil.is_empty() {
+            return Err(refuse(
+                "no commanded damper has a coil state, so there is no coil lag to remove",
+            ));
+        }
+        // The premises must not see the coil: perturb only the coil states.
+        let probe: Vec<f64> = self
+            .x_star
+            .iter()
+            .enumerate()
+            .map(|(k, v)| v + 0.01 * (1.0 + (k % 3) as f64))
+            .collect();
+        let mut moved = probe.clone();
+        for &(s, _) in &coil {
+            moved[s] += 1.0;
+        }
+        if self.premises_at(&probe) != self.premises_at(&moved) {
+            return Err(refuse(
+                "a premise depends on a coil state, so the coil lag cannot be removed",
+            ));
+        }
+        let keep: Vec<usize> = (0..nx)
+            .filter(|k| !coil.iter().any(|c| c.0 == *k))
+            .collect();
+        let reduce_a = |a: &DMatrix<f64>| a.select_rows(&keep).select_columns(&keep);
+        let reduce_b = |a: &DMatrix<f64>, b: &DMatrix<f64>| {
+            let ak = a.select_rows(&keep);
+            let mut br = b.select_rows(&keep);
+            for &(s, u) in &coil {
+                let col = ak.column(s).into_owned();
+                let mut target = br.column_mut(u);
+                target += col;
+            }
+            br
+        };
+        let a = Affine {
+            m0: reduce_a(&self.a.m0),
+            mj: self.a.mj.iter().map(reduce_a).collect(),
+        };
+        let b = Affine {
+            m0: reduce_b(&self.a.m0, &self.b.m0),
+            mj: self
+                .a
+                .mj
+                .iter()
+                .zip(&self.b.mj)
+                .map(|(aj, bj)| reduce_b(aj, bj))
+                .collect(),
+        };
+        let e = Affine {
+            m0: self.e.m0.select_rows(&keep),
+            mj: self.e.mj.iter().map(|m| m.select_rows(&keep)).collect(),
+        };
+        // Outputs that read a coil state are not outputs of the reduced model.
+        let outputs = self
+            .outputs
+            .iter()
+            .filter(|(_, r)| coil.iter().all(|&(s, _)| r.x[s] == 0.0 && r.dx[s] == 0.0))
+            .map(|(n, r)| {
+                let mut row = OutputRow::zeros(keep.len(), r.w.len());
+                row.x = keep.iter().map(|&k| r.x[k]).collect();
+                row.dx = keep.iter().map(|&k| r.dx[k]).collect();
+                row.w = r.w.clone();
+                (n.clone(), row)
+            })
+            .collect();
+        Ok(Self {
+            states: keep.iter().map(|&k| self.states[k].clone()).collect(),
+            keep,
+            a,
+            b,
+            e,
+            outputs,
+            ..self.clone()
+        })
+    }
+
+    /// The same T-S model on the road of `other` (the vehicle's road drives a `TsPlant`;
+    /// the matrices do not depend on it).
+    pub fn on_road_of(&self, other: &VehicleModel) -> Result<Self> {
+        let model = VehicleModel::new(
+            self.model.vehicle.clone(),
+            other.road.clone(),
+            self.model.loads.clone(),
+        )?;
+        Ok(Self {
+            model,
+            ..self.clone()
+        })
     }
 
     /// The nonlinear vehicle this model was derived from.
@@ -436,6 +592,7 @@ impl VehicleTs {
                 row.x = c0.row(r).iter().copied().collect();
                 row.w = f0.row(r).iter().copied().collect();
                 self.outputs.insert(name.clone(), row);
+                self.output_base.insert(name.clone(), y_base[r]);
             }
         }
         Ok(())
@@ -486,8 +643,7 @@ impl TsModel for VehicleTs {
     }
     /// θ at the T-S state x̃ (offset from x*).
     fn premise_values(&self, x: &[f64], _u: &[f64]) -> Vec<f64> {
-        let abs: Vec<f64> = x.iter().zip(&self.x_star).map(|(a, b)| a + b).collect();
-        self.premises_at(&abs)
+        self.premises_at(&self.vehicle_state(x))
     }
     fn matrices(&self, theta: &[f64]) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
         (self.a.at(theta), self.b.at(theta), self.e.at(theta))

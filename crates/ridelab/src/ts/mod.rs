@@ -8,9 +8,11 @@
 //! - [`plant`]: [`TsPlant`], that T-S model as a `Plant`, driven through the ordinary
 //!   `Runner` by the same road and controllers as the nonlinear vehicle;
 //! - [`validate`]: the two side by side on test roads, and sectors from the envelope;
+//! - [`closed_loop`]: a controller on either, with a PDC design's figures of merit;
 //! - [`study`]: the study file of `ridelab ts build | validate` with
 //!   `[model] type = "vehicle"`.
 
+pub mod closed_loop;
 pub mod from_vehicle;
 pub mod plant;
 pub mod study;

@@ -1,8 +1,8 @@
-//! A vehicle's T-S model as a `Plant`: the same states (absolute, as the simulator names
-//! them), commands, road and breakpoints as the vehicle, with
+//! A vehicle's T-S model as a `Plant`: the T-S states (absolute, as the simulator names
+//! them), commands, road and breakpoints of the vehicle, with
 //! ẋ = Σ_i h_i(θ) (A_i (x − x*) + B_i (u − u*) + E_i w), so that the Runner drives it
 //! with the same road and controllers as the nonlinear vehicle and the two recordings
-//! compare sample by sample.
+//! compare sample by sample, by name.
 
 use super::VehicleTs;
 use crate::fuzzy::takagi_sugeno::{TsModel, TsSystem};
@@ -11,24 +11,29 @@ use crate::sim::{Channel, Plant};
 pub struct TsPlant<'a> {
     model: &'a VehicleTs,
     system: &'a TsSystem,
+    states: Vec<String>,
+    /// x* over the T-S states.
+    x_star: Vec<f64>,
     channels: Vec<Channel>,
     /// State index of each `<q>_vel` whose derivative is recorded as `<q>_acc`.
     acc: Vec<usize>,
+    /// The linear outputs recorded (`VehicleTs::linear_outputs`): y = y* + c x̃ + f w.
+    linear: Vec<(f64, Vec<f64>, Vec<f64>)>,
 }
 
 impl<'a> TsPlant<'a> {
-    /// The T-S model `system` (built from `model`) as a plant. Its channels are the
-    /// vehicle's states, `<q>_acc` for every state `<q>_vel` (as the vehicle names
-    /// `body.heave_acc`), then `premise.<name>` for every premise.
+    /// The T-S model `system` (built from `model`) as a plant. Its channels are the T-S
+    /// states, `<q>_acc` for every state `<q>_vel` (as the vehicle names
+    /// `body.heave_acc`), the vehicle's channels that are linear outputs of the model
+    /// (e.g. `front.travel`, `front.tire_force`), then `premise.<name>` for every premise.
     pub fn new(model: &'a VehicleTs, system: &'a TsSystem) -> Self {
-        let v = model.vehicle();
-        let mut channels: Vec<Channel> = v
-            .state_names()
+        let states = model.states();
+        let mut channels: Vec<Channel> = states
             .iter()
             .map(|s| Channel::new(s.clone(), "", "state"))
             .collect();
         let mut acc = Vec::new();
-        for (k, s) in v.state_names().iter().enumerate() {
+        for (k, s) in states.iter().enumerate() {
             if let Some(q) = s.strip_suffix("_vel") {
                 channels.push(Channel::new(
                     format!("{q}_acc"),
@@ -37,6 +42,14 @@ impl<'a> TsPlant<'a> {
                 ));
                 acc.push(k);
             }
+        }
+        let mut linear = Vec::new();
+        for (name, row, base) in model.linear_outputs() {
+            if channels.iter().any(|c| c.name == name) {
+                continue;
+            }
+            channels.push(Channel::new(name, "", "linear output of the T-S model"));
+            linear.push((base, row.x.clone(), row.w.clone()));
         }
         channels.extend(
             system
@@ -47,8 +60,11 @@ impl<'a> TsPlant<'a> {
         Self {
             model,
             system,
+            x_star: model.state_operating_point(),
+            states,
             channels,
             acc,
+            linear,
         }
     }
 
@@ -61,21 +77,26 @@ impl<'a> TsPlant<'a> {
         }
         w
     }
+
+    fn offsets(&self, x: &[f64]) -> Vec<f64> {
+        x.iter().zip(&self.x_star).map(|(a, b)| a - b).collect()
+    }
 }
 
 impl Plant for TsPlant<'_> {
     fn state_names(&self) -> &[String] {
-        self.model.vehicle().state_names()
+        &self.states
     }
     fn command_names(&self) -> &[String] {
         self.model.vehicle().command_names()
     }
     fn initial_state(&self) -> Vec<f64> {
-        self.model.vehicle().initial_state()
+        let x0 = self.model.vehicle().initial_state();
+        self.model.state_indices().iter().map(|&k| x0[k]).collect()
     }
     fn rhs(&self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
-        let (xs, us) = self.model.operating_point();
-        let xt: Vec<f64> = x.iter().zip(xs).map(|(a, b)| a - b).collect();
+        let (_, us) = self.model.operating_point();
+        let xt = self.offsets(x);
         let ut: Vec<f64> = u.iter().zip(us).map(|(a, b)| a - b).collect();
         let theta = self.model.premise_values(&xt, &ut);
         let f = self.system.rhs(&theta, &xt, &ut, &self.disturbance(t));
@@ -92,8 +113,15 @@ impl Plant for TsPlant<'_> {
         for (j, &k) in self.acc.iter().enumerate() {
             y[n + j] = dx[k];
         }
-        let m = n + self.acc.len();
-        let theta = self.model.premises_at(x);
+        let mut m = n + self.acc.len();
+        let xt = self.offsets(x);
+        let w = self.disturbance(t);
+        for (base, c, f) in &self.linear {
+            let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(p, q)| p * q).sum::<f64>();
+            y[m] = base + dot(c, &xt) + dot(f, &w);
+            m += 1;
+        }
+        let theta = self.model.premise_values(&xt, &[]);
         y[m..m + theta.len()].copy_from_slice(&theta);
     }
     fn breakpoints(&self, t0: f64, t1: f64) -> Vec<f64> {
@@ -105,6 +133,10 @@ impl Plant for TsPlant<'_> {
         self.model.vehicle().jumps(t0, t1)
     }
     fn apply_jump(&self, t: f64, x: &mut [f64]) {
-        self.model.vehicle().apply_jump(t, x);
+        let mut full = self.model.vehicle_state(&self.offsets(x));
+        self.model.vehicle().apply_jump(t, &mut full);
+        for (v, &k) in x.iter_mut().zip(self.model.state_indices()) {
+            *v = full[k];
+        }
     }
 }

@@ -8,7 +8,9 @@ use super::validate::envelope_bounds;
 use super::VehicleTs;
 use crate::error::{Error, Result};
 use crate::fuzzy::takagi_sugeno::{build, TsModel, TsSystem};
-use crate::fuzzy::ts_spec::{check_test_name, override_bounds, BoundsSpec, ValidationSpec};
+use crate::fuzzy::ts_spec::{
+    check_test_name, override_bounds, BoundsSpec, SynthesisSpec, ValidationSpec,
+};
 use crate::scenario::{read_tree, Scenario};
 use crate::sim::Plant;
 use serde::Deserialize;
@@ -30,10 +32,36 @@ pub struct VehicleTsSpec {
     pub tests: Vec<VehicleTestSpec>,
     #[serde(default)]
     pub validation: ValidationSpec,
-    /// Synthesis on a scenario's vehicle is not built yet (the half-car study's own
-    /// model has it); present only to say so by name.
+    /// Source study 000's simplified T-S model, validated as its own cases
+    /// (`<test>-paper`).
     #[serde(default)]
-    pub synthesis: Option<toml::Value>,
+    pub paper_variant: Option<PaperVariantSpec>,
+    /// `ts synthesize`: the PDC design (`study::ts_synthesize`).
+    #[serde(default)]
+    pub synthesis: Option<SynthesisSpec>,
+}
+
+/// `[paper_variant]`: the T-S model of a variant of the scenario's vehicle, as source
+/// study 000 simplified it (Félix-Herrán et al., §1.5): no coil lag (the commanded
+/// current acts at once, `VehicleTs::without_coil_lag`) and changed Bouc-Wen constants,
+/// given as scenario overrides. Its sectors come from the envelope of its premises along
+/// the nonlinear vehicle's motion.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PaperVariantSpec {
+    /// Keep the coil lag (default false: the paper's model has none).
+    #[serde(default)]
+    pub coil_lag: bool,
+    /// Scenario overrides for the variant's vehicle, key path → value (e.g.
+    /// `"vehicle.corner_defaults.damper.gamma" = 1.5e5`).
+    #[serde(default)]
+    pub set: BTreeMap<String, toml::Value>,
+}
+
+/// The paper variant loaded: its T-S model (sectors set) and vertex systems.
+pub struct PaperVariant {
+    pub model: VehicleTs,
+    pub system: TsSystem,
 }
 
 /// `[model]`: `type = "vehicle"`, the scenario file (relative to the study file) and
@@ -73,6 +101,8 @@ pub struct VehicleTsStudy {
     pub bounds: Vec<(f64, f64)>,
     pub model: VehicleTs,
     pub system: TsSystem,
+    /// `[paper_variant]`, when the file has one.
+    pub paper: Option<PaperVariant>,
 }
 
 /// Whether a study tree is a vehicle study (`[model] type = "vehicle"`).
@@ -90,11 +120,6 @@ impl VehicleTsStudy {
         let spec: VehicleTsSpec = crate::scenario::deserialize_located(tree)?;
         if spec.schema_version != 1 {
             return Err(Error::invalid("schema_version", "unsupported; allowed: 1"));
-        }
-        if spec.synthesis.is_some() {
-            return Err(Error::Unsupported(
-                "synthesis: PDC synthesis on a scenario's vehicle (type = \"vehicle\") is not built yet; the half-car study (type = \"halfcar-mr\") has it".into(),
-            ));
         }
         if spec.tests.is_empty() {
             return Err(Error::invalid("tests", "needs at least one test input"));
@@ -158,13 +183,36 @@ impl VehicleTsStudy {
         };
         let models: Vec<&crate::vehicle::VehicleModel> =
             cases.iter().map(|(_, s)| &s.model).collect();
-        let mut bounds = envelope_bounds(&models, &command0, v.duration, spec.bounds.margin)?;
         let model = VehicleTs::new(model0, &command0).map_err(|e| e.within("model"))?;
+        let mut bounds =
+            envelope_bounds(&models, &model, &command0, v.duration, spec.bounds.margin)?;
         let names: Vec<String> = model.premises().into_iter().map(|p| p.name).collect();
         let refs: Vec<&str> = names.iter().map(String::as_str).collect();
         override_bounds(&refs, &mut bounds, &spec.bounds.given, "bounds.given")?;
         let model = model.with_bounds(&bounds)?;
         let system = build(&model)?;
+        let paper = match &spec.paper_variant {
+            None => None,
+            Some(p) => {
+                let mut overrides: Vec<(String, toml::Value)> =
+                    p.set.iter().map(|(k, v)| (k.clone(), v.clone())).collect();
+                overrides.push(("road.profile".into(), spec.tests[0].profile.clone()));
+                let s = Scenario::from_tree(base_tree.clone(), &base_dir, "paper", &overrides, 0)
+                    .map_err(|e| e.in_file(&format!("{sf} (paper_variant.set)")))?;
+                let mut ts =
+                    VehicleTs::new(&s.model, &command0).map_err(|e| e.within("paper_variant"))?;
+                if !p.coil_lag {
+                    ts = ts
+                        .without_coil_lag()
+                        .map_err(|e| e.within("paper_variant"))?;
+                }
+                let b = envelope_bounds(&models, &ts, &command0, v.duration, spec.bounds.margin)
+                    .map_err(|e| e.within("paper_variant"))?;
+                let model = ts.with_bounds(&b)?;
+                let system = build(&model)?;
+                Some(PaperVariant { model, system })
+            }
+        };
         Ok(Self {
             spec,
             cases,
@@ -172,6 +220,7 @@ impl VehicleTsStudy {
             bounds,
             model,
             system,
+            paper,
         })
     }
 }

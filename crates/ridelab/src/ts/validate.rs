@@ -6,7 +6,7 @@
 use super::{TsPlant, VehicleTs};
 use crate::control::OpenLoopTable;
 use crate::error::{Error, Result};
-use crate::fuzzy::takagi_sugeno::{build, TsModel, TsSystem};
+use crate::fuzzy::takagi_sugeno::{TsModel, TsSystem};
 use crate::fuzzy::ts_validation::{trace_premises, widen_envelope, ValidationRun};
 use crate::sim::{Channel, Plant, Recording, RunSettings, Runner};
 use crate::vehicle::VehicleModel;
@@ -31,14 +31,9 @@ pub fn command_sweep(
     let n = (duration / 0.01).ceil() as usize + 1;
     let t: Vec<f64> = (0..n).map(|k| 0.01 * k as f64).collect();
     let mut tables = Vec::new();
+    let ranges = command_ranges(model);
     for (k, name) in model.command_names().iter().enumerate() {
-        let range = model
-            .vehicle
-            .corners
-            .iter()
-            .zip(model.command_index())
-            .find(|(_, ci)| **ci == Some(k))
-            .and_then(|(c, _)| c.damper.as_ref().and_then(|d| d.command_range()));
+        let range = ranges[k];
         let values: Vec<f64> = match range {
             Some((lo, hi)) => {
                 let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
@@ -59,16 +54,32 @@ pub fn command_sweep(
     OpenLoopTable::new(0.001, tables, model.command_names().to_vec())
 }
 
+/// The range [min, max] of each command of `model` (in command order), where the
+/// element it drives has one (an MR damper's current range); `None` for an actuator.
+pub fn command_ranges(model: &VehicleModel) -> Vec<Option<(f64, f64)>> {
+    (0..model.n_commands())
+        .map(|k| {
+            model
+                .vehicle
+                .corners
+                .iter()
+                .zip(model.command_index())
+                .find(|(_, ci)| **ci == Some(k))
+                .and_then(|(c, _)| c.damper.as_ref().and_then(|d| d.command_range()))
+        })
+        .collect()
+}
+
 /// The vehicle with every state recorded as a channel of its own name (the vehicle's
 /// channel table does not name every state, e.g. a lagged actuator's force), then the
 /// vehicle's own channels.
-struct WithStates<'a> {
+pub(crate) struct WithStates<'a> {
     model: &'a VehicleModel,
     channels: Vec<Channel>,
 }
 
 impl<'a> WithStates<'a> {
-    fn new(model: &'a VehicleModel) -> Self {
+    pub(crate) fn new(model: &'a VehicleModel) -> Self {
         let mut channels: Vec<Channel> = model
             .state_names()
             .iter()
@@ -118,13 +129,17 @@ impl Plant for WithStates<'_> {
 }
 
 /// The nonlinear vehicle under the command sweep; states recorded as `state.<name>`.
-fn nonlinear_run(model: &VehicleModel, command0: &[f64], s: &RunSettings) -> Result<Recording> {
+pub(crate) fn nonlinear_run(
+    model: &VehicleModel,
+    command0: &[f64],
+    s: &RunSettings,
+) -> Result<Recording> {
     let mut c = command_sweep(model, command0, s.duration)?;
     Runner::run(&WithStates::new(model), &mut c, s)
 }
 
 /// The state trajectories of a nonlinear run, in state order.
-fn states_of<'r>(model: &VehicleModel, rec: &'r Recording) -> Vec<&'r [f64]> {
+pub(crate) fn states_of<'r>(model: &VehicleModel, rec: &'r Recording) -> Vec<&'r [f64]> {
     model
         .state_names()
         .iter()
@@ -132,12 +147,15 @@ fn states_of<'r>(model: &VehicleModel, rec: &'r Recording) -> Vec<&'r [f64]> {
         .collect()
 }
 
-/// Premise sectors from the envelope of the nonlinear runs of `cases` (each the vehicle
-/// on one test road): each premise spans its simulated [min, max] widened by `margin`
-/// (relative) of its range on both sides, then clipped to where it can be at all
-/// (`TsModel::premise_range`).
+/// Premise sectors of the T-S model `ts` from the envelope of the nonlinear runs of
+/// `cases` (each the vehicle on one test road, under the command sweep): each premise
+/// spans its simulated [min, max] widened by `margin` (relative) of its range on both
+/// sides, then clipped to where it can be at all (`TsModel::premise_range`). `ts` may be
+/// built on a variant of the vehicle (e.g. other Bouc-Wen constants, no coil lag); its
+/// vehicle must have the same states as the cases'.
 pub fn envelope_bounds(
     cases: &[&VehicleModel],
+    ts: &VehicleTs,
     command0: &[f64],
     duration: f64,
     margin: f64,
@@ -145,13 +163,13 @@ pub fn envelope_bounds(
     if !(margin.is_finite() && margin >= 0.0) {
         return Err(Error::invalid("bounds.margin", "must be finite and ≥ 0"));
     }
-    let Some(first) = cases.first() else {
+    if cases.is_empty() {
         return Err(Error::invalid("tests", "needs at least one test input"));
-    };
-    let ts = VehicleTs::new(first, command0).map_err(|e| e.within("model"))?;
+    }
     let np = ts.premises().len();
     let (mut lo, mut hi) = (vec![f64::INFINITY; np], vec![f64::NEG_INFINITY; np]);
     for m in cases {
+        same_states(m, ts)?;
         let rec = nonlinear_run(m, command0, &reference_settings(duration, 1000.0))?;
         let cols = states_of(m, &rec);
         for k in 0..rec.t.len() {
@@ -168,24 +186,43 @@ pub fn envelope_bounds(
     Ok(widen_envelope(&lo, &hi, margin, |j| ts.premise_range(j)))
 }
 
-/// The vehicle `model` (on one test road) and its T-S model with the sectors `bounds`,
-/// side by side under the command sweep: states and the accelerations both record, and
-/// the premises along the nonlinear motion with their sector exits.
+/// The premises of `ts` are read from the nonlinear vehicle's state vector, so the two
+/// vehicles must name the same states in the same order.
+fn same_states(model: &VehicleModel, ts: &VehicleTs) -> Result<()> {
+    if model.state_names() != ts.vehicle().state_names() {
+        return Err(Error::invalid(
+            "model",
+            format!(
+                "the T-S model's vehicle has the states {:?}, the simulated vehicle {:?}",
+                ts.vehicle().state_names(),
+                model.state_names()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The vehicle `model` (on one test road) and the T-S model `ts` (its `system`, built
+/// on the same vehicle or a variant of it) side by side under the command sweep: the
+/// states of `ts` and the accelerations both record, compared by name, and the premises
+/// along the nonlinear motion with their exits from `system`'s sectors. The T-S plant
+/// runs on `model`'s road.
 pub fn validate_case(
     model: &VehicleModel,
+    ts: &VehicleTs,
+    system: &TsSystem,
     command0: &[f64],
-    bounds: &[(f64, f64)],
     duration: f64,
     output_rate: f64,
-) -> Result<(ValidationRun, TsSystem)> {
-    let ts = VehicleTs::new(model, command0)?.with_bounds(bounds)?;
-    let system = build(&ts)?;
+) -> Result<ValidationRun> {
+    same_states(model, ts)?;
+    let ts = ts.on_road_of(model)?;
     let settings = reference_settings(duration, output_rate);
     let nl = nonlinear_run(model, command0, &settings)?;
-    let plant = TsPlant::new(&ts, &system);
+    let plant = TsPlant::new(&ts, system);
     let mut c = command_sweep(model, command0, duration)?;
     let tr = Runner::run(&plant, &mut c, &settings)?;
-    let mut names: Vec<String> = model.state_names().to_vec();
+    let mut names: Vec<String> = plant.state_names().to_vec();
     names.extend(
         plant
             .channels()
@@ -194,32 +231,28 @@ pub fn validate_case(
             .filter(|n| n.ends_with("_acc") && nl.channel(n).is_some()),
     );
     let col = |r: &Recording, n: &str| r.channel(n).map(<[f64]>::to_vec).unwrap_or_default();
-    let nx = model.state_names().len();
-    let nl_states = states_of(model, &nl);
     let nonlinear: Vec<Vec<f64>> = names
         .iter()
-        .enumerate()
-        .map(|(k, n)| {
-            if k < nx {
-                nl_states[k].to_vec()
-            } else {
-                col(&nl, n)
-            }
+        .map(|n| {
+            nl.channel(&format!("state.{n}"))
+                .map(<[f64]>::to_vec)
+                .unwrap_or_else(|| col(&nl, n))
         })
         .collect();
     let tsd: Vec<Vec<f64>> = names.iter().map(|n| col(&tr, n)).collect();
-    let trace = trace_premises(&system, &nl.t, |k| {
-        let x: Vec<f64> = (0..nx).map(|j| nonlinear[j][k]).collect();
+    let nl_states = states_of(model, &nl);
+    let nx = nl_states.len();
+    let trace = trace_premises(system, &nl.t, |k| {
+        let x: Vec<f64> = (0..nx).map(|j| nl_states[j][k]).collect();
         ts.premises_at(&x)
     });
-    let run = ValidationRun {
-        t: nl.t,
+    Ok(ValidationRun {
+        t: nl.t.clone(),
         names,
         nonlinear,
         ts: tsd,
         premise_names: system.premises.iter().map(|p| p.name.clone()).collect(),
         premises: trace.values,
         exits: trace.exits,
-    };
-    Ok((run, system))
+    })
 }
