@@ -506,8 +506,8 @@ fn unknown_integrator() {
         &with("duration = 1.0", "duration = 1.0\nintegrator = \"euler\""),
         "simulation.integrator",
         &[
-            "unknown integrator `euler`",
-            "allowed: dopri5, rosenbrock, rk4",
+            "unknown variant `euler`",
+            "allowed: `dopri5`, `rosenbrock`, `rk4`",
         ],
     );
 }
@@ -654,7 +654,10 @@ fn road_tracks_unknown_value() {
     rejected_at(
         &with("speed = 30.0", "speed = 30.0\ntracks = \"same\""),
         "road.tracks",
-        &["unknown value `same`", "allowed: identical, independent"],
+        &[
+            "unknown variant `same`",
+            "allowed: `identical` or `independent`",
+        ],
     );
 }
 
@@ -675,8 +678,8 @@ fn unknown_topology() {
         &with("topology = \"quarter\"", "topology = \"tricycle\""),
         "vehicle.topology",
         &[
-            "unknown topology `tricycle`",
-            "allowed: quarter, half-pitch, half-roll, full, full-seat",
+            "unknown variant `tricycle`",
+            "allowed: `quarter`, `half-pitch`, `half-roll`, `full`, `full-seat`",
         ],
     );
 }
@@ -1013,5 +1016,30 @@ fn a_run_too_short_for_metrics_is_refused_up_front() {
         &with("duration = 1.0", "duration = 1e-300"),
         "simulation.duration",
         &["1 output sample", "allowed: at least 2"],
+    );
+}
+
+/// Issue 9, item 9: serde reads a table with a `type` tag through a buffer that forgets
+/// the keys inside it, so a bad value there used to be reported at the table
+/// (`road.profile: invalid type …` for `road.profile.start`). Now the key is named.
+#[test]
+fn a_bad_value_inside_a_tagged_table_names_its_key() {
+    rejected_at(
+        &with_profile(r#"profile = { type = "bump", start = "abc", length = 2.0, height = 0.05 }"#),
+        "road.profile.start",
+        &["invalid type: string \"abc\", expected a number"],
+    );
+    rejected_at(
+        &with_profile(r#"profile = { type = "bump", start = 3.0, length = [2.0], height = 0.05 }"#),
+        "road.profile.length",
+        &["invalid type: sequence"],
+    );
+    // Two profiles added up: the second one's key, with its index.
+    rejected_at(
+        &with_profile(
+            r#"profile = [{ type = "bump", start = 3.0, length = 2.0, height = 0.05 }, { type = "sine", amplitude = true, wavelength = 2.0 }]"#,
+        ),
+        "road.profile[1].amplitude",
+        &["invalid type: boolean `true`"],
     );
 }

@@ -167,7 +167,7 @@ fn inverse_model_reproduces_the_desired_force() {
 #[test]
 fn invalid_controllers_are_located() {
     let err = |control: &str| scenario_err(&quarter_mr(control)).to_string();
-    assert!(err("type = \"semi-active\"\nsample_time = 0.001\ncommand = \"bang\"\nlaw = { type = \"skyhook\", c_sky = 1.0 }").contains("control.command: unknown law `bang`; allowed: clipped-optimal, on-off, inverse-model"));
+    assert!(err("type = \"semi-active\"\nsample_time = 0.001\ncommand = \"bang\"\nlaw = { type = \"skyhook\", c_sky = 1.0 }").contains("control.command: unknown variant `bang`; allowed: `clipped-optimal`, `on-off`, `inverse-model`"));
     assert!(err("type = \"semi-active\"\nsample_time = 0.001\ncommand = \"on-off\"\nlaw = { type = \"hybrid\", c_sky = 1.0, c_gnd = 1.0, alpha = 1.5 }").contains("control.law.alpha: must be in [0, 1]"));
     assert!(err("type = \"semi-active\"\nsample_time = 0.0\ncommand = \"on-off\"\nlaw = { type = \"skyhook\", c_sky = 1.0 }").contains("control.sample_time"));
     assert!(

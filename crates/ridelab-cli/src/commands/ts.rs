@@ -170,11 +170,6 @@ impl ValidationOutputs {
     }
 }
 
-/// `synthesis.problem`.
-pub(crate) fn problem(name: &str) -> ridelab::Result<ridelab::lmi::PdcProblem> {
-    ridelab::fuzzy::ts_spec::SynthesisSpec::problem_named(name)
-}
-
 /// The `controller.json` document (docs/outputs.md) of a design.
 pub(crate) fn controller_json(
     ts: &TsSystem,
@@ -193,7 +188,7 @@ pub(crate) fn controller_json(
         "gamma": d.gamma,
         "status": d.status.as_str(),
         "solver_status": d.solver_status.as_str(),
-        "problem": syn.problem,
+        "problem": syn.problem.as_str(),
         "decay_rate": syn.decay_rate,
         "performance": syn.performance.iter().map(|p| json!({"output": p.output, "weight": p.weight})).collect::<Vec<_>>(),
         "input_bound": input_limit,
@@ -267,23 +262,38 @@ pub(crate) fn premise_figure(
     }
 }
 
-/// The six variables of the paper's Figures 4–6, nonlinear against T-S.
+/// The variables of the paper's Figures 4–6, nonlinear against T-S, for any vehicle:
+/// each body motion (heave, pitch, roll) and its acceleration, then each wheel's
+/// displacement (for study 000's half car: chassis displacement and acceleration, pitch
+/// angle and acceleration, front and rear tyre displacement).
 pub(crate) fn figure(case: &str, run: &ValidationRun) -> Figure {
-    let panels = [
-        ("body.heave", "chassis displacement [m]"),
-        ("body.heave_acc", "chassis acceleration [m/s²]"),
-        ("body.pitch", "pitch angle [rad]"),
-        ("body.pitch_acc", "pitch acceleration [rad/s²]"),
-        ("front.wheel", "front tyre displacement [m]"),
-        ("rear.wheel", "rear tyre displacement [m]"),
-    ];
+    let mut panels: Vec<(String, String)> = Vec::new();
+    for (q, what, unit) in [
+        ("heave", "chassis displacement", "m"),
+        ("pitch", "pitch angle", "rad"),
+        ("roll", "roll angle", "rad"),
+    ] {
+        panels.push((format!("body.{q}"), format!("{what} [{unit}]")));
+        panels.push((
+            format!("body.{q}_acc"),
+            format!(
+                "{} acceleration [{unit}/s²]",
+                what.split(' ').next().unwrap_or(q)
+            ),
+        ));
+    }
+    for n in &run.names {
+        if let Some(corner) = n.strip_suffix(".wheel") {
+            panels.push((n.clone(), format!("{corner} tyre displacement [m]")));
+        }
+    }
     Figure {
         title: format!("{case}: nonlinear and T-S models"),
         panels: panels
             .iter()
             .filter_map(|(ch, label)| {
                 let k = run.names.iter().position(|n| n == ch)?;
-                let mut p = PlotSpec::new(*ch, "time [s]", *label);
+                let mut p = PlotSpec::new(ch.as_str(), "time [s]", label.as_str());
                 p.series = vec![
                     Series::new("nonlinear", run.t.clone(), run.nonlinear[k].clone()),
                     Series::new("T-S", run.t.clone(), run.ts[k].clone()),

@@ -3,7 +3,7 @@
 //! initial states, and a PDC design whose closed loop is checked against its Lyapunov
 //! decay bound V(x(t)) ≤ e^{−2αt} V(x(0)) along the T-S and the nonlinear motion.
 
-use super::ts::{controller_json, problem, write_controller, ValidationOutputs};
+use super::ts::{controller_json, write_controller, ValidationOutputs};
 use crate::error::{CliError, CliResult};
 use crate::figures::write_figure;
 use crate::output::{json, num, OutDir, Staging};
@@ -88,7 +88,7 @@ pub fn synthesize(f: &str, spec: &TsStudySpec, out: &OutDir) -> CliResult<()> {
             "is required for `ts synthesize`",
         )));
     };
-    let problem = problem(&syn.problem).map_err(err)?;
+    let problem = syn.problem;
     let mut model: AffineModel = spec.affine_model().map_err(err)?;
     spec.check_validation().map_err(err)?;
     if let Some((j, u)) = model.premise_on_input() {

@@ -91,7 +91,7 @@ fn vehicle(f: &str, study: &VehicleTsStudy, out: &OutDir) -> CliResult<()> {
         Block::KeyValues(vec![
             ("model".into(), f.to_string()),
             ("scenario".into(), study.spec.model.scenario.clone()),
-            ("problem".into(), s.spec.problem.clone()),
+            ("problem".into(), s.spec.problem.as_str().into()),
             (
                 "status".into(),
                 format!(

@@ -4,6 +4,7 @@
 use crate::analysis::linear::{linearize, LinearModel};
 use crate::error::{Error, Result};
 use crate::linalg::{care, CareSolution};
+use crate::sim::Plant;
 use crate::vehicle::VehicleModel;
 use nalgebra::DMatrix;
 use std::collections::BTreeMap;
@@ -42,7 +43,7 @@ pub fn design_lqr(model: &VehicleModel, w: &LqrWeights, path: &str) -> Result<Lq
         .inputs
         .iter()
         .enumerate()
-        .filter(|(_, n)| n.ends_with(".command"))
+        .filter(|(_, n)| model.command_names().contains(n))
         .map(|(k, _)| k)
         .collect();
     if cmd.is_empty() {

@@ -94,8 +94,7 @@ impl Default for ValidationSpec {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SynthesisSpec {
-    /// "hinf" or "stabilisation".
-    pub problem: String,
+    pub problem: crate::lmi::PdcProblem,
     #[serde(default)]
     pub decay_rate: f64,
     #[serde(default)]
@@ -209,24 +208,6 @@ impl TsStudySpec {
 }
 
 impl SynthesisSpec {
-    /// `problem`: `hinf` or `stabilisation` (also spelt `stabilization`).
-    pub fn problem(&self) -> Result<crate::lmi::PdcProblem> {
-        Self::problem_named(&self.problem)
-    }
-
-    /// The problem named `name` (`synthesis.problem`).
-    pub fn problem_named(name: &str) -> Result<crate::lmi::PdcProblem> {
-        use crate::lmi::PdcProblem;
-        match name {
-            "hinf" => Ok(PdcProblem::Hinf),
-            "stabilisation" | "stabilization" => Ok(PdcProblem::Stabilisation),
-            other => Err(Error::invalid(
-                "synthesis.problem",
-                format!("unknown problem `{other}`; allowed: hinf, stabilisation"),
-            )),
-        }
-    }
-
     /// The weighted performance outputs of `model`, or `None` when none are listed.
     pub fn performance(
         &self,

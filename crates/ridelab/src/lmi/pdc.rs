@@ -27,13 +27,26 @@ use crate::error::{Error, Result};
 use crate::fuzzy::takagi_sugeno::{TsModel, TsSystem};
 use nalgebra::DMatrix;
 
-/// Which LMI problem to solve.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// Which LMI problem to solve; study files name it `synthesis.problem = "hinf"` or
+/// `"stabilisation"` (also spelt `"stabilization"`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum PdcProblem {
     /// Quadratic stabilisation with a decay rate; minimises tr X.
+    #[serde(alias = "stabilization")]
     Stabilisation,
     /// H∞ attenuation from w to the performance output; minimises γ.
     Hinf,
+}
+
+impl PdcProblem {
+    /// The name study files and controller.json use.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            PdcProblem::Stabilisation => "stabilisation",
+            PdcProblem::Hinf => "hinf",
+        }
+    }
 }
 
 /// The performance output z = C_i x + D_i u + F_i w, per rule.

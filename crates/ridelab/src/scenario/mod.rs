@@ -240,12 +240,16 @@ fn typed<T: serde::de::DeserializeOwned>(
     prefix: &str,
     renames: &[(String, String)],
 ) -> Result<T> {
+    let original = v.clone();
     serde_path_to_error::deserialize::<_, T>(v).map_err(|e| {
         let mut p = e.path().to_string();
         if p == "." {
             p.clear();
         }
         let raw = e.into_inner().to_string();
+        if let Some(k) = key_inside_tagged_table::<T>(&original, &p, &raw) {
+            p = if p.is_empty() { k } else { format!("{p}.{k}") };
+        }
         let key =
             quoted_after(&raw, "missing field `").or_else(|| quoted_after(&raw, "unknown field `"));
         if let Some(k) = key {
@@ -266,6 +270,75 @@ fn typed<T: serde::de::DeserializeOwned>(
         };
         Error::invalid(full, tidy_message(&raw))
     })
+}
+
+/// serde reads a table with a `type` tag (`road.profile`, `control`, a damper) through a
+/// buffer that forgets the keys inside it, so a bad value there is reported at the
+/// table (`road.profile[0]: invalid type: string "abc", expected a number`). This finds
+/// the key: the one whose removal changes the error (a valid key's removal leaves the
+/// same error, the bad key's removes it or turns it into "missing field"). Only on the
+/// error path; `None` when the error is not about a value inside a table.
+fn key_inside_tagged_table<T: serde::de::DeserializeOwned>(
+    tree: &Value,
+    at: &str,
+    raw: &str,
+) -> Option<String> {
+    if !(raw.starts_with("invalid type")
+        || raw.starts_with("invalid value")
+        || raw.starts_with("unknown variant"))
+    {
+        return None;
+    }
+    let here = if at.is_empty() {
+        Some(tree)
+    } else {
+        path::get(tree, at).ok().flatten()
+    };
+    let Some(Value::Table(table)) = here else {
+        return None;
+    };
+    if !table.contains_key("type") {
+        return None;
+    }
+    for key in table.keys().filter(|k| k.as_str() != "type") {
+        let mut probe = tree.clone();
+        let target = if at.is_empty() {
+            Some(&mut probe)
+        } else {
+            path_get_mut(&mut probe, at)
+        };
+        if let Some(Value::Table(t)) = target {
+            t.remove(key);
+        }
+        let same = match serde_path_to_error::deserialize::<_, T>(probe) {
+            Ok(_) => false,
+            Err(e) => {
+                let mut p = e.path().to_string();
+                if p == "." {
+                    p.clear();
+                }
+                p == at && e.into_inner().to_string() == raw
+            }
+        };
+        if !same {
+            return Some(key.clone());
+        }
+    }
+    None
+}
+
+/// The value at `path` (as `path::get`), mutably.
+fn path_get_mut<'a>(root: &'a mut Value, at: &str) -> Option<&'a mut Value> {
+    let mut cur = root;
+    for seg in path::parse(at).ok()? {
+        cur = match (seg, cur) {
+            (path::Segment::Key(k), Value::Table(t)) => t.get_mut(&k)?,
+            (path::Segment::Index(i), Value::Array(a)) => a.get_mut(i)?,
+            (path::Segment::Index(0), t @ Value::Table(_)) => t,
+            _ => return None,
+        };
+    }
+    Some(cur)
 }
 
 /// Normalises `road.profile` / `road.left` / `road.right` single tables into one-element
@@ -334,9 +407,7 @@ impl Scenario {
         let renames = normalise_profiles(&mut tree);
         let spec: ScenarioSpec = typed(tree, "", &renames)?;
         // Corners: corner_defaults merged under each corner table.
-        let ids = crate::vehicle::Topology::from_name(&spec.vehicle.topology)
-            .map(|t| t.corner_ids().to_vec())
-            .unwrap_or_default();
+        let ids = spec.vehicle.topology.corner_ids().to_vec();
         let defaults = match &spec.vehicle.corner_defaults {
             Some(d) => Value::try_from(d)
                 .map_err(|e| Error::invalid("vehicle.corner_defaults", e.to_string()))?,
@@ -408,7 +479,8 @@ impl Scenario {
         let samples = crate::sim::runner::recorded_samples(
             &settings,
             crate::sim::Plant::channels(&model).len(),
-        )?;
+        )
+        .map_err(|e| e.within("simulation"))?;
         if samples < 2 {
             return Err(Error::invalid(
                 "simulation.duration",
@@ -430,7 +502,8 @@ impl Scenario {
         )?;
         probe.bind(&crate::control::Signature::of(&model))?;
         if let Some(ts) = probe.sample_time() {
-            crate::sim::runner::controller_samples(ts, settings.duration)?;
+            crate::sim::runner::controller_samples(ts, settings.duration)
+                .map_err(|e| e.within("control"))?;
         }
         let name = spec
             .name

@@ -73,7 +73,7 @@ pub struct VehicleSpec {
     pub preset: Option<String>,
     #[serde(default)]
     pub source: Option<String>,
-    pub topology: String,
+    pub topology: crate::vehicle::Topology,
     #[serde(default)]
     pub gravity: Option<f64>,
     pub body: BodySpec,
@@ -276,10 +276,11 @@ pub struct RoadSpec {
     /// Distance of the front axle at t = 0 (m).
     #[serde(default)]
     pub start: f64,
-    /// "identical" (default) or "independent": whether random parts of `profile` are the
-    /// same on both tracks or drawn separately.
+    /// Whether random parts of `profile` are the same on both tracks (default) or drawn
+    /// separately.
+    /// Absent = identical; refused with `road.left` / `road.right`.
     #[serde(default)]
-    pub tracks: Option<String>,
+    pub tracks: Option<Tracks>,
     /// Profile for both tracks: one table, or an array of tables whose heights add up
     /// (a single table is read as a one-element array).
     #[serde(default)]
@@ -464,8 +465,8 @@ pub enum ControlSpec {
     SemiActive {
         sample_time: f64,
         law: LawSpec,
-        /// "clipped-optimal", "on-off" or "inverse-model".
-        command: String,
+        /// How the desired force becomes the damper's command.
+        command: CommandLawName,
     },
 }
 
@@ -516,9 +517,9 @@ pub struct SimulationSpec {
     /// Output samples per second (Hz). Default 1000.
     #[serde(default)]
     pub output_rate: Option<f64>,
-    /// "dopri5" (default), "rosenbrock" (ROS34PW2, for stiff models) or "rk4".
+    /// The integrator (default DOPRI5).
     #[serde(default)]
-    pub integrator: Option<String>,
+    pub integrator: Integrator,
     /// RK4 step (s). Default 1e-4.
     #[serde(default)]
     pub step: Option<f64>,
@@ -528,4 +529,50 @@ pub struct SimulationSpec {
     pub atol: Option<f64>,
     #[serde(default)]
     pub max_step: Option<f64>,
+}
+
+/// `road.tracks`: whether the random parts of a two-track `profile` are the same on both
+/// tracks (`identical`, the default) or drawn separately (`independent`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Tracks {
+    #[default]
+    Identical,
+    Independent,
+}
+
+/// `control.command` of a semi-active controller (`control::CommandLaw`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CommandLawName {
+    /// Clipped-optimal (Dyke et al. 1996).
+    ClippedOptimal,
+    /// Two-state on-off.
+    OnOff,
+    /// Inverse damper model, by bisection over the command range.
+    InverseModel,
+}
+
+impl CommandLawName {
+    /// The name scenario files use (and the controller's name shows).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            CommandLawName::ClippedOptimal => "clipped-optimal",
+            CommandLawName::OnOff => "on-off",
+            CommandLawName::InverseModel => "inverse-model",
+        }
+    }
+}
+
+/// `simulation.integrator` (docs/scenarios.md, "Integrators").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Integrator {
+    /// Dormand–Prince 5(4), adaptive (default).
+    #[default]
+    Dopri5,
+    /// ROS34PW2, linearly implicit, for stiff models.
+    Rosenbrock,
+    /// Classical RK4 at a fixed `step`.
+    Rk4,
 }

@@ -406,21 +406,21 @@ impl<'a> Runner<'a> {
 
 /// The most samples (times) a recording holds, and the most values (samples × channels):
 /// 4 GB of f64. A run that would record more is refused before anything is allocated,
-/// instead of aborting on a failed allocation (lower `simulation.output_rate` or
-/// `simulation.duration`).
+/// instead of aborting on a failed allocation (lower the output rate or the duration).
 pub const MAX_RECORDED_SAMPLES: f64 = 1e8;
 pub const MAX_RECORDED_VALUES: f64 = 5e8;
 
-/// The number of output samples of a run, refused with the key path when the recording
-/// would exceed [`MAX_RECORDED_SAMPLES`] or [`MAX_RECORDED_VALUES`].
+/// The number of output samples of a run, refused (path `duration`, a field of
+/// [`RunSettings`]; a scenario adds `simulation.`) when the recording would exceed
+/// [`MAX_RECORDED_SAMPLES`] or [`MAX_RECORDED_VALUES`].
 pub fn recorded_samples(s: &RunSettings, n_channels: usize) -> Result<usize> {
     let n = (s.duration * s.output_rate + 1e-9).floor() + 1.0;
     let values = n * n_channels as f64;
     if !(n <= MAX_RECORDED_SAMPLES && values <= MAX_RECORDED_VALUES) {
         return Err(Error::invalid(
-            "simulation.duration",
+            "duration",
             format!(
-                "{} s at {} Hz records {n:.3e} samples of {n_channels} channels ({:.3e} values, {:.1} GB); allowed: at most {MAX_RECORDED_SAMPLES:.0e} samples and {MAX_RECORDED_VALUES:.0e} values: lower simulation.output_rate or simulation.duration",
+                "{} s at {} Hz records {n:.3e} samples of {n_channels} channels ({:.3e} values, {:.1} GB); allowed: at most {MAX_RECORDED_SAMPLES:.0e} samples and {MAX_RECORDED_VALUES:.0e} values: lower output_rate or duration",
                 s.duration,
                 s.output_rate,
                 values,
@@ -435,38 +435,40 @@ pub fn recorded_samples(s: &RunSettings, n_channels: usize) -> Result<usize> {
 /// restart of the integrator, so beyond this a run cannot finish in reasonable time.
 pub const MAX_CONTROLLER_SAMPLES: f64 = 1e8;
 
-/// The number of controller samples over `duration` at `sample_time`, refused with the
-/// key path when the sample time is not a finite positive number or the count exceeds
-/// [`MAX_CONTROLLER_SAMPLES`] (a 1e-300 s sample time used to hang).
+/// The number of controller samples over `duration` at `sample_time`, refused (path
+/// `sample_time`; a scenario adds `control.`) when the sample time is not a finite
+/// positive number or the count exceeds [`MAX_CONTROLLER_SAMPLES`] (a 1e-300 s sample
+/// time used to hang).
 pub fn controller_samples(sample_time: f64, duration: f64) -> Result<u64> {
     if !(sample_time.is_finite() && sample_time > 0.0) {
         return Err(Error::invalid(
-            "control.sample_time",
+            "sample_time",
             format!("must be a finite number > 0 s, got {sample_time}"),
         ));
     }
     let n = (duration / sample_time).ceil();
     if n.is_nan() || n > MAX_CONTROLLER_SAMPLES {
         return Err(Error::invalid(
-            "control.sample_time",
+            "sample_time",
             format!(
-                "{sample_time} s over {duration} s is {n:.3e} controller samples; allowed: at most {MAX_CONTROLLER_SAMPLES:.0e} (raise control.sample_time or lower simulation.duration)"
+                "{sample_time} s over {duration} s is {n:.3e} controller samples; allowed: at most {MAX_CONTROLLER_SAMPLES:.0e} (raise the sample time or shorten the run)"
             ),
         ));
     }
     Ok(n as u64)
 }
 
-/// Checks duration, output rate and method settings; errors name the scenario key.
+/// Checks duration, output rate and method settings; errors name the field (`duration`,
+/// `output_rate`, `step`, `rtol`, `atol`, `max_step`; a scenario adds `simulation.`).
 pub fn validate_settings(s: &RunSettings) -> Result<()> {
-    crate::error::require_positive("simulation.duration", s.duration)?;
-    crate::error::require_positive("simulation.output_rate", s.output_rate)?;
+    crate::error::require_positive("duration", s.duration)?;
+    crate::error::require_positive("output_rate", s.output_rate)?;
     match s.method {
         Method::Rk4 { step } => {
-            crate::error::require_positive("simulation.step", step)?;
+            crate::error::require_positive("step", step)?;
             if s.output_rate > 1.0 / step * (1.0 + 1e-12) {
                 return Err(Error::invalid(
-                    "simulation.output_rate",
+                    "output_rate",
                     format!(
                         "output rate {} Hz is above the step rate {} Hz (1/step); allowed: output_rate <= 1/step",
                         s.output_rate,
@@ -476,9 +478,9 @@ pub fn validate_settings(s: &RunSettings) -> Result<()> {
             }
         }
         Method::Dopri5(d) | Method::Rosenbrock(d) => {
-            crate::error::require_positive("simulation.rtol", d.rtol)?;
-            crate::error::require_positive("simulation.atol", d.atol)?;
-            crate::error::require_positive("simulation.max_step", d.max_step)?;
+            crate::error::require_positive("rtol", d.rtol)?;
+            crate::error::require_positive("atol", d.atol)?;
+            crate::error::require_positive("max_step", d.max_step)?;
         }
     }
     Ok(())

@@ -53,7 +53,7 @@ pub fn synthesize(study: &VehicleTsStudy) -> Result<TsSynthesis> {
             "is required for `ts synthesize` (problem, performance, ...)",
         ));
     };
-    let problem = syn.problem()?;
+    let problem = syn.problem;
     let v = &study.spec.validation;
     let rate = syn.sample_rate.unwrap_or(1000.0);
     if !(rate.is_finite() && rate * v.duration >= 10.0 && rate <= 1e6) {

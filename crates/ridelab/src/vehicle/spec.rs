@@ -9,8 +9,10 @@ use std::sync::Arc;
 pub const STANDARD_GRAVITY: f64 = 9.80665;
 
 /// Which rigid-body motions and corners a model has (one template: a rigid body on N
-/// corners with small-angle kinematics).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// corners with small-angle kinematics). Scenario files name it in kebab case
+/// (`vehicle.topology = "half-pitch"`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Topology {
     /// 2 DOF: body heave + one wheel (corner `wheel`).
     Quarter,

@@ -319,10 +319,10 @@ pub fn controller(
                 }
                 (None, _) => Vec::new(),
             };
-            let cmd = match command.as_str() {
-                "clipped-optimal" => CommandLaw::ClippedOptimal,
-                "on-off" => CommandLaw::OnOff,
-                "inverse-model" => CommandLaw::InverseModel(
+            let cmd = match command {
+                CommandLawName::ClippedOptimal => CommandLaw::ClippedOptimal,
+                CommandLawName::OnOff => CommandLaw::OnOff,
+                CommandLawName::InverseModel => CommandLaw::InverseModel(
                     dampers
                         .iter()
                         .filter_map(|(id, ..)| {
@@ -334,14 +334,6 @@ pub fn controller(
                         })
                         .collect(),
                 ),
-                other => {
-                    return Err(Error::invalid(
-                        "control.command",
-                        format!(
-                        "unknown law `{other}`; allowed: clipped-optimal, on-off, inverse-model"
-                    ),
-                    ))
-                }
             };
             let name = match law {
                 LawSpec::Skyhook { .. } => "skyhook",
@@ -351,7 +343,7 @@ pub fn controller(
                 LawSpec::Fuzzy { .. } => "fuzzy",
             };
             Box::new(SemiActive::new(
-                format!("{name} + {command}"),
+                format!("{name} + {}", command.as_str()),
                 *sample_time,
                 laws,
                 cmd,

@@ -279,16 +279,7 @@ pub fn road(
     rng: &mut ChaCha8Rng,
 ) -> Result<Road> {
     let motion = motion(spec)?;
-    let independent = match spec.tracks.as_deref() {
-        None | Some("identical") => false,
-        Some("independent") => true,
-        Some(other) => {
-            return Err(Error::invalid(
-                "road.tracks",
-                format!("unknown value `{other}`; allowed: identical, independent"),
-            ))
-        }
-    };
+    let independent = spec.tracks == Some(Tracks::Independent);
     let (left, right) = match (&spec.profile, &spec.left, &spec.right) {
         (Some(p), None, None) => {
             // Identical tracks: the right track's random parts replay the left track's

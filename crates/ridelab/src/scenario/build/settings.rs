@@ -6,8 +6,13 @@ use crate::sim::{Dopri5Settings, Method, RunSettings};
 
 /// Simulation settings with documented defaults (docs/scenarios.md).
 pub fn settings(spec: &SimulationSpec) -> Result<RunSettings> {
-    let method = match spec.integrator.as_deref().unwrap_or("dopri5") {
-        name @ ("dopri5" | "rosenbrock") => {
+    let method = match spec.integrator {
+        Integrator::Dopri5 | Integrator::Rosenbrock => {
+            let name = if spec.integrator == Integrator::Dopri5 {
+                "dopri5"
+            } else {
+                "rosenbrock"
+            };
             if spec.step.is_some() {
                 return Err(Error::invalid("simulation.step", format!("applies to integrator = \"rk4\" only ({name} adapts its step: use rtol, atol, max_step)")));
             }
@@ -17,13 +22,13 @@ pub fn settings(spec: &SimulationSpec) -> Result<RunSettings> {
                 atol: spec.atol.unwrap_or(d.atol),
                 max_step: spec.max_step.unwrap_or(d.max_step),
             };
-            if name == "dopri5" {
+            if spec.integrator == Integrator::Dopri5 {
                 Method::Dopri5(set)
             } else {
                 Method::Rosenbrock(set)
             }
         }
-        "rk4" => {
+        Integrator::Rk4 => {
             for (k, v) in [
                 ("rtol", spec.rtol),
                 ("atol", spec.atol),
@@ -40,18 +45,12 @@ pub fn settings(spec: &SimulationSpec) -> Result<RunSettings> {
                 step: spec.step.unwrap_or(1e-4),
             }
         }
-        other => {
-            return Err(Error::invalid(
-                "simulation.integrator",
-                format!("unknown integrator `{other}`; allowed: dopri5, rosenbrock, rk4"),
-            ))
-        }
     };
     let s = RunSettings {
         duration: spec.duration,
         output_rate: spec.output_rate.unwrap_or(1000.0),
         method,
     };
-    crate::sim::runner::validate_settings(&s)?;
+    crate::sim::runner::validate_settings(&s).map_err(|e| e.within("simulation"))?;
     Ok(s)
 }

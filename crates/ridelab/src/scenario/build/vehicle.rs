@@ -14,20 +14,14 @@ fn positive_opt(path: &str, v: Option<f64>, what: &str) -> Result<f64> {
     }
 }
 
-/// Builds the vehicle. `corners` are the merged corner tables, already typed.
+/// Builds the vehicle. `corners` are the merged corner tables, already typed. Physical
+/// values are checked by `Vehicle::validate` (in `VehicleModel::new`), which names them
+/// by the same key paths; this layer checks only what the description itself needs
+/// (a required value that is missing, a table that does not fit the topology).
 pub fn vehicle(spec: &VehicleSpec, corners: &[(String, CornerSpec)]) -> Result<Vehicle> {
-    let topology = Topology::from_name(&spec.topology).ok_or_else(|| {
-        Error::invalid(
-            "vehicle.topology",
-            format!(
-                "unknown topology `{}`; allowed: {}",
-                spec.topology,
-                Topology::NAMES.join(", ")
-            ),
-        )
-    })?;
+    let topology = spec.topology;
     let body = Body {
-        mass: require_positive("vehicle.body.mass", spec.body.mass)?,
+        mass: spec.body.mass,
         // Inertias the topology does not use are still checked when given.
         pitch_inertia: if topology.has_pitch() {
             positive_opt(
@@ -118,18 +112,15 @@ pub fn vehicle(spec: &VehicleSpec, corners: &[(String, CornerSpec)]) -> Result<V
             id: id.to_string(),
             x: positions[k].0,
             y: positions[k].1,
-            unsprung_mass: require_positive(&format!("{p}.unsprung_mass"), cs.unsprung_mass)?,
+            unsprung_mass: cs.unsprung_mass,
             tire: Tire {
-                stiffness: require_positive(&format!("{p}.tire.stiffness"), cs.tire.stiffness)?,
-                damping: require_non_negative(&format!("{p}.tire.damping"), cs.tire.damping)?,
+                stiffness: cs.tire.stiffness,
+                damping: cs.tire.damping,
                 lift_off: cs.tire.lift_off,
             },
-            spring: match &cs.spring {
-                Some(s) => Some(LinearSpring {
-                    stiffness: require_non_negative(&format!("{p}.spring.stiffness"), s.stiffness)?,
-                }),
-                None => None,
-            },
+            spring: cs.spring.as_ref().map(|s| LinearSpring {
+                stiffness: s.stiffness,
+            }),
             damper,
             mcpherson: match &cs.mcpherson {
                 Some(m) => Some(crate::vehicle::McPherson::new(
@@ -174,11 +165,11 @@ pub fn vehicle(spec: &VehicleSpec, corners: &[(String, CornerSpec)]) -> Result<V
     }
     let seat = match (&spec.seat, topology.has_seat()) {
         (Some(s), true) => Some(Seat {
-            mass: require_positive("vehicle.seat.mass", s.mass)?,
-            stiffness: require_positive("vehicle.seat.stiffness", s.stiffness)?,
-            damping: require_non_negative("vehicle.seat.damping", s.damping)?,
-            x: require_finite("vehicle.seat.x", s.x)?,
-            y: require_finite("vehicle.seat.y", s.y)?,
+            mass: s.mass,
+            stiffness: s.stiffness,
+            damping: s.damping,
+            x: s.x,
+            y: s.y,
         }),
         (None, true) => {
             return Err(Error::invalid(
@@ -236,6 +227,6 @@ pub fn vehicle(spec: &VehicleSpec, corners: &[(String, CornerSpec)]) -> Result<V
         corners: out,
         seat,
         anti_roll_bars: bars,
-        gravity: require_positive("vehicle.gravity", spec.gravity.unwrap_or(STANDARD_GRAVITY))?,
+        gravity: spec.gravity.unwrap_or(STANDARD_GRAVITY),
     })
 }
