@@ -168,6 +168,19 @@ fn bad_t_s_models_are_rejected_with_located_messages() {
             text.replace("name = \"sine\"", "name = \"bump-paper\""),
             "tests[1].name: `bump-paper` is reserved",
         ),
+        // Issue 9, item 8: every section is checked when the file is read, so `ts validate`
+        // (which does not synthesise) refuses a NaN in [synthesis] as `ts synthesize` does.
+        (
+            text.replace("decay_rate = 0.0", "decay_rate = nan"),
+            "synthesis.decay_rate: must be finite and ≥ 0",
+        ),
+        (
+            text.replace(
+                "{ output = \"front.travel\", weight = 10.0 }",
+                "{ output = \"front.travel\", weight = inf }",
+            ),
+            "synthesis.performance[2].weight: must be finite and > 0",
+        ),
         (
             text.replace("output_rate = 500.0", "output_rate = 1.0"),
             "validation: duration 5 s at 1 Hz",

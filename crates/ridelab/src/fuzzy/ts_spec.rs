@@ -208,6 +208,46 @@ impl TsStudySpec {
 }
 
 impl SynthesisSpec {
+    /// Every value of `[synthesis]` that can be checked without the model: finite,
+    /// in range, named by its key. Called when the study file is read, so that
+    /// `ts build`, `ts validate` and `ts synthesize` refuse the same file alike.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.decay_rate.is_finite() && self.decay_rate >= 0.0) {
+            return Err(Error::invalid(
+                "synthesis.decay_rate",
+                format!("must be finite and ≥ 0 (s⁻¹), got {}", self.decay_rate),
+            ));
+        }
+        if let Some(r) = self.sample_rate {
+            require_positive("synthesis.sample_rate", r)?;
+        }
+        for (k, p) in self.performance.iter().enumerate() {
+            if !(p.weight.is_finite() && p.weight > 0.0) {
+                return Err(Error::invalid(
+                    format!("synthesis.performance[{k}].weight"),
+                    format!("must be finite and > 0, got {}", p.weight),
+                ));
+            }
+        }
+        for (name, [lo, hi]) in &self.design_bounds {
+            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                return Err(Error::invalid(
+                    format!("synthesis.design_bounds.\"{name}\""),
+                    format!("must be [min, max] with min < max, got [{lo}, {hi}]"),
+                ));
+            }
+        }
+        if let Some(scale) = &self.state_scale {
+            for (k, v) in scale.iter().enumerate() {
+                require_positive(&format!("synthesis.state_scale[{k}]"), *v)?;
+            }
+        }
+        if let Some(l) = self.input_limit {
+            require_positive("synthesis.input_limit", l)?;
+        }
+        Ok(())
+    }
+
     /// The weighted performance outputs of `model`, or `None` when none are listed.
     pub fn performance(
         &self,
@@ -306,6 +346,9 @@ pub fn parse(tree: toml::Value) -> Result<TsStudySpec> {
     let spec: TsStudySpec = crate::scenario::deserialize_located(tree)?;
     if spec.schema_version != 1 {
         return Err(Error::invalid("schema_version", "unsupported; allowed: 1"));
+    }
+    if let Some(syn) = &spec.synthesis {
+        syn.validate()?;
     }
     Ok(spec)
 }

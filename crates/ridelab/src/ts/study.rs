@@ -121,6 +121,9 @@ impl VehicleTsStudy {
         if spec.schema_version != 1 {
             return Err(Error::invalid("schema_version", "unsupported; allowed: 1"));
         }
+        if let Some(syn) = &spec.synthesis {
+            syn.validate()?;
+        }
         if spec.tests.is_empty() {
             return Err(Error::invalid("tests", "needs at least one test input"));
         }
