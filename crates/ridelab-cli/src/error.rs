@@ -42,6 +42,8 @@ impl fmt::Display for CliError {
             (Some(file), ridelab::Error::Invalid { path, message }) if path.is_empty() => {
                 write!(f, "{file}: {message}")
             }
+            // An I/O error on the file itself already names it.
+            (Some(file), e @ ridelab::Error::Io { path, .. }) if path == file => write!(f, "{e}"),
             (Some(file), e) => write!(f, "{file}: {e}"),
             (None, e) => write!(f, "{e}"),
         }

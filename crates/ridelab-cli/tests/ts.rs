@@ -124,12 +124,14 @@ fn ts_validate_meets_the_exactness_bar_and_reports_the_paper_variant() {
 fn bad_t_s_models_are_rejected_with_located_messages() {
     // Written to a temporary directory, so the scenario is named by its full path.
     let scenario = root().join("studies/halfcar-mr-ts/halfcar.toml");
+    // A 1 s validation: the errors come after the envelope runs, and need no more.
     let text = std::fs::read_to_string(root().join(MODEL))
         .unwrap()
         .replace(
             "scenario = \"halfcar.toml\"",
             &format!("scenario = {:?}", scenario.display().to_string()),
-        );
+        )
+        .replace("duration = 5.0", "duration = 1.0");
     let cases = [
         (
             text.replace(
@@ -183,7 +185,7 @@ fn bad_t_s_models_are_rejected_with_located_messages() {
         ),
         (
             text.replace("output_rate = 500.0", "output_rate = 1.0"),
-            "validation: duration 5 s at 1 Hz",
+            "validation: duration 1 s at 1 Hz",
         ),
         (
             text.replace(

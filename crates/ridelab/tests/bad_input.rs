@@ -1043,3 +1043,15 @@ fn a_bad_value_inside_a_tagged_table_names_its_key() {
         &["invalid type: boolean `true`"],
     );
 }
+
+/// Issue 9, item 9: a file of another kind given to a scenario command says which
+/// command reads it.
+#[test]
+fn another_kind_of_file_says_which_command_reads_it() {
+    let fis = common::scenario_err("schema_version = 1\n[[inputs]]\nname = \"x\"\n").to_string();
+    assert!(fis.contains("`ridelab fis eval`"), "{fis}");
+    let ts = common::scenario_err("schema_version = 1\n[model]\ntype = \"vehicle\"\n").to_string();
+    assert!(ts.contains("`ridelab ts build"), "{ts}");
+    let sweep = common::scenario_err("schema_version = 1\nscenario = \"x.toml\"\n").to_string();
+    assert!(sweep.contains("`ridelab sweep`"), "{sweep}");
+}

@@ -10,6 +10,9 @@ use ridelab::sim::Plant;
 use std::path::Path;
 
 /// Phase in degrees wrapped to (−180, 180].
+/// The highest frequency `freq` evaluates (Hz).
+pub const MAX_FREQUENCY_HZ: f64 = 1e9;
+
 pub fn wrap_deg(p: f64) -> f64 {
     let mut d = p.to_degrees() % 360.0;
     if d > 180.0 {
@@ -32,6 +35,13 @@ pub fn cmd(
     if !(from.is_finite() && from > 0.0 && to.is_finite() && to > from) {
         return Err(CliError::plain(format!(
             "--from/--to: need 0 < from < to (Hz), got {from} and {to}"
+        )));
+    }
+    // Above 1 GHz a suspension's response is numerically zero and (jω I − A) overflows
+    // long before f64 does: refuse it instead of reporting a non-finite response.
+    if to > MAX_FREQUENCY_HZ {
+        return Err(CliError::plain(format!(
+            "--to: {to:e} Hz; allowed: at most {MAX_FREQUENCY_HZ:e} Hz"
         )));
     }
     if points < 2 {

@@ -341,6 +341,34 @@ fn path_get_mut<'a>(root: &'a mut Value, at: &str) -> Option<&'a mut Value> {
     Some(cur)
 }
 
+/// A scenario command given another kind of ridelab file (a FIS, a T-S study, a
+/// compare, sweep or characterize file) fails on that file's first top-level key; say
+/// which command reads it.
+fn other_file_kind(e: Error) -> Error {
+    let Error::Invalid { path, message } = &e else {
+        return e;
+    };
+    if path.contains('.') || !message.starts_with("unknown field") {
+        return e;
+    }
+    let reader = match path.as_str() {
+        "inputs" | "outputs" | "rules" | "rule_table" | "options" => {
+            "a fuzzy inference system, read by `ridelab fis eval` and `ridelab fis surface`"
+        }
+        "model" | "tests" | "bounds" | "validation" | "synthesis" | "paper_variant" => {
+            "a T-S study, read by `ridelab ts build | validate | synthesize`"
+        }
+        "baseline" | "config" => "a comparison, read by `ridelab compare`",
+        "scenario" | "parameter" | "mode" | "set" => "a sweep, read by `ridelab sweep`",
+        "damper" | "test" => "a damper test, read by `ridelab characterize`",
+        _ => return e,
+    };
+    Error::invalid(
+        path.clone(),
+        format!("{message}; this file looks like {reader}, not a scenario"),
+    )
+}
+
 /// Normalises `road.profile` / `road.left` / `road.right` single tables into one-element
 /// arrays; returns the renames that map error paths back to what the user wrote.
 fn normalise_profiles(tree: &mut Value) -> Vec<(String, String)> {
@@ -405,7 +433,7 @@ impl Scenario {
         }
         let as_run = tree.clone();
         let renames = normalise_profiles(&mut tree);
-        let spec: ScenarioSpec = typed(tree, "", &renames)?;
+        let spec: ScenarioSpec = typed(tree, "", &renames).map_err(other_file_kind)?;
         // Corners: corner_defaults merged under each corner table.
         let ids = spec.vehicle.topology.corner_ids().to_vec();
         let defaults = match &spec.vehicle.corner_defaults {

@@ -420,15 +420,25 @@ pub fn recorded_samples(s: &RunSettings, n_channels: usize) -> Result<usize> {
         return Err(Error::invalid(
             "duration",
             format!(
-                "{} s at {} Hz records {n:.3e} samples of {n_channels} channels ({:.3e} values, {:.1} GB); allowed: at most {MAX_RECORDED_SAMPLES:.0e} samples and {MAX_RECORDED_VALUES:.0e} values: lower output_rate or duration",
-                s.duration,
-                s.output_rate,
+                "{} s at {} Hz records {n:.3e} samples of {n_channels} channels ({:.3e} values, {:.3e} GB); allowed: at most {MAX_RECORDED_SAMPLES:.0e} samples and {MAX_RECORDED_VALUES:.0e} values: lower output_rate or duration",
+                compact(s.duration),
+                compact(s.output_rate),
                 values,
                 values * 8.0 / 1e9
             ),
         ));
     }
     Ok(n as usize)
+}
+
+/// A number for a message: plain in the usual range, in exponent form when huge or tiny
+/// (a rate of 1e300 Hz is not written out in 301 digits).
+fn compact(v: f64) -> String {
+    if v != 0.0 && !(1e-3..1e6).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
 }
 
 /// The most controller samples a run may take: each is a controller update and a

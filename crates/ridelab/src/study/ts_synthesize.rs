@@ -21,7 +21,7 @@ use crate::lmi::{synthesize as solve, PdcDesign, PdcProblem, PdcSpec, Performanc
 use crate::sim::Plant;
 use crate::ts::closed_loop::{self, ClosedLoop, Experiment, LoopPlant};
 use crate::ts::study::VehicleTsStudy;
-use crate::ts::validate::{command_ranges, nonlinear_run, reference_settings, states_of};
+use crate::ts::validate::command_ranges;
 use crate::ts::VehicleTs;
 use crate::vehicle::VehicleModel;
 
@@ -149,26 +149,14 @@ pub fn synthesize(study: &VehicleTsStudy) -> Result<TsSynthesis> {
     Ok(out)
 }
 
-/// Each T-S state's peak |x − x*| over the nonlinear runs of the tests (the validation
-/// command sweep, recorded at 200 Hz); a state the tests never move keeps its own unit.
+/// Each T-S state's peak |x − x*| over the nonlinear runs of the tests (the envelope
+/// runs of the study, recorded at 1 kHz); a state the tests never move keeps its own
+/// unit.
 fn state_peaks(study: &VehicleTsStudy, model: &VehicleTs) -> Result<Vec<f64>> {
-    let (x_star, _) = model.operating_point();
-    let keep = model.state_indices();
-    let mut peaks = vec![0.0f64; keep.len()];
-    let v = &study.spec.validation;
-    for (_, s) in &study.cases {
-        let rec = nonlinear_run(
-            &s.model,
-            &study.command0,
-            &reference_settings(v.duration, 200.0),
-        )?;
-        let cols = states_of(&s.model, &rec);
-        for (p, &k) in peaks.iter_mut().zip(keep) {
-            *p = cols[k].iter().fold(*p, |a, x| a.max((x - x_star[k]).abs()));
-        }
-    }
-    Ok(peaks
-        .into_iter()
+    Ok(model
+        .state_indices()
+        .iter()
+        .map(|&k| study.state_peaks.get(k).copied().unwrap_or(0.0))
         .map(|p| if p > 1e-12 { p } else { 1.0 })
         .collect())
 }

@@ -4,7 +4,7 @@
 //! scenario's `road.profile`), and the T-S model is derived from the simulator's own
 //! plant (`ts::VehicleTs`), in its state names and order.
 
-use super::validate::envelope_bounds;
+use super::validate::envelope;
 use super::VehicleTs;
 use crate::error::{Error, Result};
 use crate::fuzzy::takagi_sugeno::{build, TsModel, TsSystem};
@@ -103,6 +103,8 @@ pub struct VehicleTsStudy {
     pub system: TsSystem,
     /// `[paper_variant]`, when the file has one.
     pub paper: Option<PaperVariant>,
+    /// Per vehicle state, max |x − x*| along the nonlinear test runs (the envelope's).
+    pub state_peaks: Vec<f64>,
 }
 
 /// Whether a study tree is a vehicle study (`[model] type = "vehicle"`).
@@ -187,13 +189,7 @@ impl VehicleTsStudy {
         let models: Vec<&crate::vehicle::VehicleModel> =
             cases.iter().map(|(_, s)| &s.model).collect();
         let model = VehicleTs::new(model0, &command0).map_err(|e| e.within("model"))?;
-        let mut bounds =
-            envelope_bounds(&models, &model, &command0, v.duration, spec.bounds.margin)?;
-        let names: Vec<String> = model.premises().into_iter().map(|p| p.name).collect();
-        let refs: Vec<&str> = names.iter().map(String::as_str).collect();
-        override_bounds(&refs, &mut bounds, &spec.bounds.given, "bounds.given")?;
-        let model = model.with_bounds(&bounds)?;
-        let system = build(&model)?;
+        // The paper variant's model (its sectors come from the same runs below).
         let paper = match &spec.paper_variant {
             None => None,
             Some(p) => {
@@ -209,9 +205,28 @@ impl VehicleTsStudy {
                         .without_coil_lag()
                         .map_err(|e| e.within("paper_variant"))?;
                 }
-                let b = envelope_bounds(&models, &ts, &command0, v.duration, spec.bounds.margin)
-                    .map_err(|e| e.within("paper_variant"))?;
-                let model = ts.with_bounds(&b)?;
+                Some(ts)
+            }
+        };
+        let mut ts_models = vec![&model];
+        ts_models.extend(paper.as_ref());
+        let env = envelope(
+            &models,
+            &ts_models,
+            &command0,
+            v.duration,
+            spec.bounds.margin,
+        )?;
+        let mut bounds = env.bounds[0].clone();
+        let names: Vec<String> = model.premises().into_iter().map(|p| p.name).collect();
+        let refs: Vec<&str> = names.iter().map(String::as_str).collect();
+        override_bounds(&refs, &mut bounds, &spec.bounds.given, "bounds.given")?;
+        let model = model.with_bounds(&bounds)?;
+        let system = build(&model)?;
+        let paper = match paper {
+            None => None,
+            Some(ts) => {
+                let model = ts.with_bounds(&env.bounds[1])?;
                 let system = build(&model)?;
                 Some(PaperVariant { model, system })
             }
@@ -224,6 +239,7 @@ impl VehicleTsStudy {
             model,
             system,
             paper,
+            state_peaks: env.state_peaks,
         })
     }
 }

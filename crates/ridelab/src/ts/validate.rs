@@ -160,16 +160,54 @@ pub fn envelope_bounds(
     duration: f64,
     margin: f64,
 ) -> Result<Vec<(f64, f64)>> {
+    let mut e = envelope(cases, &[ts], command0, duration, margin)?;
+    Ok(e.bounds.remove(0))
+}
+
+/// What one set of nonlinear runs gives: the sectors of every T-S model asked for, and
+/// each vehicle state's peak distance from the first model's operating point,
+/// max |x − x*| (the LMIs' state scale).
+#[derive(Debug, Clone)]
+pub struct Envelope {
+    /// Per model (in the order given), its premise sectors.
+    pub bounds: Vec<Vec<(f64, f64)>>,
+    /// Per vehicle state, max |x − x*| along the runs.
+    pub state_peaks: Vec<f64>,
+}
+
+/// The nonlinear runs of `cases` once (reference settings, 1 kHz), with the premise
+/// envelopes of every model in `models` along them (as [`envelope_bounds`]) and the
+/// state peaks about `models[0]`'s operating point.
+pub fn envelope(
+    cases: &[&VehicleModel],
+    models: &[&VehicleTs],
+    command0: &[f64],
+    duration: f64,
+    margin: f64,
+) -> Result<Envelope> {
     if !(margin.is_finite() && margin >= 0.0) {
         return Err(Error::invalid("bounds.margin", "must be finite and ≥ 0"));
     }
     if cases.is_empty() {
         return Err(Error::invalid("tests", "needs at least one test input"));
     }
-    let np = ts.premises().len();
-    let (mut lo, mut hi) = (vec![f64::INFINITY; np], vec![f64::NEG_INFINITY; np]);
+    let Some(first) = models.first() else {
+        return Err(Error::invalid("model", "needs a T-S model"));
+    };
+    let (x_star, _) = first.operating_point();
+    let mut lo: Vec<Vec<f64>> = models
+        .iter()
+        .map(|t| vec![f64::INFINITY; t.premises().len()])
+        .collect();
+    let mut hi: Vec<Vec<f64>> = models
+        .iter()
+        .map(|t| vec![f64::NEG_INFINITY; t.premises().len()])
+        .collect();
+    let mut peaks = vec![0.0f64; x_star.len()];
     for m in cases {
-        same_states(m, ts)?;
+        for t in models {
+            same_states(m, t)?;
+        }
         let rec = nonlinear_run(m, command0, &reference_settings(duration, 1000.0))?;
         let cols = states_of(m, &rec);
         for k in 0..rec.t.len() {
@@ -177,13 +215,26 @@ pub fn envelope_bounds(
                 .iter()
                 .map(|c| c.get(k).copied().unwrap_or(0.0))
                 .collect();
-            for (j, v) in ts.premises_at(&x).iter().enumerate() {
-                lo[j] = lo[j].min(*v);
-                hi[j] = hi[j].max(*v);
+            for (p, (v, s)) in peaks.iter_mut().zip(x.iter().zip(x_star)) {
+                *p = p.max((v - s).abs());
+            }
+            for (i, t) in models.iter().enumerate() {
+                for (j, v) in t.premises_at(&x).iter().enumerate() {
+                    lo[i][j] = lo[i][j].min(*v);
+                    hi[i][j] = hi[i][j].max(*v);
+                }
             }
         }
     }
-    Ok(widen_envelope(&lo, &hi, margin, |j| ts.premise_range(j)))
+    let bounds = models
+        .iter()
+        .enumerate()
+        .map(|(i, t)| widen_envelope(&lo[i], &hi[i], margin, |j| t.premise_range(j)))
+        .collect();
+    Ok(Envelope {
+        bounds,
+        state_peaks: peaks,
+    })
 }
 
 /// The premises of `ts` are read from the nonlinear vehicle's state vector, so the two
