@@ -847,6 +847,9 @@ fn syntax_error() {
     let (p, m) = invalid(common::scenario_err("schema_version = 1\n[vehicle\n"));
     assert_eq!(p, "(syntax)");
     assert!(!m.is_empty() && !m.contains('\n'), "{m:?}");
+    // Where, what, and the line as written (issue 9, item 9: the caret layout was lost).
+    assert!(m.starts_with("line 2, column "), "{m:?}");
+    assert!(m.contains("the line reads `[vehicle`"), "{m:?}");
 }
 
 // ---- divergence -------------------------------------------------------------------------

@@ -52,7 +52,31 @@ pub struct Scenario {
 pub fn parse_text(text: &str) -> Result<Value> {
     text.parse::<toml::Table>()
         .map(Value::Table)
-        .map_err(|e| Error::invalid("(syntax)", e.to_string().trim().replace('\n', " ")))
+        .map_err(|e| Error::invalid("(syntax)", syntax_message(text, &e)))
+}
+
+/// A TOML syntax error in one line: where (line and column, 1-based), what, and the
+/// offending line as written, e.g. ``line 2, column 9: unclosed table, expected `]`
+/// (the line reads `[vehicle`)``. toml's own rendering spreads this over a caret layout
+/// that does not survive being one line.
+fn syntax_message(text: &str, e: &toml::de::Error) -> String {
+    let what = e.message().trim().replace('\n', " ");
+    let Some(span) = e.span() else {
+        return what;
+    };
+    let at = span.start.min(text.len());
+    let before = &text[..at];
+    let line = before.matches('\n').count() + 1;
+    let start = before.rfind('\n').map_or(0, |k| k + 1);
+    let column = text[start..at].chars().count() + 1;
+    let source: String = text[start..]
+        .lines()
+        .next()
+        .unwrap_or("")
+        .chars()
+        .take(120)
+        .collect();
+    format!("line {line}, column {column}: {what} (the line reads `{source}`)")
 }
 
 /// Reads a scenario file into a tree.
