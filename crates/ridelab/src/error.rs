@@ -12,8 +12,9 @@ pub enum Error {
     /// A value in the input is missing, of the wrong type, non-finite or out of range.
     #[error("{path}: {message}")]
     Invalid { path: String, message: String },
-    /// The state became non-finite during a run.
-    #[error("simulation diverged at t = {t} s: state `{state}` = {value}")]
+    /// A value became non-finite during a run: `state` names the state, the recorded
+    /// channel or the metric (`metric <name>`) where it was found.
+    #[error("simulation diverged at t = {t} s: `{state}` = {value}")]
     Diverged { t: f64, state: String, value: f64 },
     /// A linear-algebra operation failed (singular matrix, no convergence).
     #[error("linear algebra: {0}")]
