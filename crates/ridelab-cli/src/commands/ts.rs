@@ -5,7 +5,7 @@
 //! both write the same way.
 
 use crate::error::{CliError, CliResult};
-use crate::output::{csv, json, OutDir, Staging};
+use crate::output::{csv, json, num, OutDir, Staging};
 use crate::report::{render_html, Block, Figure, PlotSpec, Series};
 use ridelab::fuzzy::takagi_sugeno::{build as build_ts, TsSystem};
 use ridelab::fuzzy::ts_spec::{parse, TsStudySpec};
@@ -50,7 +50,6 @@ pub fn build(file: &Path, out: &OutDir, sets: &Overrides) -> CliResult<()> {
     }
     let (f, spec) = parse_file(file, sets)?;
     let err = |e: ridelab::Error| CliError::new(&f, e);
-    spec.model_type().map_err(err)?;
     let model = spec.affine_model().map_err(err)?;
     let ts = build_ts(&model).map_err(err)?;
     let stage = Staging::new(out)?;
@@ -231,6 +230,15 @@ pub(crate) fn write_controller(
     ))
 }
 
+/// The premises and their sectors for a report line: `name ∈ [min, max], …`.
+pub(crate) fn sectors_text(premises: &[ridelab::fuzzy::takagi_sugeno::Premise]) -> String {
+    premises
+        .iter()
+        .map(|p| format!("{} ∈ [{}, {}]", p.name, num(p.min), num(p.max)))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 /// Each premise along the nonlinear motion with its sector's ends (where the T-S model is
 /// exact).
 pub(crate) fn premise_figure(
@@ -309,7 +317,6 @@ pub fn validate(file: &Path, out: &OutDir, sets: &Overrides) -> CliResult<()> {
         return super::ts_vehicle::validate(&f, file, tree, out);
     }
     let (f, spec) = parse_file(file, sets)?;
-    spec.model_type().map_err(|e| CliError::new(&f, e))?;
     super::ts_affine::validate(&f, &spec, out)
 }
 

@@ -18,7 +18,6 @@ pub fn synthesize(file: &Path, out: &OutDir, sets: &Overrides) -> CliResult<()> 
         return vehicle(&f, &study, out);
     }
     let (f, spec) = parse_file(file, sets)?;
-    spec.model_type().map_err(|e| CliError::new(&f, e))?;
     super::ts_affine::synthesize(&f, &spec, out)
 }
 
@@ -103,12 +102,7 @@ fn vehicle(f: &str, study: &VehicleTsStudy, out: &OutDir) -> CliResult<()> {
             ("gamma".into(), gamma.map_or("—".into(), num)),
             (
                 "design sectors".into(),
-                s.system
-                    .premises
-                    .iter()
-                    .map(|p| format!("{} ∈ [{}, {}]", p.name, num(p.min), num(p.max)))
-                    .collect::<Vec<_>>()
-                    .join(", "),
+                super::ts::sectors_text(&s.system.premises),
             ),
             (
                 "LMIs".into(),

@@ -97,13 +97,7 @@ pub fn validate(f: &str, file: &Path, tree: toml::Value, out: &OutDir) -> CliRes
             ),
             (
                 "premises".into(),
-                study
-                    .system
-                    .premises
-                    .iter()
-                    .map(|p| format!("{} ∈ [{}, {}]", p.name, num(p.min), num(p.max)))
-                    .collect::<Vec<_>>()
-                    .join(", "),
+                super::ts::sectors_text(&study.system.premises),
             ),
             (
                 "wall time".into(),

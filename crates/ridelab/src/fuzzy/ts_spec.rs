@@ -133,22 +133,6 @@ fn one() -> f64 {
 }
 
 impl TsStudySpec {
-    /// The shipped model named by `[model]` with its overrides, premise sectors not yet set.
-    /// `model.type`.
-    pub fn model_type(&self) -> Result<String> {
-        match self.model.get("type").and_then(|t| t.as_str()) {
-            Some(t @ "affine") => Ok(t.to_string()),
-            Some(other) => Err(Error::invalid(
-                "model.type",
-                format!("unknown model `{other}`; allowed: vehicle, affine"),
-            )),
-            None => Err(Error::invalid(
-                "model.type",
-                "is required; allowed: vehicle, affine",
-            )),
-        }
-    }
-
     /// The affine model written in `[model]` (sectors as written).
     pub fn affine_model(&self) -> Result<AffineModel> {
         let spec: AffineSpec = crate::scenario::deserialize_located(self.model.clone())
@@ -321,7 +305,8 @@ pub fn override_bounds(
 
 /// Parses a study file's tree (after `scenario::read_tree`).
 pub fn parse(tree: toml::Value) -> Result<TsStudySpec> {
-    // The model type first: it decides which schema the rest of the file follows.
+    // The model type first: it decides which schema the rest of the file follows (and
+    // a parsed spec is always `affine`; `type = "vehicle"` is `ts::study`'s).
     match tree.get("model").and_then(|m| m.get("type")) {
         Some(toml::Value::String(t)) if t == "affine" => {}
         Some(toml::Value::String(t)) => {

@@ -8,6 +8,7 @@ mod road;
 mod settings;
 mod vehicle;
 
+pub(crate) use control::commanded_dampers;
 pub use control::controller;
 pub use damper::damper;
 pub use road::{loads, motion, read_csv_road, road};

@@ -329,7 +329,7 @@ fn key_inside_tagged_table<T: serde::de::DeserializeOwned>(
         let target = if at.is_empty() {
             Some(&mut probe)
         } else {
-            path_get_mut(&mut probe, at)
+            path::get_mut(&mut probe, at).ok().flatten()
         };
         if let Some(Value::Table(t)) = target {
             t.remove(key);
@@ -349,20 +349,6 @@ fn key_inside_tagged_table<T: serde::de::DeserializeOwned>(
         }
     }
     None
-}
-
-/// The value at `path` (as `path::get`), mutably.
-fn path_get_mut<'a>(root: &'a mut Value, at: &str) -> Option<&'a mut Value> {
-    let mut cur = root;
-    for seg in path::parse(at).ok()? {
-        cur = match (seg, cur) {
-            (path::Segment::Key(k), Value::Table(t)) => t.get_mut(&k)?,
-            (path::Segment::Index(i), Value::Array(a)) => a.get_mut(i)?,
-            (path::Segment::Index(0), t @ Value::Table(_)) => t,
-            _ => return None,
-        };
-    }
-    Some(cur)
 }
 
 /// A scenario command given another kind of ridelab file (a FIS, a T-S study, a

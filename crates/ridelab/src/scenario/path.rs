@@ -101,6 +101,24 @@ pub fn get<'a>(root: &'a Value, path: &str) -> Result<Option<&'a Value>> {
     Ok(Some(cur))
 }
 
+/// The value at `path`, if present, mutably (as [`get`]).
+pub fn get_mut<'a>(root: &'a mut Value, path: &str) -> Result<Option<&'a mut Value>> {
+    let mut cur = root;
+    for seg in parse(path)? {
+        let next = match (seg, cur) {
+            (Segment::Key(k), Value::Table(t)) => t.get_mut(&k),
+            (Segment::Index(i), Value::Array(a)) => a.get_mut(i),
+            (Segment::Index(0), t @ Value::Table(_)) => Some(t),
+            _ => None,
+        };
+        match next {
+            Some(v) => cur = v,
+            None => return Ok(None),
+        }
+    }
+    Ok(Some(cur))
+}
+
 /// Sets the value at `path`, creating intermediate tables for missing keys. Indexing
 /// past the end of an array, or through a value that is not a table/array, is an error.
 pub fn set(root: &mut Value, path: &str, value: Value) -> Result<()> {

@@ -18,6 +18,7 @@ use crate::fuzzy::takagi_sugeno::{build, TsModel, TsSystem};
 use crate::fuzzy::ts_spec::{override_bounds, SynthesisSpec};
 use crate::lmi::pdc::InputBound;
 use crate::lmi::{synthesize as solve, PdcDesign, PdcProblem, PdcSpec, Performance, SdpSettings};
+use crate::scenario::build::commanded_dampers;
 use crate::sim::Plant;
 use crate::ts::closed_loop::{self, ClosedLoop, Experiment, LoopPlant};
 use crate::ts::study::VehicleTsStudy;
@@ -251,7 +252,7 @@ fn closed_loops(
             runs.push((
                 "skyhook".into(),
                 LoopPlant::Nonlinear,
-                skyhook(m, s.sample_time),
+                skyhook(m, s.sample_time)?,
             ));
         }
         runs.push(("pdc".into(), LoopPlant::Nonlinear, pdc(true)?));
@@ -277,22 +278,17 @@ fn closed_loops(
 /// the range when the body velocity above the damper and the damper's rate have the same
 /// sign (the damper force then opposes the body motion), the bottom otherwise. With the
 /// on-off command law only the sign of the skyhook force matters, so c_sky = 1 N·s/m.
-fn skyhook(m: &VehicleModel, dt: f64) -> Box<dyn Controller> {
-    let mut corners = Vec::new();
-    for (c, ci) in m.vehicle.corners.iter().zip(m.command_index()) {
-        if let (Some(k), Some((lo, hi))) = (ci, c.damper.as_ref().and_then(|d| d.command_range())) {
-            corners.push((c.id.clone(), *k, lo, hi));
-        }
-    }
+fn skyhook(m: &VehicleModel, dt: f64) -> Result<Box<dyn Controller>> {
+    let corners = commanded_dampers(&m.vehicle, m.command_index(), "skyhook")?;
     let laws: Vec<Box<dyn DesiredForce>> = corners
         .iter()
         .map(|_| Box::new(ForceLaw::Skyhook { c_sky: 1.0 }) as Box<dyn DesiredForce>)
         .collect();
-    Box::new(SemiActive::new(
+    Ok(Box::new(SemiActive::new(
         "skyhook",
         dt,
         laws,
         CommandLaw::OnOff,
         corners,
-    ))
+    )))
 }

@@ -25,7 +25,7 @@ fn command_names(vehicle: &Vehicle, command_index: &[Option<usize>]) -> Vec<Stri
 }
 
 /// Commanded dampers of a vehicle: (corner id, command index, v_min, v_max).
-fn commanded_dampers(
+pub(crate) fn commanded_dampers(
     vehicle: &Vehicle,
     command_index: &[Option<usize>],
     by: &str,

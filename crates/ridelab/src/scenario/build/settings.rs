@@ -6,28 +6,21 @@ use crate::sim::{Dopri5Settings, Method, RunSettings};
 
 /// Simulation settings with documented defaults (docs/scenarios.md).
 pub fn settings(spec: &SimulationSpec) -> Result<RunSettings> {
-    let method = match spec.integrator {
-        Integrator::Dopri5 | Integrator::Rosenbrock => {
-            let name = if spec.integrator == Integrator::Dopri5 {
-                "dopri5"
-            } else {
-                "rosenbrock"
-            };
-            if spec.step.is_some() {
-                return Err(Error::invalid("simulation.step", format!("applies to integrator = \"rk4\" only ({name} adapts its step: use rtol, atol, max_step)")));
-            }
-            let d = Dopri5Settings::default();
-            let set = Dopri5Settings {
-                rtol: spec.rtol.unwrap_or(d.rtol),
-                atol: spec.atol.unwrap_or(d.atol),
-                max_step: spec.max_step.unwrap_or(d.max_step),
-            };
-            if spec.integrator == Integrator::Dopri5 {
-                Method::Dopri5(set)
-            } else {
-                Method::Rosenbrock(set)
-            }
+    // DOPRI5 and ROS34PW2 take the same adaptive-step settings.
+    let adaptive = |name: &str, method: fn(Dopri5Settings) -> Method| -> Result<Method> {
+        if spec.step.is_some() {
+            return Err(Error::invalid("simulation.step", format!("applies to integrator = \"rk4\" only ({name} adapts its step: use rtol, atol, max_step)")));
         }
+        let d = Dopri5Settings::default();
+        Ok(method(Dopri5Settings {
+            rtol: spec.rtol.unwrap_or(d.rtol),
+            atol: spec.atol.unwrap_or(d.atol),
+            max_step: spec.max_step.unwrap_or(d.max_step),
+        }))
+    };
+    let method = match spec.integrator {
+        Integrator::Dopri5 => adaptive("dopri5", Method::Dopri5)?,
+        Integrator::Rosenbrock => adaptive("rosenbrock", Method::Rosenbrock)?,
         Integrator::Rk4 => {
             for (k, v) in [
                 ("rtol", spec.rtol),
