@@ -89,6 +89,25 @@ enum Command {
         #[command(subcommand)]
         command: TsCommand,
     },
+    /// Many runs with parameters drawn from distributions (Monte Carlo), resumable after
+    /// an interruption: batch.csv, batch.parquet, batch.json.
+    Batch {
+        batch: PathBuf,
+        #[command(flatten)]
+        out: OutArgs,
+        /// Worker threads (default: one per core). The results do not depend on it.
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// A batch with the statistics of every metric: montecarlo.json, statistics.csv,
+    /// histograms, empirical CDFs, convergence of the mean, report.html.
+    Montecarlo {
+        batch: PathBuf,
+        #[command(flatten)]
+        out: OutArgs,
+        #[arg(long)]
+        threads: Option<usize>,
+    },
     /// Vary parameters (in parallel) and tabulate the metrics of every run.
     Sweep {
         sweep: PathBuf,
@@ -262,6 +281,26 @@ fn main() -> ExitCode {
                 commands::freq::cmd(&scenario, &out.dir(&scenario), from, to, points, &s)
             }),
             Command::Compare { study, out } => commands::compare::cmd(&study, &out.dir(&study)),
+            Command::Batch {
+                batch,
+                out,
+                threads,
+            } => commands::batch::cmd(
+                &batch,
+                &out.dir(&batch),
+                commands::batch::Kind::Batch,
+                threads,
+            ),
+            Command::Montecarlo {
+                batch,
+                out,
+                threads,
+            } => commands::batch::cmd(
+                &batch,
+                &out.dir(&batch),
+                commands::batch::Kind::MonteCarlo,
+                threads,
+            ),
             Command::Sweep { sweep, out } => commands::sweep::cmd(&sweep, &out.dir(&sweep)),
             Command::Ts { command } => match command {
                 TsCommand::Build { model, out, set } => {

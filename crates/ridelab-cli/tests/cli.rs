@@ -866,6 +866,21 @@ fn sweep_tabulates_every_run() {
     let travel = column(&header, &rows, "wheel.travel.rms");
     assert!(travel[0] > travel[1] && travel[1] > travel[2], "{travel:?}");
     assert!(out.join("report.html").exists());
+    // Each plotted channel's metrics against the parameter, the base value (1200) marked.
+    let svg =
+        std::fs::read_to_string(out.join(
+            "plots/metric_body_heave_acc_rms_vs_vehicle_corner_defaults_damper_coefficient.svg",
+        ))
+        .unwrap();
+    assert!(
+        svg.contains("base scenario (1200)"),
+        "baseline in the legend"
+    );
+    assert!(out
+        .join(
+            "plots/metric_body_heave_acc_wk_rms_vs_vehicle_corner_defaults_damper_coefficient.png"
+        )
+        .is_file());
 }
 
 #[test]

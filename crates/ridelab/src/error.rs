@@ -111,8 +111,12 @@ impl Error {
         }
     }
 
-    /// The same error, located in `file` ([`Error::InFile`]).
+    /// The same error, located in `file` ([`Error::InFile`]). A failure to read `file`
+    /// itself already names it and is returned as it is.
     pub fn in_file(self, file: &str) -> Self {
+        if matches!(&self, Error::Io { path, .. } if path == file) {
+            return self;
+        }
         Error::InFile {
             file: file.to_string(),
             inner: Box::new(self),

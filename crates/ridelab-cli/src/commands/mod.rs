@@ -1,5 +1,6 @@
 //! One module per subcommand.
 
+pub mod batch;
 pub mod characterize;
 pub mod compare;
 pub mod design;

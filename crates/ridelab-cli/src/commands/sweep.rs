@@ -4,6 +4,7 @@
 use crate::error::CliResult;
 use crate::figures::{overlay, write_plot};
 use crate::output::{num, OutDir, Staging};
+use crate::report::plot::{Axis, PlotSpec, Series};
 use crate::report::{render_html, Block};
 use crate::study::{load, progress, timing_line};
 use ridelab::study::SweepPlan;
@@ -80,6 +81,22 @@ pub fn cmd(file: &Path, out: &OutDir) -> CliResult<()> {
         .iter()
         .filter(|m| channels.iter().any(|c| m.starts_with(&format!("{c}."))))
         .collect();
+    blocks.push(Block::Heading("Metrics against each parameter".into()));
+    for (k, axis) in axes.iter().enumerate() {
+        for m in key
+            .iter()
+            .filter(|m| m.ends_with(".rms") || m.ends_with(".wk_rms") || m.ends_with(".peak"))
+        {
+            if let Some(spec) = metric_against(plan, results, k, m) {
+                let name = format!(
+                    "metric_{}_vs_{}",
+                    m.replace('.', "_"),
+                    axis.path.replace('.', "_")
+                );
+                blocks.push(Block::Svg(write_plot(&stage, &name, &spec)?));
+            }
+        }
+    }
     blocks.push(Block::Heading("Results".into()));
     blocks.push(Block::Table {
         headers: std::iter::once("run".to_string())
@@ -114,6 +131,91 @@ pub fn cmd(file: &Path, out: &OutDir) -> CliResult<()> {
     eprintln!("{}", timing_line(results, wall));
     eprintln!("wrote {}", dir.display());
     Ok(())
+}
+
+/// `metric` against parameter `k`: one line per combination of the other parameters'
+/// values (at most eight; one line in a one-at-a-time sweep), the base scenario's value
+/// marked by a vertical line, a log x axis where the values span more than a decade.
+fn metric_against(
+    plan: &ridelab::study::SweepPlan,
+    results: &[(ridelab::scenario::Scenario, ridelab::study::RunResult)],
+    k: usize,
+    metric: &str,
+) -> Option<PlotSpec> {
+    use std::collections::BTreeMap;
+    let axes = &plan.axes;
+    // Rows that set parameter k, grouped by the values of the other parameters they set.
+    let mut groups: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
+    for (i, row) in plan.rows.iter().enumerate() {
+        let Some(&(_, x)) = row.iter().find(|(j, _)| *j == k) else {
+            continue;
+        };
+        let Some(y) = results[i].1.metrics.get(metric) else {
+            continue;
+        };
+        let label = row
+            .iter()
+            .filter(|(j, _)| *j != k)
+            .map(|(j, v)| format!("{}={}", short(&axes[*j].path), num(*v)))
+            .collect::<Vec<_>>()
+            .join(" ");
+        groups.entry(label).or_default().push((x, y));
+    }
+    let xs: Vec<f64> = groups.values().flatten().map(|p| p.0).collect();
+    if groups.is_empty() || groups.len() > 8 || xs.len() < 2 {
+        return None;
+    }
+    let (lo, hi) = xs
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(*x), b.max(*x))
+        });
+    if hi <= lo {
+        return None;
+    }
+    let log = lo > 0.0 && hi / lo > 10.0;
+    let unit = results
+        .iter()
+        .find_map(|(_, r)| r.metrics.unit(metric).map(str::to_string))
+        .unwrap_or_default();
+    let mut spec = PlotSpec::new(
+        format!("{metric} against {}", axes[k].path),
+        format!("{} [SI]", axes[k].path),
+        format!("{metric} [{unit}]"),
+    );
+    if log {
+        spec = spec.with_x_axis(Axis::Log10);
+    }
+    let (ylo, yhi) = groups
+        .values()
+        .flatten()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.1), b.max(p.1))
+        });
+    for (label, mut pts) in groups {
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let label = if label.is_empty() {
+            metric.to_string()
+        } else {
+            label
+        };
+        spec = spec.with_series(Series::new(
+            label,
+            pts.iter().map(|p| p.0).collect(),
+            pts.iter().map(|p| p.1).collect(),
+        ));
+    }
+    if let Some(b) = axes[k]
+        .base
+        .filter(|b| *b >= lo && *b <= hi && (!log || *b > 0.0))
+    {
+        spec = spec.with_series(Series::new(
+            format!("base scenario ({})", num(b)),
+            vec![b, b],
+            vec![ylo, yhi],
+        ));
+    }
+    Some(spec)
 }
 
 /// The last key of a path, for legends.

@@ -192,6 +192,12 @@ impl Staging {
         Ok(self.out.path.clone())
     }
 
+    /// A hidden sibling of the target, `.<name>.<tag>` (a batch's journal), guarded by
+    /// the same lock.
+    pub fn sibling(&self, tag: &str) -> PathBuf {
+        self.resolved.sibling(tag)
+    }
+
     /// The staging directory (for tests).
     pub fn staging_dir(&self) -> &Path {
         &self.tmp

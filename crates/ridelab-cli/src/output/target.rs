@@ -72,6 +72,9 @@ const CONTRACT_FILES: &[&str] = &[
     "controller.json",
     "weights.json",
     "pid.json",
+    "batch.json",
+    "batch.csv",
+    "montecarlo.json",
 ];
 
 /// Every other top-level name a ridelab command writes. An unmarked directory counts as
@@ -89,6 +92,8 @@ const OTHER_OUTPUT_NAMES: &[&str] = &[
     "closed_loop.json",
     "training.csv",
     "tuning.csv",
+    "batch.parquet",
+    "statistics.csv",
     MARKER,
 ];
 

@@ -379,10 +379,13 @@ impl StateSpace {
 pub struct WeightingFilter {
     weighting: Weighting,
     dt: f64,
-    phi: DMatrix<f64>,
-    gamma0: DVector<f64>,
-    gamma1: DVector<f64>,
-    c: RowDVector<f64>,
+    /// Φ row-major (n × n), and Γ₀, Γ₁, C as plain slices: the per-sample loop runs on
+    /// contiguous memory without index checks (the same operations in the same order as
+    /// the matrix form, so the same bits).
+    phi: Vec<f64>,
+    gamma0: Vec<f64>,
+    gamma1: Vec<f64>,
+    c: Vec<f64>,
     d: f64,
 }
 
@@ -406,10 +409,13 @@ impl WeightingFilter {
         Ok(WeightingFilter {
             weighting,
             dt,
-            phi: e.view((0, 0), (n, n)).into_owned(),
-            gamma0: e.column(n).rows(0, n).into_owned(),
-            gamma1: e.column(n + 1).rows(0, n).into_owned(),
-            c: sys.c,
+            phi: (0..n)
+                .flat_map(|i| (0..n).map(move |j| (i, j)))
+                .map(|(i, j)| e[(i, j)])
+                .collect(),
+            gamma0: (0..n).map(|i| e[(i, n)]).collect(),
+            gamma1: (0..n).map(|i| e[(i, n + 1)]).collect(),
+            c: sys.c.iter().copied().collect(),
             d: sys.d,
         })
     }
@@ -431,7 +437,7 @@ impl WeightingFilter {
     /// Errors: `signal` empty, or a non-finite sample (path `signal[i]`).
     pub fn apply(&self, samples: &[f64]) -> Result<Vec<f64>> {
         validate_signal(samples)?;
-        let n = self.phi.nrows();
+        let n = self.c.len();
         let mut x = vec![0.0; n];
         let mut x_next = vec![0.0; n];
         let mut out = Vec::with_capacity(samples.len());
@@ -443,10 +449,15 @@ impl WeightingFilter {
             out.push(y);
             if let Some(&u_next) = samples.get(k + 1) {
                 let du = u_next - u;
-                for (i, xn) in x_next.iter_mut().enumerate() {
-                    let mut acc = self.gamma0[i] * u + self.gamma1[i] * du;
-                    for (j, xj) in x.iter().enumerate() {
-                        acc += self.phi[(i, j)] * xj;
+                for (((xn, row), g0), g1) in x_next
+                    .iter_mut()
+                    .zip(self.phi.chunks_exact(n))
+                    .zip(&self.gamma0)
+                    .zip(&self.gamma1)
+                {
+                    let mut acc = g0 * u + g1 * du;
+                    for (p, xj) in row.iter().zip(&x) {
+                        acc += p * xj;
                     }
                     *xn = acc;
                 }
@@ -513,7 +524,10 @@ pub fn weighted_rms(w: Weighting, samples: &[f64], dt: f64) -> Result<f64> {
     Ok(trapezoid_rms(&aw))
 }
 
-fn trapezoid_rms(a: &[f64]) -> f64 {
+/// The r.m.s. of an already weighted record by the trapezoidal rule, as
+/// [`weighted_rms`] computes it (for callers that also need the weighted signal, e.g. for
+/// the VDV, and so filter once).
+pub fn trapezoid_rms(a: &[f64]) -> f64 {
     match a {
         [] => 0.0,
         [x] => x.abs(),

@@ -1,6 +1,6 @@
 //! The metrics of one run (docs/outputs.md, `metrics.json`).
 
-use super::iso2631::{vdv, weight_signal, Weighting};
+use super::iso2631::{vdv, Weighting, WeightingFilter};
 use super::metric::Metrics;
 use crate::error::{Error, Result};
 use crate::sim::Recording;
@@ -50,6 +50,7 @@ pub fn summarize(rec: &Recording, static_loads: &[(String, f64)]) -> Result<Metr
         ));
     }
     let dt = rec.t[1] - rec.t[0];
+    let mut wk: Option<WeightingFilter> = None;
     for (ch, x) in rec.channels.iter().zip(&rec.data) {
         let r = rms(x);
         let p = peak(x);
@@ -66,13 +67,19 @@ pub fn summarize(rec: &Recording, static_loads: &[(String, f64)]) -> Result<Metr
             m.insert(format!("{}.mean", ch.name), "W", e / rec.duration);
         }
         if WEIGHTED_CHANNELS.contains(&ch.name.as_str()) || ch.name.ends_with(".body_acc") {
-            let w = weight_signal(Weighting::Wk, x, dt)?;
-            m.insert(
-                format!("{}.wk_rms", ch.name),
-                unit,
-                super::iso2631::weighted_rms(Weighting::Wk, x, dt)?,
-            );
-            m.insert(format!("{}.vdv", ch.name), "m/s^1.75", vdv(&w, dt));
+            // One filter for the run (same dt), one pass per channel for both metrics.
+            if wk.is_none() {
+                wk = Some(WeightingFilter::new(Weighting::Wk, dt)?);
+            }
+            if let Some(f) = &wk {
+                let w = f.apply(x)?;
+                m.insert(
+                    format!("{}.wk_rms", ch.name),
+                    unit,
+                    super::iso2631::trapezoid_rms(&w),
+                );
+                m.insert(format!("{}.vdv", ch.name), "m/s^1.75", vdv(&w, dt));
+            }
         }
     }
     for (id, w) in static_loads {

@@ -36,6 +36,18 @@ impl Profile for FadeIn {
         shape::ramp_slope(u) / self.length * self.inner.height(s)
             + shape::ramp(u) * self.inner.slope(s)
     }
+    fn height_slope(&self, s: f64) -> (f64, f64) {
+        if s <= self.from {
+            return (0.0, 0.0);
+        }
+        let (h, d) = self.inner.height_slope(s);
+        if self.length <= 0.0 {
+            return (h, d);
+        }
+        let u = (s - self.from) / self.length;
+        let w = shape::ramp(u);
+        (w * h, shape::ramp_slope(u) / self.length * h + w * d)
+    }
     fn breakpoints(&self) -> Vec<f64> {
         let mut b = self.inner.breakpoints();
         b.push(self.from);

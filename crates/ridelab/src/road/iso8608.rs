@@ -259,6 +259,19 @@ impl std::fmt::Debug for Iso8608Profile {
     }
 }
 
+thread_local! {
+    /// One FFT planner per thread: planning (twiddle factors, algorithm choice) costs
+    /// about as much as the transform itself, and a batch generates thousands of roads of
+    /// the same length. The planner returns the same algorithm for the same size, so the
+    /// profiles are the same bits as with a fresh planner.
+    static PLANNER: std::cell::RefCell<FftPlanner<f64>> = std::cell::RefCell::new(FftPlanner::new());
+}
+
+/// The inverse FFT of length `m`, planned once per thread.
+fn inverse_fft(m: usize) -> std::sync::Arc<dyn rustfft::Fft<f64>> {
+    PLANNER.with(|p| p.borrow_mut().plan_fft_inverse(m))
+}
+
 impl Iso8608Profile {
     /// Generates a profile for `settings` on [s_min, s_max] (m), drawing the N phases from
     /// `rng` (module documentation: sum of cosines on N = ⌈(n_max − n_min)(s_max − s_min)⌉
@@ -320,7 +333,7 @@ impl Iso8608Profile {
             *h = c;
             *d = c * Complex64::new(0.0, 2.0 * PI * n_i);
         }
-        let ifft = FftPlanner::<f64>::new().plan_fft_inverse(m);
+        let ifft = inverse_fft(m);
         ifft.process(&mut hbuf);
         ifft.process(&mut dbuf);
 
@@ -446,6 +459,14 @@ impl Profile for Iso8608Profile {
             self.hermite(s).1
         } else {
             0.0
+        }
+    }
+
+    fn height_slope(&self, s: f64) -> (f64, f64) {
+        if s > self.s_min && s < self.s_max {
+            self.hermite(s)
+        } else {
+            (self.height(s), self.slope(s))
         }
     }
 

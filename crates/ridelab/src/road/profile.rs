@@ -14,6 +14,12 @@ pub trait Profile: Send + Sync + std::fmt::Debug {
     /// value of the smooth part (zero for a step); the Dirac part is applied as an impulse
     /// at the jump (see [`Profile::jumps`] and `Plant::apply_jump`).
     fn slope(&self, s: f64) -> f64;
+    /// Height and slope together, `(height(s), slope(s))` bit for bit; profiles that share
+    /// work between the two (an interpolant, a fade of an inner profile) override it, since
+    /// the right-hand side asks for both at every evaluation.
+    fn height_slope(&self, s: f64) -> (f64, f64) {
+        (self.height(s), self.slope(s))
+    }
     /// Distances (m, ascending) where the profile or one of its first two derivatives
     /// jumps. Empty for a profile that is smooth everywhere.
     fn breakpoints(&self) -> Vec<f64>;

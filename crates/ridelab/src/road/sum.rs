@@ -15,6 +15,16 @@ impl Profile for SumProfile {
     fn slope(&self, s: f64) -> f64 {
         self.parts.iter().map(|p| p.slope(s)).sum()
     }
+    fn height_slope(&self, s: f64) -> (f64, f64) {
+        // The same sums, term by term in part order, as `height` and `slope`.
+        let (mut h, mut d) = (-0.0, -0.0);
+        for p in &self.parts {
+            let (hp, dp) = p.height_slope(s);
+            h += hp;
+            d += dp;
+        }
+        (h, d)
+    }
     fn breakpoints(&self) -> Vec<f64> {
         let mut b: Vec<f64> = self.parts.iter().flat_map(|p| p.breakpoints()).collect();
         b.sort_by(f64::total_cmp);

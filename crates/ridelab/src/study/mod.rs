@@ -6,11 +6,14 @@
 //!
 //! - [`run`]: one scenario run with its metrics and timing ([`RunResult`]);
 //! - [`plan`]: a list of runs ([`RunPlan`]) executed in parallel ([`run_all`]);
+//! - [`batch`]: many runs with drawn parameters (Monte Carlo), each on its own random
+//!   stream, journaled so that an interrupted batch resumes, tabulated as CSV and Parquet;
 //! - [`compare`]: configurations side by side against a baseline;
 //! - [`sweep`]: parameter variations on a grid or one at a time;
 //! - [`ts_synthesize`]: a PDC design by LMIs on a vehicle's T-S model, with its closed
 //!   loops on the vehicle and on the T-S model.
 
+pub mod batch;
 pub mod compare;
 pub mod plan;
 pub mod run;
@@ -31,8 +34,25 @@ pub fn load<T: serde::de::DeserializeOwned>(file: &Path) -> Result<T> {
     let f = file.display().to_string();
     let tree = crate::scenario::read_tree(file).map_err(|e| e.in_file(&f))?;
     serde_path_to_error::deserialize::<_, T>(tree).map_err(|e| {
-        let path = e.path().to_string();
+        let mut path = e.path().to_string();
+        if path == "." {
+            path.clear();
+        }
         let msg = e.into_inner().to_string();
+        // toml adds "in `key`" on a second line; the path already says where.
+        let msg = msg.lines().next().unwrap_or_default().trim_end();
+        // serde's "missing field `runs`" at the top reads better as `runs: missing`.
+        if let Some(key) = msg
+            .strip_prefix("missing field `")
+            .and_then(|r| r.strip_suffix('`'))
+        {
+            let at = if path.is_empty() {
+                key.to_string()
+            } else {
+                format!("{path}.{key}")
+            };
+            return Error::invalid(at, "missing (a required key)").in_file(&f);
+        }
         Error::invalid(path, msg.replace(", expected one of", "; allowed:")).in_file(&f)
     })
 }

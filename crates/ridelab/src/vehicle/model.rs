@@ -235,7 +235,8 @@ impl VehicleModel {
                 Side::Left => &self.road.left,
                 Side::Right => &self.road.right,
             };
-            out[k] = (p.height(s - lag), v * p.slope(s - lag));
+            let (h, dh) = p.height_slope(s - lag);
+            out[k] = (h, v * dh);
         }
     }
 
