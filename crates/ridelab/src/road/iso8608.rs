@@ -267,6 +267,16 @@ thread_local! {
     static PLANNER: std::cell::RefCell<FftPlanner<f64>> = std::cell::RefCell::new(FftPlanner::new());
 }
 
+/// Scratch of at most this many points (16 MiB per buffer) is kept between roads.
+const KEEP_SCRATCH_POINTS: usize = 1 << 20;
+
+thread_local! {
+    /// Height and slope transform buffers and the FFT's scratch, reused per thread.
+    #[allow(clippy::type_complexity)]
+    static SCRATCH: std::cell::RefCell<(Vec<Complex64>, Vec<Complex64>, Vec<Complex64>)> =
+        const { std::cell::RefCell::new((Vec::new(), Vec::new(), Vec::new())) };
+}
+
 /// The inverse FFT of length `m`, planned once per thread.
 fn inverse_fft(m: usize) -> std::sync::Arc<dyn rustfft::Fft<f64>> {
     PLANNER.with(|p| p.borrow_mut().plan_fft_inverse(m))
@@ -316,55 +326,71 @@ impl Iso8608Profile {
         let ds = 1.0 / (m as f64 * delta_n);
         let n_c = settings.n_min + 0.5 * delta_n;
 
-        let mut hbuf = vec![Complex64::new(0.0, 0.0); m];
-        let mut dbuf = vec![Complex64::new(0.0, 0.0); m];
-        for (i, (h, d)) in hbuf
-            .iter_mut()
-            .zip(dbuf.iter_mut())
-            .take(n_comp)
-            .enumerate()
-        {
-            let n_i = n_c + i as f64 * delta_n;
-            let amp = (2.0 * settings.displacement_psd(n_i) * delta_n).sqrt();
-            let phi = 2.0 * PI * uniform01(rng);
-            // Phase at s_min, reduced mod 1 cycle before scaling by 2π to keep precision.
-            let start = 2.0 * PI * (n_i * s_min).rem_euclid(1.0);
-            let c = Complex64::from_polar(amp, phi + start);
-            *h = c;
-            *d = c * Complex64::new(0.0, 2.0 * PI * n_i);
-        }
-        let ifft = inverse_fft(m);
-        ifft.process(&mut hbuf);
-        ifft.process(&mut dbuf);
+        // The transform buffers are per-thread scratch, reused from road to road: a batch
+        // generates thousands of roads, and fresh megabyte buffers each time cost more in
+        // page faults (the allocator returns them to the system) than the FFT itself.
+        SCRATCH.with(|cell| -> Result<Self> {
+            let mut guard = cell.borrow_mut();
+            let (hbuf, dbuf, scratch) = &mut *guard;
+            for b in [&mut *hbuf, &mut *dbuf] {
+                b.clear();
+                b.resize(m, Complex64::new(0.0, 0.0));
+            }
+            for (i, (h, d)) in hbuf
+                .iter_mut()
+                .zip(dbuf.iter_mut())
+                .take(n_comp)
+                .enumerate()
+            {
+                let n_i = n_c + i as f64 * delta_n;
+                let amp = (2.0 * settings.displacement_psd(n_i) * delta_n).sqrt();
+                let phi = 2.0 * PI * uniform01(rng);
+                // Phase at s_min, reduced mod 1 cycle before scaling by 2π to keep precision.
+                let start = 2.0 * PI * (n_i * s_min).rem_euclid(1.0);
+                let c = Complex64::from_polar(amp, phi + start);
+                *h = c;
+                *d = c * Complex64::new(0.0, 2.0 * PI * n_i);
+            }
+            let ifft = inverse_fft(m);
+            scratch.clear();
+            scratch.resize(ifft.get_inplace_scratch_len(), Complex64::new(0.0, 0.0));
+            ifft.process_with_scratch(hbuf, scratch);
+            ifft.process_with_scratch(dbuf, scratch);
 
-        // Grid points j = 0 … n_intervals with s_j = s_min + j ds ≥ s_max at the end.
-        let n_intervals = ((length / ds) * (1.0 - 1e-12)).ceil().max(1.0) as usize;
-        let n_points = n_intervals + 1;
-        let mut heights = Vec::with_capacity(n_points);
-        let mut slopes = Vec::with_capacity(n_points);
-        let carrier_step = n_c * ds; // cycles per grid step of the bin-0 carrier
-        for j in 0..n_points {
-            let carrier = Complex64::from_polar(1.0, 2.0 * PI * (carrier_step * j as f64).fract());
-            let k = j % m;
-            heights.push((carrier * hbuf[k]).re);
-            slopes.push((carrier * dbuf[k]).re);
-        }
+            // Grid points j = 0 … n_intervals with s_j = s_min + j ds ≥ s_max at the end.
+            let n_intervals = ((length / ds) * (1.0 - 1e-12)).ceil().max(1.0) as usize;
+            let n_points = n_intervals + 1;
+            let mut heights = Vec::with_capacity(n_points);
+            let mut slopes = Vec::with_capacity(n_points);
+            let carrier_step = n_c * ds; // cycles per grid step of the bin-0 carrier
+            for j in 0..n_points {
+                let carrier =
+                    Complex64::from_polar(1.0, 2.0 * PI * (carrier_step * j as f64).fract());
+                let k = j % m;
+                heights.push((carrier * hbuf[k]).re);
+                slopes.push((carrier * dbuf[k]).re);
+            }
 
-        let mut profile = Iso8608Profile {
-            settings: *settings,
-            s_min,
-            s_max,
-            ds,
-            delta_n,
-            n_components: n_comp,
-            heights,
-            slopes,
-            h_start: 0.0,
-            h_end: 0.0,
-        };
-        profile.h_start = profile.heights[0];
-        profile.h_end = profile.hermite(s_max).0;
-        Ok(profile)
+            let mut profile = Iso8608Profile {
+                settings: *settings,
+                s_min,
+                s_max,
+                ds,
+                delta_n,
+                n_components: n_comp,
+                heights,
+                slopes,
+                h_start: 0.0,
+                h_end: 0.0,
+            };
+            profile.h_start = profile.heights[0];
+            profile.h_end = profile.hermite(s_max).0;
+            // Keep ordinary sizes for the next road; give a very long road's back.
+            if m > KEEP_SCRATCH_POINTS {
+                *guard = (Vec::new(), Vec::new(), Vec::new());
+            }
+            Ok(profile)
+        })
     }
 
     /// Cubic Hermite interpolation of (height, slope) at `s` in [s_min, s_max]:

@@ -59,15 +59,16 @@ pub struct Runner<'a> {
     xs: Vec<f64>,
 }
 
-/// Output sampler: the fixed output grid and the recorded columns.
-/// Samples are kept row by row (one contiguous push per sample) and turned into columns
-/// once at the end.
+/// Output sampler: the fixed output grid and the recorded columns, each allocated once
+/// at its final length and filled sample by sample (no row buffer to transpose: a batch
+/// runs thousands of these, and the second megabyte-sized buffer per run cost more in
+/// allocator traffic than the copies).
 struct Sampler {
     rate: f64,
     n: usize,
     k: usize,
     t: Vec<f64>,
-    rows: Vec<f64>,
+    columns: Vec<Vec<f64>>,
 }
 
 impl Sampler {
@@ -82,18 +83,12 @@ impl Sampler {
                 value: y[j],
             });
         }
-        self.rows.extend_from_slice(y);
+        for (c, v) in self.columns.iter_mut().zip(y) {
+            c.push(*v);
+        }
         self.t.push(t);
         self.k += 1;
         Ok(())
-    }
-
-    /// The recorded rows as one vector per channel.
-    fn columns(&self, n_ch: usize) -> Vec<Vec<f64>> {
-        let n = self.t.len();
-        (0..n_ch)
-            .map(|j| (0..n).map(|k| self.rows[k * n_ch + j]).collect())
-            .collect()
     }
 }
 
@@ -383,7 +378,7 @@ impl<'a> Runner<'a> {
             n: n_out,
             k: 0,
             t: Vec::with_capacity(n_out),
-            rows: Vec::with_capacity(n_out * n_ch),
+            columns: (0..n_ch).map(|_| Vec::with_capacity(n_out)).collect(),
         };
         plant.outputs(0.0, &r.x, &r.u, &mut r.y);
         r.stats.rhs_evals += 1;
@@ -393,11 +388,10 @@ impl<'a> Runner<'a> {
         if last < settings.duration && !same(last, settings.duration) {
             r.advance(settings.duration)?;
         }
-        let data = sampler.columns(n_ch);
         Ok(Recording {
             channels: plant.channels().to_vec(),
             t: sampler.t,
-            data,
+            data: sampler.columns,
             stats: r.stats,
             duration: settings.duration,
         })

@@ -1,0 +1,129 @@
+"""Type stubs of the native module (see the docstrings of each item)."""
+
+from os import PathLike
+from typing import Any, Dict, List, Optional, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+class Error(Exception): ...
+
+class ScenarioError(Error):
+    """Bad input; the message names the file, the key path and what is allowed."""
+
+    file: Optional[str]
+    path: Optional[str]
+    allowed: List[str]
+
+class SimulationError(Error):
+    """A run could not be completed (diverged, integrator or linear-algebra failure)."""
+
+    file: Optional[str]
+    path: Optional[str]
+    allowed: List[str]
+
+_Path = Union[str, "PathLike[str]"]
+_Value = Union[bool, int, float, str, List[Any], Dict[str, Any]]
+
+class Scenario:
+    """A validated scenario (docs/scenarios.md)."""
+
+    @staticmethod
+    def from_file(path: _Path, overrides: Optional[Dict[str, _Value]] = None) -> "Scenario": ...
+    @staticmethod
+    def from_dict(
+        d: Dict[str, Any],
+        base_dir: Optional[_Path] = None,
+        name: str = "scenario",
+        overrides: Optional[Dict[str, _Value]] = None,
+    ) -> "Scenario": ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def seed(self) -> int: ...
+    def to_toml(self) -> str: ...
+    def run(self) -> "RunResult":
+        """Runs the scenario (GIL released) and returns its channels, metrics and statistics."""
+    def linear(self) -> "LinearModel":
+        """The model linearised about static equilibrium."""
+
+class RunResult:
+    """One run: channels as NumPy arrays (SI units), metrics, solver statistics."""
+
+    @property
+    def t(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def channels(self) -> List[str]: ...
+    @property
+    def units(self) -> Dict[str, str]: ...
+    @property
+    def descriptions(self) -> Dict[str, str]: ...
+    @property
+    def metrics(self) -> Dict[str, float]: ...
+    @property
+    def metric_units(self) -> Dict[str, str]: ...
+    @property
+    def run_info(self) -> Dict[str, Union[int, float]]: ...
+    def __getitem__(self, name: str) -> npt.NDArray[np.float64]: ...
+    def __contains__(self, name: str) -> bool: ...
+    def __len__(self) -> int: ...
+    def to_pandas(self) -> Any: ...
+    def to_polars(self) -> Any: ...
+
+class LinearModel:
+    """x' = A x + B u, y = C x + D u about static equilibrium."""
+
+    states: List[str]
+    inputs: List[str]
+    outputs: List[str]
+    @property
+    def A(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def B(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def C(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def D(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def modes(self) -> List[Dict[str, Any]]: ...
+    def road_response(self, f_hz: List[float], corner: str) -> npt.NDArray[np.complex128]:
+        """H[i, o]: output o per metre of road under `corner` at f_hz[i] Hz."""
+    def to_control(self) -> Any:
+        """A python-control StateSpace with the state, input and output names."""
+
+class BatchResult:
+    """A finished batch, one row per run in run order."""
+
+    @property
+    def parameters(self) -> List[str]: ...
+    @property
+    def metrics(self) -> List[str]: ...
+    @property
+    def units(self) -> Dict[str, str]: ...
+    @property
+    def failed(self) -> int: ...
+    @property
+    def resumed(self) -> int: ...
+    @property
+    def real_time_factor(self) -> float: ...
+    def columns(self) -> Dict[str, Any]: ...
+    def to_pandas(self) -> Any: ...
+    def __len__(self) -> int: ...
+
+def batch(path: _Path, journal: Optional[_Path] = None, threads: Optional[int] = None) -> BatchResult:
+    """Runs a batch file on the library's batch engine (resumable with `journal`)."""
+
+class SweepResult:
+    """A finished sweep: results.csv as arrays, and every run's RunResult."""
+
+    parameters: List[str]
+    metrics: List[str]
+    runs: List[RunResult]
+    def columns(self) -> Dict[str, Any]: ...
+    def to_pandas(self) -> Any: ...
+    def __len__(self) -> int: ...
+
+def sweep(path: _Path) -> SweepResult:
+    """Runs a sweep file (grid or one-at-a-time) as `ridelab sweep` does."""

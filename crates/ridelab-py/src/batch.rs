@@ -1,0 +1,203 @@
+//! `ridelab.batch(path)`: a batch file run by the library's batch engine (the one behind
+//! `ridelab batch`): run i on streams i of the master seed, failed runs as rows, resumable
+//! through a journal, the rows in run order whatever the thread count.
+
+use crate::errors::to_py;
+use numpy::IntoPyArray;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use ridelab::study::batch as engine;
+use ridelab::study::batch::{BatchOptions, BatchPlan, BatchSpec};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+/// A finished batch: `columns()` gives the table of batch.csv as NumPy arrays (`run`,
+/// each parameter path, each kept metric with NaN where a run failed) plus `status` and
+/// `error` as lists; `to_pandas()` the same as a DataFrame.
+#[pyclass(module = "ridelab", frozen)]
+pub struct BatchResult {
+    inner: engine::BatchResult,
+}
+
+#[pymethods]
+impl BatchResult {
+    /// Parameter paths, in file order.
+    #[getter]
+    fn parameters(&self) -> Vec<String> {
+        self.inner.parameters.clone()
+    }
+    /// Kept metric names (sorted).
+    #[getter]
+    fn metrics(&self) -> Vec<String> {
+        self.inner.metrics.iter().map(|(n, _)| n.clone()).collect()
+    }
+    /// Metric name → SI unit.
+    #[getter]
+    fn units<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (n, u) in &self.inner.metrics {
+            d.set_item(n, u)?;
+        }
+        Ok(d)
+    }
+    /// Number of failed runs.
+    #[getter]
+    fn failed(&self) -> usize {
+        self.inner.failed()
+    }
+    /// Rows read back from the journal rather than run by this call.
+    #[getter]
+    fn resumed(&self) -> u64 {
+        self.inner.resumed
+    }
+    /// Simulated time over wall time of the runs done by this call.
+    #[getter]
+    fn real_time_factor(&self) -> f64 {
+        self.inner.real_time_factor()
+    }
+
+    /// The table: {"run": int array, <parameter>: float array, "status": [str],
+    /// <metric>: float array (NaN where missing), "steps", "rejected_steps" (int arrays,
+    /// 0 for a failed run), "error": [str or None]}.
+    fn columns<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let rows = &self.inner.rows;
+        let d = PyDict::new(py);
+        d.set_item(
+            "run",
+            rows.iter()
+                .map(|r| r.run)
+                .collect::<Vec<u64>>()
+                .into_pyarray(py),
+        )?;
+        for (k, p) in self.inner.parameters.iter().enumerate() {
+            d.set_item(
+                p,
+                rows.iter()
+                    .map(|r| r.params[k])
+                    .collect::<Vec<f64>>()
+                    .into_pyarray(py),
+            )?;
+        }
+        d.set_item(
+            "status",
+            rows.iter()
+                .map(|r| if r.error.is_some() { "failed" } else { "ok" })
+                .collect::<Vec<_>>(),
+        )?;
+        for (k, (name, _)) in self.inner.metrics.iter().enumerate() {
+            let col: Vec<f64> = rows
+                .iter()
+                .map(|r| r.metrics.as_ref().and_then(|m| m[k]).unwrap_or(f64::NAN))
+                .collect();
+            d.set_item(name, col.into_pyarray(py))?;
+        }
+        d.set_item(
+            "steps",
+            rows.iter()
+                .map(|r| r.steps)
+                .collect::<Vec<u64>>()
+                .into_pyarray(py),
+        )?;
+        d.set_item(
+            "rejected_steps",
+            rows.iter()
+                .map(|r| r.rejected_steps)
+                .collect::<Vec<u64>>()
+                .into_pyarray(py),
+        )?;
+        d.set_item(
+            "error",
+            rows.iter().map(|r| r.error.clone()).collect::<Vec<_>>(),
+        )?;
+        Ok(d)
+    }
+
+    /// The table as a pandas DataFrame (units in `df.attrs["units"]`).
+    fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let df = py
+            .import("pandas")?
+            .call_method1("DataFrame", (self.columns(py)?,))?;
+        df.getattr("attrs")?.set_item("units", self.units(py)?)?;
+        Ok(df)
+    }
+
+    fn __len__(&self) -> usize {
+        self.inner.rows.len()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "BatchResult({} runs, {} failed, {} parameters, {} metrics)",
+            self.inner.rows.len(),
+            self.inner.failed(),
+            self.inner.parameters.len(),
+            self.inner.metrics.len()
+        )
+    }
+}
+
+/// Runs the batch file at `path` (docs/scenarios.md, "Batches and Monte Carlo") and
+/// returns its `BatchResult`. With `journal`, finished runs are recorded there and a later
+/// call with the same file continues from it. `threads` sets the worker count (default
+/// one per core; the result does not depend on it). The GIL is released while the runs
+/// go on; Ctrl-C stops starting new runs, lets the ones under way finish (and journal
+/// them), and raises KeyboardInterrupt.
+#[pyfunction]
+#[pyo3(signature = (path, journal=None, threads=None))]
+pub fn batch(
+    py: Python<'_>,
+    path: PathBuf,
+    journal: Option<PathBuf>,
+    threads: Option<usize>,
+) -> PyResult<BatchResult> {
+    let spec: BatchSpec = ridelab::study::load(&path).map_err(to_py)?;
+    let plan = BatchPlan::new(spec, &path).map_err(to_py)?;
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        if n == 0 {
+            return Err(pyo3::exceptions::PyValueError::new_err(
+                "threads: allowed: 1 or more",
+            ));
+        }
+        builder = builder.num_threads(n);
+    }
+    let pool = builder
+        .build()
+        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+    let stop = AtomicBool::new(false);
+    let done = AtomicBool::new(false);
+    let mut interrupted = None;
+    let result = std::thread::scope(|scope| {
+        let worker = scope.spawn(|| {
+            let r = pool.install(|| {
+                engine::run(
+                    &plan,
+                    &BatchOptions {
+                        journal: journal.as_deref(),
+                        stop: &stop,
+                        on_done: &|_, _| {},
+                    },
+                )
+            });
+            done.store(true, Ordering::Release);
+            r
+        });
+        // This thread keeps the GIL only to look for Ctrl-C every 50 ms.
+        while !done.load(Ordering::Acquire) {
+            if let Err(e) = py.check_signals() {
+                stop.store(true, Ordering::Relaxed);
+                interrupted.get_or_insert(e);
+            }
+            py.detach(|| std::thread::sleep(Duration::from_millis(50)));
+        }
+        worker.join()
+    });
+    let result = result
+        .map_err(|_| pyo3::exceptions::PyRuntimeError::new_err("the batch worker thread panicked"))?
+        .map_err(to_py)?;
+    if let Some(e) = interrupted {
+        return Err(e);
+    }
+    Ok(BatchResult { inner: result })
+}

@@ -1,0 +1,245 @@
+"""The Python package (crates/ridelab-py) against the CLI on the same inputs: the same
+metrics, channels, linear model and batch table bit for bit, the same located errors as
+exceptions with attributes, NumPy arrays without per-access copies, and the GIL released
+during runs. Needs `pip install ./crates/ridelab-py` and the CLI binary in $RIDELAB
+(default target/debug/ridelab).
+"""
+
+import csv
+import signal
+import sys
+import time
+import json
+import os
+import subprocess
+import threading
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import ridelab
+
+ROOT = Path(__file__).resolve().parents[2]
+RIDELAB = os.environ.get("RIDELAB", str(ROOT / "target" / "debug" / "ridelab"))
+BUMP = ROOT / "studies" / "model-comparison" / "quarter-bump-hole.toml"
+FULL = ROOT / "studies" / "model-comparison" / "full-bump-hole.toml"
+
+
+def cli(*args):
+    subprocess.run([RIDELAB, *map(str, args)], check=True, capture_output=True)
+
+
+def cli_run(tmp_path, scenario, *sets):
+    out = tmp_path / "out"
+    args = ["run", scenario, "--out", out]
+    for s in sets:
+        args += ["--set", s]
+    cli(*args)
+    metrics = json.loads((out / "metrics.json").read_text())
+    with open(out / "timeseries.csv", newline="") as f:
+        rows = list(csv.reader(f))
+    return metrics, rows
+
+
+def test_run_equals_the_cli_bit_for_bit(tmp_path):
+    metrics, rows = cli_run(tmp_path, BUMP, "vehicle.body.mass=350.0")
+    r = ridelab.Scenario.from_file(BUMP, overrides={"vehicle.body.mass": 350.0}).run()
+    assert r.metrics == metrics["metrics"]
+    header = rows[0]
+    assert header == ["t", *r.channels]
+    data = np.array(rows[1:], dtype=float)
+    assert np.array_equal(data[:, 0], r.t)
+    for j, name in enumerate(r.channels, start=1):
+        assert np.array_equal(data[:, j], r[name]), name
+    info = r.run_info
+    assert info["steps"] == metrics["run"]["steps"]
+    assert info["rejected_steps"] == metrics["run"]["rejected_steps"]
+    assert info["real_time_factor"] > 1.0
+    assert r.units["body.heave_acc"] == "m/s^2" and r.units["t"] == "s"
+    # Each access returns the same array object: the samples were moved in once.
+    assert r["body.heave"] is r["body.heave"]
+    assert isinstance(r["body.heave"], np.ndarray) and r["body.heave"].dtype == np.float64
+    with pytest.raises(KeyError, match="no channel `body.heav`"):
+        r["body.heav"]
+
+
+def test_from_dict_is_from_file():
+    d = tomllib.loads(BUMP.read_text())
+    a = ridelab.Scenario.from_dict(d, base_dir=BUMP.parent, name=BUMP.stem).run()
+    b = ridelab.Scenario.from_file(BUMP).run()
+    assert a.metrics == b.metrics
+
+
+def test_errors_carry_file_path_and_allowed():
+    with pytest.raises(ridelab.ScenarioError) as e:
+        ridelab.Scenario.from_file(BUMP, overrides={"vehicle.body.mass": -300.0})
+    assert e.value.path == "vehicle.body.mass"
+    assert e.value.file.endswith("quarter-bump-hole.toml")
+    assert "vehicle.body.mass" in str(e.value) and "quarter-bump-hole.toml" in str(e.value)
+    with pytest.raises(ridelab.ScenarioError) as e:
+        ridelab.Scenario.from_file(BUMP, overrides={"simulation.integrator": "euler"})
+    assert e.value.path == "simulation.integrator"
+    assert "dopri5" in e.value.allowed and "rk4" in e.value.allowed
+    with pytest.raises(ridelab.ScenarioError, match="No such file"):
+        ridelab.Scenario.from_file(ROOT / "no-such.toml")
+    with pytest.raises(TypeError, match="vehicle.body.mass"):
+        ridelab.Scenario.from_file(BUMP, overrides={"vehicle.body.mass": object()})
+    assert issubclass(ridelab.ScenarioError, ridelab.Error)
+
+
+def test_linear_equals_the_cli_and_python_control():
+    out = subprocess.run([RIDELAB, "linear", FULL, "--json"], check=True, capture_output=True)
+    ref = json.loads(out.stdout)
+    lin = ridelab.Scenario.from_file(FULL).linear()
+    assert lin.states == ref["states"] and lin.inputs == ref["inputs"]
+    assert np.array_equal(lin.A, np.array(ref["A"])) and np.array_equal(lin.B, np.array(ref["B"]))
+    assert lin.C.shape == (len(lin.outputs), len(lin.states))
+    sys = lin.to_control()
+    assert sys.input_labels == [n.replace(".", "_") for n in lin.inputs]
+    assert sys.state_labels == [n.replace(".", "_") for n in lin.states]
+    poles = np.sort_complex(sys.poles())
+    eig = np.sort_complex(np.linalg.eigvals(lin.A))
+    assert np.allclose(poles, eig, rtol=1e-10)
+    # Every mode's eigenvalue is a pole (one per conjugate pair).
+    for m in lin.modes:
+        assert np.min(np.abs(poles - m["eigenvalue"])) < 1e-8 * abs(m["eigenvalue"])
+
+
+def batch_file(tmp_path, runs=16):
+    scenario = ROOT / "studies" / "model-comparison" / "quarter-random.toml"
+    p = tmp_path / "b.toml"
+    p.write_text(
+        f"""schema_version = 1
+scenario = "{scenario}"
+runs = {runs}
+seed = 4
+metrics = ["body.heave_acc.wk_rms", "wheel.tire_force.rel_rms"]
+[set]
+"simulation.duration" = 0.3
+[[parameter]]
+path = "vehicle.body.mass"
+distribution = "normal"
+mean = 300.0
+std = 30.0
+"""
+    )
+    return p
+
+
+def test_batch_equals_the_cli_and_resumes(tmp_path):
+    f = batch_file(tmp_path)
+    out = tmp_path / "out"
+    cli("batch", f, "--out", out)
+    with open(out / "batch.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    b1 = ridelab.batch(f, threads=1)
+    b2 = ridelab.batch(f, threads=2)
+    cols = b1.columns()
+    assert list(cols["run"]) == list(range(16))
+    for name in ["vehicle.body.mass", "body.heave_acc.wk_rms", "wheel.tire_force.rel_rms"]:
+        assert [float(r[name]) for r in rows] == list(cols[name]), name
+        assert np.array_equal(cols[name], b2.columns()[name])
+    assert b1.units["body.heave_acc.wk_rms"] == "m/s^2"
+    df = b1.to_pandas()
+    assert df.shape[0] == 16 and df.attrs["units"]["wheel.tire_force.rel_rms"] == "1"
+    journal = tmp_path / "j"
+    first = ridelab.batch(f, journal=journal)
+    again = ridelab.batch(f, journal=journal)
+    assert first.resumed == 0 and again.resumed == 16
+    assert np.array_equal(again.columns()["body.heave_acc.wk_rms"], cols["body.heave_acc.wk_rms"])
+    with pytest.raises(ridelab.ScenarioError, match="runs"):
+        bad = tmp_path / "bad.toml"
+        bad.write_text(f.read_text().replace("runs = 16", "runs = 0"))
+        ridelab.batch(bad)
+
+
+def test_runs_release_the_gil():
+    s = ridelab.Scenario.from_file(FULL, overrides={"simulation.duration": 20.0})
+    done = threading.Event()
+    result = {}
+
+    def work():
+        result["r"] = s.run()
+        done.set()
+
+    t = threading.Thread(target=work)
+    t.start()
+    spins = 0
+    while not done.is_set():
+        spins += 1
+    t.join()
+    # Holding the GIL for the whole run would leave this thread a handful of turns.
+    assert spins > 10_000, spins
+    assert result["r"].run_info["duration_s"] == 20.0
+
+
+def test_to_polars_and_pandas_frames():
+    r = ridelab.Scenario.from_file(BUMP).run()
+    df = r.to_pandas()
+    assert list(df.columns) == ["t", *r.channels]
+    assert df.attrs["units"]["body.heave"] == "m"
+    pf = r.to_polars()
+    assert pf.columns == ["t", *r.channels]
+    assert np.array_equal(pf["body.heave"].to_numpy(), r["body.heave"])
+
+
+def test_ctrl_c_stops_a_batch_which_then_resumes(tmp_path):
+    f = batch_file(tmp_path, runs=300)
+    journal = tmp_path / "journal"
+    code = f"import ridelab; ridelab.batch({str(f)!r}, journal={str(journal)!r}, threads=2)"
+    p = subprocess.Popen([sys.executable, "-c", code], stderr=subprocess.PIPE, text=True)
+    t0 = time.time()
+    while not journal.exists() or journal.read_bytes().count(b"\n") < 12:
+        assert p.poll() is None, "the batch ended before it could be interrupted"
+        assert time.time() - t0 < 120
+        time.sleep(0.01)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=30)
+    assert p.returncode != 0 and "KeyboardInterrupt" in err, err
+    kept = journal.read_bytes().count(b"\n") - 2
+    assert 0 < kept < 300
+    resumed = ridelab.batch(f, journal=journal)
+    assert resumed.resumed == kept and len(resumed) == 300
+    whole = ridelab.batch(f)
+    for name in ["vehicle.body.mass", "body.heave_acc.wk_rms"]:
+        assert np.array_equal(resumed.columns()[name], whole.columns()[name])
+
+
+def test_road_response_equals_ridelab_freq(tmp_path):
+    out = tmp_path / "freq"
+    cli("freq", FULL, "--out", out, "--from", "0.5", "--to", "20", "--points", "7")
+    with open(out / "frequency_response.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    f = [float(r["f_hz"]) for r in rows]
+    lin = ridelab.Scenario.from_file(FULL).linear()
+    h = lin.road_response(f, "rl")
+    assert h.shape == (7, len(lin.outputs)) and h.dtype == np.complex128
+    k = lin.outputs.index("body.heave_acc")
+    mag = [float(r["body.heave_acc/rl.road.mag"]) for r in rows]
+    phase = [float(r["body.heave_acc/rl.road.phase_deg"]) for r in rows]
+    # The same complex numbers; |.| by NumPy and by num-complex may differ in the last ulp.
+    assert np.allclose(np.abs(h[:, k]), mag, rtol=1e-14, atol=0)
+    assert np.allclose(np.degrees(np.angle(h[:, k])), phase, atol=1e-9)
+    with pytest.raises(KeyError, match="no corner `wheel`"):
+        lin.road_response(f, "wheel")
+    with pytest.raises(ValueError, match="f_hz"):
+        lin.road_response([0.0], "fl")
+
+
+def test_sweep_equals_ridelab_sweep(tmp_path):
+    study = ROOT / "studies" / "sensitivity" / "suspension-damping.toml"
+    out = tmp_path / "sweep"
+    cli("sweep", study, "--out", out)
+    with open(out / "results.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    sw = ridelab.sweep(study)
+    cols = sw.columns()
+    assert len(sw) == len(rows) == 5
+    path = "vehicle.corner_defaults.damper.coefficient"
+    assert sw.parameters == [path]
+    assert [float(r[path]) for r in rows] == list(cols[path])
+    for m in ["body.heave_acc.rms", "wheel.travel.peak", "wheel.tire_force.rel_rms"]:
+        assert [float(r[m]) for r in rows] == list(cols[m]), m
+    assert sw.runs[2].metrics["body.heave_acc.rms"] == cols["body.heave_acc.rms"][2]
