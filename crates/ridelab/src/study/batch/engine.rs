@@ -193,8 +193,6 @@ pub fn run(plan: &BatchPlan, options: &BatchOptions) -> Result<BatchResult> {
         done_set[r.run as usize] = true;
     }
     let resumed = resumed_rows.len() as u64;
-    let pending: Vec<u64> = (0..total).filter(|&i| !done_set[i as usize]).collect();
-    drop(done_set);
     let collector = Mutex::new(Collector {
         journal,
         columns: contents.columns,
@@ -206,27 +204,31 @@ pub fn run(plan: &BatchPlan, options: &BatchOptions) -> Result<BatchResult> {
     let ran = AtomicU64::new(0);
     (options.on_done)(resumed, total);
     let abort = AtomicBool::new(false);
-    pending.par_iter().for_each(|&i| {
-        if options.stop.load(Ordering::Relaxed) || abort.load(Ordering::Relaxed) {
-            return;
-        }
-        let (record, metrics) = run_one(plan, i);
-        let sim = record.simulated_s;
-        let mut c = collector.lock().unwrap_or_else(|e| e.into_inner());
-        if c.fatal.is_some() {
-            return;
-        }
-        if let Err(e) = c.add(plan, record, metrics) {
-            c.fatal = Some(e);
-            abort.store(true, Ordering::Relaxed);
-            return;
-        }
-        drop(c);
-        *simulated.lock().unwrap_or_else(|e| e.into_inner()) += sim;
-        ran.fetch_add(1, Ordering::Relaxed);
-        let n = finished.fetch_add(1, Ordering::Relaxed) + 1;
-        (options.on_done)(n, total);
-    });
+    // The pending runs are the indices the journal lacks, in index order.
+    (0..total)
+        .into_par_iter()
+        .filter(|&i| !done_set[i as usize])
+        .for_each(|i| {
+            if options.stop.load(Ordering::Relaxed) || abort.load(Ordering::Relaxed) {
+                return;
+            }
+            let (record, metrics) = run_one(plan, i);
+            let sim = record.simulated_s;
+            let mut c = collector.lock().unwrap_or_else(|e| e.into_inner());
+            if c.fatal.is_some() {
+                return;
+            }
+            if let Err(e) = c.add(plan, record, metrics) {
+                c.fatal = Some(e);
+                abort.store(true, Ordering::Relaxed);
+                return;
+            }
+            drop(c);
+            *simulated.lock().unwrap_or_else(|e| e.into_inner()) += sim;
+            ran.fetch_add(1, Ordering::Relaxed);
+            let n = finished.fetch_add(1, Ordering::Relaxed) + 1;
+            (options.on_done)(n, total);
+        });
     let mut c = collector.into_inner().unwrap_or_else(|e| e.into_inner());
     if let Some(e) = c.fatal.take() {
         return Err(e);

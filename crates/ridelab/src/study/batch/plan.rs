@@ -9,9 +9,11 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// Upper bound on `runs`: row indices stay exact in every output format, and a typo
-/// (`runs = 1e12`) is refused rather than started.
-pub const MAX_RUNS: u64 = 100_000_000;
+/// Upper bound on `runs`. The rows are held in memory until the table is written (about
+/// 1 KB per run with every metric of a quarter car, less with `metrics = [...]`), so ten
+/// million runs is about the most a workstation holds; a typo (`runs = 1e12`) is refused
+/// rather than started.
+pub const MAX_RUNS: u64 = 10_000_000;
 
 /// A batch (Monte Carlo) file (docs/scenarios.md, "Batches and Monte Carlo").
 #[derive(Debug, Clone, Deserialize, Serialize)]
