@@ -243,3 +243,26 @@ def test_sweep_equals_ridelab_sweep(tmp_path):
     for m in ["body.heave_acc.rms", "wheel.travel.peak", "wheel.tire_force.rel_rms"]:
         assert [float(r[m]) for r in rows] == list(cols[m]), m
     assert sw.runs[2].metrics["body.heave_acc.rms"] == cols["body.heave_acc.rms"][2]
+
+
+def test_compare_equals_ridelab_compare(tmp_path):
+    study = ROOT / "studies" / "model-comparison" / "compare-bump-hole.toml"
+    out = tmp_path / "cmp"
+    cli("compare", study, "--out", out)
+    with open(out / "comparison.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    c = ridelab.compare(study)
+    cols = c.columns()
+    assert c.configs == [r["config"] for r in rows] == list(cols["config"])
+    assert c.baseline in c.configs
+    checked = 0
+    for name in rows[0]:
+        if name == "config":
+            continue
+        want = [float(r[name]) if r[name] else np.nan for r in rows]
+        assert np.array_equal(np.array(want), cols[name], equal_nan=True), name
+        checked += 1
+    assert checked > 20
+    df = c.to_pandas()
+    assert list(df.index) == c.configs
+    assert c.runs[0].metrics["body.heave_acc.rms"] == cols["body.heave_acc.rms"][0]

@@ -7,6 +7,7 @@
 //! - [`linear`]: A, B, C, D with their names and modes, `to_control()`;
 //! - [`batch`]: `ridelab.batch(...)` on the library's batch engine and thread pool,
 //!   resumable through its journal, interruptible with Ctrl-C;
+//! - [`compare`]: `ridelab.compare(...)`, comparison.csv as arrays and every run;
 //! - [`sweep`]: `ridelab.sweep(...)`, results.csv as arrays and every run's recording;
 //! - [`errors`]: library errors as `ridelab.ScenarioError` (bad input, with `.file`,
 //!   `.path` and `.allowed`) and `ridelab.SimulationError`.
@@ -14,6 +15,7 @@
 //! Every run releases the GIL (`Python::detach`), so other Python threads go on.
 
 mod batch;
+mod compare;
 mod errors;
 mod linear;
 mod result;
@@ -35,6 +37,8 @@ fn _ridelab(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<batch::BatchResult>()?;
     m.add_function(wrap_pyfunction!(batch::batch, m)?)?;
     m.add_class::<sweep::SweepResult>()?;
+    m.add_class::<compare::CompareResult>()?;
+    m.add_function(wrap_pyfunction!(compare::compare, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     Ok(())
 }

@@ -19,6 +19,7 @@ cannot be completed raises ridelab.SimulationError. Units are SI throughout.
 
 from ._ridelab import (  # noqa: F401
     BatchResult,
+    CompareResult,
     Error,
     LinearModel,
     RunResult,
@@ -28,11 +29,13 @@ from ._ridelab import (  # noqa: F401
     SweepResult,
     __version__,
     batch,
+    compare,
     sweep,
 )
 
 __all__ = [
     "BatchResult",
+    "CompareResult",
     "Error",
     "LinearModel",
     "RunResult",
@@ -42,5 +45,6 @@ __all__ = [
     "SweepResult",
     "__version__",
     "batch",
+    "compare",
     "sweep",
 ]

@@ -127,3 +127,17 @@ class SweepResult:
 
 def sweep(path: _Path) -> SweepResult:
     """Runs a sweep file (grid or one-at-a-time) as `ridelab sweep` does."""
+
+class CompareResult:
+    """A finished comparison: comparison.csv as arrays, and every configuration's RunResult."""
+
+    configs: List[str]
+    baseline: str
+    metrics: List[str]
+    runs: List[RunResult]
+    def columns(self) -> Dict[str, Any]: ...
+    def to_pandas(self) -> Any: ...
+    def __len__(self) -> int: ...
+
+def compare(path: _Path) -> CompareResult:
+    """Runs a comparison study as `ridelab compare` does."""
