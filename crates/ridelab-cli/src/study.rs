@@ -15,12 +15,13 @@ pub fn load<T: serde::de::DeserializeOwned>(file: &Path) -> CliResult<T> {
     ridelab::study::load(file).map_err(CliError::from)
 }
 
-/// A progress bar over `n` runs (hidden when stderr is not a terminal).
+/// A progress bar over `n` runs with their rate and ETA (indicatif hides it when stderr is
+/// not a terminal).
 pub fn progress(n: usize) -> ProgressBar {
     let pb = ProgressBar::new(n as u64);
-    if let Ok(style) =
-        ProgressStyle::with_template("{bar:40} {pos}/{len} runs {elapsed_precise} (eta {eta})")
-    {
+    if let Ok(style) = ProgressStyle::with_template(
+        "{bar:40} {pos}/{len} runs, {per_sec}, {elapsed_precise} (eta {eta})",
+    ) {
         pb.set_style(style);
     }
     pb

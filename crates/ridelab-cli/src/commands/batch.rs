@@ -11,12 +11,10 @@ use crate::figures::write_plot;
 use crate::output::{json, num, OutDir, Staging};
 use crate::report::plot::{PlotSpec, Series};
 use crate::report::{render_html, Block};
-use crate::study::load;
-use indicatif::{ProgressBar, ProgressStyle};
+use crate::study::{load, progress};
 use ridelab::study::batch::statistics::{self, Summary};
 use ridelab::study::batch::{self, BatchOptions, BatchPlan, BatchResult, BatchSpec};
 use serde_json::json;
-use std::io::IsTerminal as _;
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
@@ -25,20 +23,6 @@ use std::sync::atomic::AtomicBool;
 pub enum Kind {
     Batch,
     MonteCarlo,
-}
-
-/// A progress bar over runs with rate and ETA on a terminal; hidden otherwise.
-fn progress(total: u64) -> ProgressBar {
-    if !std::io::stderr().is_terminal() {
-        return ProgressBar::hidden();
-    }
-    let pb = ProgressBar::new(total);
-    if let Ok(style) = ProgressStyle::with_template(
-        "{bar:40} {pos}/{len} runs, {per_sec}, {elapsed_precise} (eta {eta})",
-    ) {
-        pb.set_style(style);
-    }
-    pb
 }
 
 /// The batch file's description of run i's parameters, for batch.json.
@@ -75,7 +59,7 @@ pub fn cmd(file: &Path, out: &OutDir, kind: Kind, threads: Option<usize>) -> Cli
     let plan = BatchPlan::new(spec, file)?;
     let stage = Staging::new(&out.with_inputs(&[plan.scenario_file.as_path()]))?;
     let journal = stage.sibling("journal");
-    let pb = progress(plan.runs());
+    let pb = progress(plan.runs() as usize);
     let stop = AtomicBool::new(false);
     let on_done = |n: u64, _total: u64| pb.set_position(n);
     let result = batch::run(
@@ -203,7 +187,7 @@ fn slug(name: &str) -> String {
 fn write_statistics(stage: &Staging, plan: &BatchPlan, result: &BatchResult) -> CliResult<()> {
     let mut stats = serde_json::Map::new();
     let mut csv = String::from("metric,unit,n,mean,std,sem,mean_ci95_low,mean_ci95_high,min");
-    for (p, _) in statistics::summarize(&[0.0]).map_or(Vec::new(), |s| s.percentiles) {
+    for p in statistics::PERCENTILES {
         csv += &format!(",p{}", num(p));
     }
     csv += ",max\n";

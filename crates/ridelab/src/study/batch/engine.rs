@@ -7,7 +7,7 @@ use super::plan::BatchPlan;
 use crate::error::{Error, Result};
 use crate::study::run::execute;
 use std::path::Path;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
@@ -100,12 +100,15 @@ fn run_one(plan: &BatchPlan, run: u64) -> (RunRecord, Option<Kept>) {
     }
 }
 
-/// The shared state of a running batch: the journal, the columns, the rows.
+/// The shared state of a running batch: the journal, the columns, the rows (resumed
+/// ones included), and what this call ran.
 struct Collector {
     journal: Option<Journal>,
     columns: Option<Vec<(String, String)>>,
     rows: Vec<RunRecord>,
     fatal: Option<Error>,
+    ran: u64,
+    simulated_s: f64,
 }
 
 impl Collector {
@@ -162,6 +165,8 @@ impl Collector {
         if let Some(j) = &mut self.journal {
             j.append(&Record::Run(record.clone()))?;
         }
+        self.ran += 1;
+        self.simulated_s += record.simulated_s;
         self.rows.push(record);
         Ok(())
     }
@@ -198,10 +203,9 @@ pub fn run(plan: &BatchPlan, options: &BatchOptions) -> Result<BatchResult> {
         columns: contents.columns,
         rows: resumed_rows,
         fatal: None,
+        ran: 0,
+        simulated_s: 0.0,
     });
-    let finished = AtomicU64::new(resumed);
-    let simulated = Mutex::new(0.0f64);
-    let ran = AtomicU64::new(0);
     (options.on_done)(resumed, total);
     let abort = AtomicBool::new(false);
     // The pending runs are the indices the journal lacks, in index order.
@@ -213,7 +217,6 @@ pub fn run(plan: &BatchPlan, options: &BatchOptions) -> Result<BatchResult> {
                 return;
             }
             let (record, metrics) = run_one(plan, i);
-            let sim = record.simulated_s;
             let mut c = collector.lock().unwrap_or_else(|e| e.into_inner());
             if c.fatal.is_some() {
                 return;
@@ -223,11 +226,9 @@ pub fn run(plan: &BatchPlan, options: &BatchOptions) -> Result<BatchResult> {
                 abort.store(true, Ordering::Relaxed);
                 return;
             }
+            let finished = c.rows.len() as u64;
             drop(c);
-            *simulated.lock().unwrap_or_else(|e| e.into_inner()) += sim;
-            ran.fetch_add(1, Ordering::Relaxed);
-            let n = finished.fetch_add(1, Ordering::Relaxed) + 1;
-            (options.on_done)(n, total);
+            (options.on_done)(finished, total);
         });
     let mut c = collector.into_inner().unwrap_or_else(|e| e.into_inner());
     if let Some(e) = c.fatal.take() {
@@ -244,8 +245,8 @@ pub fn run(plan: &BatchPlan, options: &BatchOptions) -> Result<BatchResult> {
         rows: c.rows,
         complete,
         resumed,
-        ran: ran.into_inner(),
-        simulated_s: simulated.into_inner().unwrap_or_else(|e| e.into_inner()),
+        ran: c.ran,
+        simulated_s: c.simulated_s,
         wall_time_s: t0.elapsed().as_secs_f64(),
     })
 }
