@@ -155,6 +155,34 @@ def test_batch_equals_the_cli_and_resumes(tmp_path):
         ridelab.batch(bad)
 
 
+def test_montecarlo_and_tables_equal_ridelab_montecarlo(tmp_path):
+    f = batch_file(tmp_path, runs=40)
+    out = tmp_path / "mc"
+    cli("montecarlo", f, "--out", out)
+    want = json.loads((out / "montecarlo.json").read_text())["metrics"]
+    mc = ridelab.montecarlo(f, threads=2)
+    assert set(mc.statistics) == set(want)
+    for name, s in mc.statistics.items():
+        w = want[name]
+        assert s["unit"] == w["unit"] and s["n"] == w["n"] == 40
+        for k in ["mean", "std", "sem", "min", "max"]:
+            assert s[k] == w[k], (name, k)
+        assert list(s["mean_ci95"]) == w["mean_ci95"]
+        assert s["percentiles"] == w["percentiles"]
+    df = mc.to_pandas()
+    assert df.loc["body.heave_acc.wk_rms", "p95"] == want["body.heave_acc.wk_rms"]["percentiles"]["p95"]
+    # The batch's own tables are the CLI's, byte for byte.
+    b = tmp_path / "b"
+    cli("batch", f, "--out", b)
+    mc.batch.to_csv(tmp_path / "t.csv")
+    mc.batch.to_parquet(tmp_path / "t.parquet")
+    assert (tmp_path / "t.csv").read_bytes() == (b / "batch.csv").read_bytes()
+    assert (tmp_path / "t.parquet").read_bytes() == (b / "batch.parquet").read_bytes()
+    assert not list(tmp_path.glob(".t.*")), "a temporary file was left behind"
+    with pytest.raises(OSError, match="nowhere"):
+        mc.batch.to_csv(tmp_path / "nowhere" / "t.csv")
+
+
 def test_runs_release_the_gil():
     s = ridelab.Scenario.from_file(FULL, overrides={"simulation.duration": 20.0})
     done = threading.Event()

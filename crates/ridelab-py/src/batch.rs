@@ -4,11 +4,13 @@
 
 use crate::errors::to_py;
 use numpy::IntoPyArray;
+use pyo3::exceptions::{PyOSError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use ridelab::study::batch as engine;
+use ridelab::study::batch::statistics;
 use ridelab::study::batch::{BatchOptions, BatchPlan, BatchSpec};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
@@ -18,6 +20,39 @@ use std::time::Duration;
 #[pyclass(module = "ridelab", frozen)]
 pub struct BatchResult {
     inner: engine::BatchResult,
+    /// batch.parquet's key-value metadata (version, name, seed, fingerprint).
+    meta: Vec<(String, String)>,
+}
+
+impl BatchResult {
+    pub fn new(inner: engine::BatchResult, plan: &BatchPlan) -> Self {
+        Self {
+            inner,
+            meta: engine::table::parquet_metadata(plan),
+        }
+    }
+}
+
+/// Writes `bytes` to `path` completely or not at all: a temporary file beside it, synced,
+/// then renamed over it.
+fn write_whole(path: &Path, bytes: &[u8]) -> PyResult<()> {
+    use std::io::Write as _;
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .ok_or_else(|| PyValueError::new_err(format!("{}: not a file path", path.display())))?;
+    let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
+    let io = |e: std::io::Error| PyOSError::new_err(format!("{}: {e}", path.display()));
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result.map_err(io)
 }
 
 #[pymethods]
@@ -40,6 +75,11 @@ impl BatchResult {
             d.set_item(n, u)?;
         }
         Ok(d)
+    }
+    /// Every run of the batch has a row (false after an interruption).
+    #[getter]
+    fn complete(&self) -> bool {
+        self.inner.complete
     }
     /// Number of failed runs.
     #[getter]
@@ -122,6 +162,49 @@ impl BatchResult {
         Ok(df)
     }
 
+    /// Monte Carlo statistics of every kept metric over the successful runs, as
+    /// `ridelab montecarlo` writes them in montecarlo.json: {metric: {"unit", "n",
+    /// "mean", "std", "sem", "mean_ci95": (low, high) (Student t), "min", "max",
+    /// "percentiles": {"p1": .., "p5": .., ..., "p99": ..} (NumPy's default method)}}.
+    /// A metric no run has is left out.
+    fn statistics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (k, (name, unit)) in self.inner.metrics.iter().enumerate() {
+            let Some(s) = statistics::summarize(&self.inner.metric_values(k)) else {
+                continue;
+            };
+            let m = PyDict::new(py);
+            m.set_item("unit", unit)?;
+            m.set_item("n", s.n)?;
+            m.set_item("mean", s.mean)?;
+            m.set_item("std", s.std)?;
+            m.set_item("sem", s.sem)?;
+            m.set_item("mean_ci95", (s.mean_ci95[0], s.mean_ci95[1]))?;
+            m.set_item("min", s.min)?;
+            m.set_item("max", s.max)?;
+            let p = PyDict::new(py);
+            for (level, value) in &s.percentiles {
+                p.set_item(format!("p{}", ridelab::study::format_number(*level)), value)?;
+            }
+            m.set_item("percentiles", p)?;
+            d.set_item(name, m)?;
+        }
+        Ok(d)
+    }
+
+    /// Writes the table as `ridelab batch` writes batch.parquet (the same bytes), whole
+    /// or not at all.
+    fn to_parquet(&self, path: PathBuf) -> PyResult<()> {
+        let bytes = engine::table::to_parquet(&self.inner, &self.meta).map_err(to_py)?;
+        write_whole(&path, &bytes)
+    }
+
+    /// Writes the table as `ridelab batch` writes batch.csv (the same bytes), whole or
+    /// not at all.
+    fn to_csv(&self, path: PathBuf) -> PyResult<()> {
+        write_whole(&path, engine::table::to_csv(&self.inner).as_bytes())
+    }
+
     fn __len__(&self) -> usize {
         self.inner.rows.len()
     }
@@ -156,9 +239,7 @@ pub fn batch(
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {
         if n == 0 {
-            return Err(pyo3::exceptions::PyValueError::new_err(
-                "threads: allowed: 1 or more",
-            ));
+            return Err(PyValueError::new_err("threads: allowed: 1 or more"));
         }
         builder = builder.num_threads(n);
     }
@@ -199,5 +280,5 @@ pub fn batch(
     if let Some(e) = interrupted {
         return Err(e);
     }
-    Ok(BatchResult { inner: result })
+    Ok(BatchResult::new(result, &plan))
 }

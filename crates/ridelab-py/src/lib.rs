@@ -7,6 +7,8 @@
 //! - [`linear`]: A, B, C, D with their names and modes, `to_control()`;
 //! - [`batch`]: `ridelab.batch(...)` on the library's batch engine and thread pool,
 //!   resumable through its journal, interruptible with Ctrl-C;
+//! - [`distributed`]: `BatchSession` and `run_chunk`, a batch's runs done elsewhere (the
+//!   Ray backend, python/ridelab/_ray.py) and placed by the driver;
 //! - [`compare`]: `ridelab.compare(...)`, comparison.csv as arrays and every run;
 //! - [`sweep`]: `ridelab.sweep(...)`, results.csv as arrays and every run's recording;
 //! - [`errors`]: library errors as `ridelab.ScenarioError` (bad input, with `.file`,
@@ -16,6 +18,7 @@
 
 mod batch;
 mod compare;
+mod distributed;
 mod errors;
 mod linear;
 mod result;
@@ -36,6 +39,8 @@ fn _ridelab(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<linear::LinearModel>()?;
     m.add_class::<batch::BatchResult>()?;
     m.add_function(wrap_pyfunction!(batch::batch, m)?)?;
+    m.add_class::<distributed::BatchSession>()?;
+    m.add_function(wrap_pyfunction!(distributed::run_chunk, m)?)?;
     m.add_class::<sweep::SweepResult>()?;
     m.add_class::<compare::CompareResult>()?;
     m.add_function(wrap_pyfunction!(compare::compare, m)?)?;

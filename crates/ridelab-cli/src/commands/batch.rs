@@ -80,18 +80,7 @@ pub fn cmd(file: &Path, out: &OutDir, kind: Kind, threads: Option<usize>) -> Cli
             journal.display()
         )));
     }
-    let meta = vec![
-        (
-            "ridelab_version".to_string(),
-            env!("CARGO_PKG_VERSION").to_string(),
-        ),
-        (
-            "batch".to_string(),
-            plan.spec.name.clone().unwrap_or_default(),
-        ),
-        ("seed".to_string(), plan.seed.to_string()),
-        ("fingerprint".to_string(), plan.fingerprint()),
-    ];
+    let meta = batch::table::parquet_metadata(&plan);
     stage.write("batch.csv", batch::table::to_csv(&result))?;
     stage.write("batch.parquet", batch::table::to_parquet(&result, &meta)?)?;
     let summary = json!({

@@ -12,6 +12,7 @@ batch engine.
     >>> r.metrics["body.heave_acc.wk_rms"], r.run_info["real_time_factor"]
     >>> s.linear().A                   # state matrix about static equilibrium
     >>> ridelab.batch("studies/montecarlo/quarter-class-c.toml").to_pandas()
+    >>> ridelab.montecarlo("studies/montecarlo/quarter-class-c.toml", backend="ray")
 
 Bad input raises ridelab.ScenarioError (attributes file, path, allowed); a run that
 cannot be completed raises ridelab.SimulationError. Units are SI throughout.
@@ -19,6 +20,7 @@ cannot be completed raises ridelab.SimulationError. Units are SI throughout.
 
 from ._ridelab import (  # noqa: F401
     BatchResult,
+    BatchSession,
     CompareResult,
     Error,
     LinearModel,
@@ -28,13 +30,16 @@ from ._ridelab import (  # noqa: F401
     SimulationError,
     SweepResult,
     __version__,
-    batch,
     compare,
+    run_chunk,
     sweep,
 )
+from ._batch import MonteCarloResult, batch, montecarlo  # noqa: F401
 
 __all__ = [
     "BatchResult",
+    "BatchSession",
+    "MonteCarloResult",
     "CompareResult",
     "Error",
     "LinearModel",
@@ -46,5 +51,7 @@ __all__ = [
     "__version__",
     "batch",
     "compare",
+    "montecarlo",
+    "run_chunk",
     "sweep",
 ]

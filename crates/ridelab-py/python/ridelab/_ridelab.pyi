@@ -108,12 +108,42 @@ class BatchResult:
     def resumed(self) -> int: ...
     @property
     def real_time_factor(self) -> float: ...
+    @property
+    def complete(self) -> bool: ...
     def columns(self) -> Dict[str, Any]: ...
     def to_pandas(self) -> Any: ...
+    def statistics(self) -> Dict[str, Dict[str, Any]]:
+        """Monte Carlo statistics of every kept metric, as montecarlo.json."""
+    def to_parquet(self, path: _Path) -> None:
+        """Writes batch.parquet as `ridelab batch` does (same bytes), whole or not at all."""
+    def to_csv(self, path: _Path) -> None:
+        """Writes batch.csv as `ridelab batch` does (same bytes), whole or not at all."""
     def __len__(self) -> int: ...
 
 def batch(path: _Path, journal: Optional[_Path] = None, threads: Optional[int] = None) -> BatchResult:
-    """Runs a batch file on the library's batch engine (resumable with `journal`)."""
+    """Runs a batch file on this machine's threads (ridelab.batch wraps it, with backends)."""
+
+class BatchSession:
+    """A batch collected on a driver from chunks run elsewhere (the Ray backend)."""
+
+    def __init__(self, path: _Path, journal: Optional[_Path] = None) -> None: ...
+    @property
+    def payload(self) -> str: ...
+    @property
+    def total(self) -> int: ...
+    @property
+    def finished(self) -> int: ...
+    @property
+    def resumed(self) -> int: ...
+    def pending(self) -> Any:
+        """The runs without a row, in index order (uint64 array)."""
+    def add(self, table: bytes) -> int:
+        """Places a chunk's rows (run_chunk's bytes); returns how many were new."""
+    def sync(self) -> None: ...
+    def finish(self) -> BatchResult: ...
+
+def run_chunk(payload: str, runs: List[int], threads: int = 1) -> bytes:
+    """Runs some runs of a batch payload; their rows as an Arrow IPC stream."""
 
 class SweepResult:
     """A finished sweep: results.csv as arrays, and every run's RunResult."""

@@ -62,11 +62,22 @@ pub struct BatchOptions<'a> {
     pub on_done: &'a (dyn Fn(u64, u64) + Sync),
 }
 
-/// A successful run's kept metrics: (name, unit, value) in name order.
-type Kept = Vec<(String, String, f64)>;
+/// A successful run's kept metrics: (name, unit, value), in the order the model reports
+/// them.
+pub type Kept = Vec<(String, String, f64)>;
 
-/// What one run left: its record, and its kept metrics if it succeeded.
-fn run_one(plan: &BatchPlan, run: u64) -> (RunRecord, Option<Kept>) {
+/// What one run left, before it is placed in a batch: its record, and its kept metrics
+/// if it succeeded. Runs anywhere (this process, a Ray worker) and is placed by
+/// [`Session::add`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunOutcome {
+    pub record: RunRecord,
+    pub kept: Option<Kept>,
+}
+
+/// Runs run `run` of the plan: its parameters drawn, its scenario built and simulated.
+/// A failure is an outcome with an error, never an `Err`.
+pub fn run_one(plan: &BatchPlan, run: u64) -> RunOutcome {
     let params = plan.draw(run);
     let mut record = RunRecord {
         run,
@@ -91,36 +102,119 @@ fn run_one(plan: &BatchPlan, run: u64) -> (RunRecord, Option<Kept>) {
                 .filter(|m| plan.keeps(&m.name))
                 .map(|m| (m.name, m.unit, m.value))
                 .collect();
-            (record, Some(kept))
+            RunOutcome {
+                record,
+                kept: Some(kept),
+            }
         }
         Err(e) => {
             record.error = Some(e.to_string());
-            (record, None)
+            RunOutcome { record, kept: None }
         }
     }
 }
 
-/// The shared state of a running batch: the journal, the columns, the rows (resumed
-/// ones included), and what this call ran.
-struct Collector {
+/// A batch being collected: the journal, the columns, the rows (resumed ones included)
+/// and what has been run since it opened. [`run`] drives one on this machine's threads;
+/// a distributed driver (the Python package's Ray backend) opens one, runs
+/// [`Session::pending`] elsewhere and places each outcome with [`Session::add`], so both
+/// journal, align and sort the rows the same way.
+#[derive(Debug)]
+pub struct Session {
     journal: Option<Journal>,
+    parameters: Vec<String>,
     columns: Option<Vec<(String, String)>>,
     rows: Vec<RunRecord>,
-    fatal: Option<Error>,
+    done: Vec<bool>,
+    resumed: u64,
     ran: u64,
     simulated_s: f64,
+    started: Instant,
 }
 
-impl Collector {
+impl Session {
+    /// Opens the batch: with a journal, creates it or reads back what it holds (refusing
+    /// a journal of another batch); rows of runs beyond a lowered `runs` stay in the
+    /// journal but not in the result.
+    pub fn open(plan: &BatchPlan, journal: Option<&Path>) -> Result<Self> {
+        let parameters: Vec<String> = plan.parameters.iter().map(|p| p.path.clone()).collect();
+        let total = plan.runs();
+        let (journal, contents) = match journal {
+            Some(p) => {
+                let (j, c) = Journal::open(p, &plan.fingerprint(), &parameters)?;
+                (Some(j), c)
+            }
+            None => (None, Default::default()),
+        };
+        let mut done = vec![false; total as usize];
+        let mut rows = Vec::with_capacity(contents.runs.len());
+        for r in contents.runs {
+            if r.run < total && !done[r.run as usize] {
+                done[r.run as usize] = true;
+                rows.push(r);
+            }
+        }
+        Ok(Self {
+            journal,
+            parameters,
+            columns: contents.columns,
+            resumed: rows.len() as u64,
+            rows,
+            done,
+            ran: 0,
+            simulated_s: 0.0,
+            started: Instant::now(),
+        })
+    }
+
+    /// The batch's run count.
+    pub fn total(&self) -> u64 {
+        self.done.len() as u64
+    }
+
+    /// Runs placed so far, resumed ones included.
+    pub fn finished(&self) -> u64 {
+        self.rows.len() as u64
+    }
+
+    /// Rows read back from the journal when the session opened.
+    pub fn resumed(&self) -> u64 {
+        self.resumed
+    }
+
+    /// Whether run `run` has a row.
+    pub fn is_done(&self, run: u64) -> bool {
+        self.done.get(run as usize).copied().unwrap_or(false)
+    }
+
+    /// The runs without a row, in index order.
+    pub fn pending(&self) -> impl Iterator<Item = u64> + '_ {
+        (0..self.total()).filter(|&i| !self.done[i as usize])
+    }
+
     /// Places a finished run: fixes the columns at the first success (checking that every
     /// metric pattern matched), aligns its metrics to them, journals and keeps the row.
-    fn add(
-        &mut self,
-        plan: &BatchPlan,
-        mut record: RunRecord,
-        metrics: Option<Kept>,
-    ) -> Result<()> {
-        if let Some(m) = metrics {
+    /// Returns `false`, and changes nothing, for a run that already has a row (a task
+    /// that a scheduler ran twice); a run outside the batch is an error.
+    pub fn add(&mut self, plan: &BatchPlan, outcome: RunOutcome) -> Result<bool> {
+        let RunOutcome { mut record, kept } = outcome;
+        if record.run >= self.total() || record.params.len() != self.parameters.len() {
+            return Err(Error::invalid(
+                "run",
+                format!(
+                    "a row for run {} with {} parameters does not belong to this batch of {} runs with {}",
+                    record.run,
+                    record.params.len(),
+                    self.total(),
+                    self.parameters.len()
+                ),
+            )
+            .in_file(&plan.file.display().to_string()));
+        }
+        if self.done[record.run as usize] {
+            return Ok(false);
+        }
+        if let Some(m) = kept {
             if self.columns.is_none() {
                 if let Some(patterns) = &plan.spec.metrics {
                     for p in patterns {
@@ -165,10 +259,36 @@ impl Collector {
         if let Some(j) = &mut self.journal {
             j.append(&Record::Run(record.clone()))?;
         }
+        self.done[record.run as usize] = true;
         self.ran += 1;
         self.simulated_s += record.simulated_s;
         self.rows.push(record);
-        Ok(())
+        Ok(true)
+    }
+
+    /// Flushes the journal to disk (also done by [`Session::finish`]).
+    pub fn sync(&mut self) -> Result<()> {
+        match &mut self.journal {
+            Some(j) => j.sync(),
+            None => Ok(()),
+        }
+    }
+
+    /// The result: the rows sorted by run index, complete when every run has one.
+    pub fn finish(mut self) -> Result<BatchResult> {
+        self.sync()?;
+        self.rows.sort_by_key(|r| r.run);
+        let complete = self.rows.len() as u64 == self.total();
+        Ok(BatchResult {
+            parameters: self.parameters,
+            metrics: self.columns.unwrap_or_default(),
+            rows: self.rows,
+            complete,
+            resumed: self.resumed,
+            ran: self.ran,
+            simulated_s: self.simulated_s,
+            wall_time_s: self.started.elapsed().as_secs_f64(),
+        })
     }
 }
 
@@ -177,76 +297,40 @@ impl Collector {
 /// matches nothing); a failed run is a row with its error.
 pub fn run(plan: &BatchPlan, options: &BatchOptions) -> Result<BatchResult> {
     use rayon::prelude::*;
-    let t0 = Instant::now();
-    let parameters: Vec<String> = plan.parameters.iter().map(|p| p.path.clone()).collect();
-    let total = plan.runs();
-    let (journal, contents) = match options.journal {
-        Some(p) => {
-            let (j, c) = Journal::open(p, &plan.fingerprint(), &parameters)?;
-            (Some(j), c)
-        }
-        None => (None, Default::default()),
-    };
-    // Rows of runs beyond a lowered `runs` stay in the journal but not in the result.
-    let resumed_rows: Vec<RunRecord> = contents
-        .runs
-        .into_iter()
-        .filter(|r| r.run < total)
-        .collect();
-    let mut done_set = vec![false; total as usize];
-    for r in &resumed_rows {
-        done_set[r.run as usize] = true;
-    }
-    let resumed = resumed_rows.len() as u64;
-    let collector = Mutex::new(Collector {
-        journal,
-        columns: contents.columns,
-        rows: resumed_rows,
-        fatal: None,
-        ran: 0,
-        simulated_s: 0.0,
-    });
-    (options.on_done)(resumed, total);
+    let session = Session::open(plan, options.journal)?;
+    let total = session.total();
+    (options.on_done)(session.finished(), total);
+    // The pending runs, fixed now: the session's own flags change as runs finish.
+    let done = session.done.clone();
+    let session = Mutex::new(session);
+    let fatal: Mutex<Option<Error>> = Mutex::new(None);
     let abort = AtomicBool::new(false);
-    // The pending runs are the indices the journal lacks, in index order.
     (0..total)
         .into_par_iter()
-        .filter(|&i| !done_set[i as usize])
+        .filter(|&i| !done[i as usize])
         .for_each(|i| {
             if options.stop.load(Ordering::Relaxed) || abort.load(Ordering::Relaxed) {
                 return;
             }
-            let (record, metrics) = run_one(plan, i);
-            let mut c = collector.lock().unwrap_or_else(|e| e.into_inner());
-            if c.fatal.is_some() {
+            let outcome = run_one(plan, i);
+            let mut s = session.lock().unwrap_or_else(|e| e.into_inner());
+            if abort.load(Ordering::Relaxed) {
                 return;
             }
-            if let Err(e) = c.add(plan, record, metrics) {
-                c.fatal = Some(e);
+            if let Err(e) = s.add(plan, outcome) {
                 abort.store(true, Ordering::Relaxed);
+                *fatal.lock().unwrap_or_else(|e| e.into_inner()) = Some(e);
                 return;
             }
-            let finished = c.rows.len() as u64;
-            drop(c);
+            let finished = s.finished();
+            drop(s);
             (options.on_done)(finished, total);
         });
-    let mut c = collector.into_inner().unwrap_or_else(|e| e.into_inner());
-    if let Some(e) = c.fatal.take() {
+    if let Some(e) = fatal.into_inner().unwrap_or_else(|e| e.into_inner()) {
         return Err(e);
     }
-    if let Some(j) = &mut c.journal {
-        j.sync()?;
-    }
-    c.rows.sort_by_key(|r| r.run);
-    let complete = c.rows.len() as u64 == total;
-    Ok(BatchResult {
-        parameters,
-        metrics: c.columns.unwrap_or_default(),
-        rows: c.rows,
-        complete,
-        resumed,
-        ran: c.ran,
-        simulated_s: c.simulated_s,
-        wall_time_s: t0.elapsed().as_secs_f64(),
-    })
+    session
+        .into_inner()
+        .unwrap_or_else(|e| e.into_inner())
+        .finish()
 }

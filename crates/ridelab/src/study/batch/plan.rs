@@ -197,7 +197,7 @@ pub struct BatchPlan {
     /// The master seed.
     pub seed: u64,
     /// The base scenario's tree after its presets, `set` and the master seed.
-    base_tree: toml::Value,
+    pub(super) base_tree: toml::Value,
     base_dir: PathBuf,
     stem: String,
     /// Metric patterns to keep (none: all).
@@ -268,6 +268,23 @@ impl BatchPlan {
         }
         apply_override(&mut tree, "seed", toml::Value::Integer(seed as i64))
             .map_err(|e| e.in_file(&f))?;
+        Self::assemble(spec, file, scenario_file, tree, seed)
+    }
+
+    /// The plan from its parts: `tree` is the base scenario after its presets, `set` and
+    /// the master seed. Checks the parameters and the metric patterns, and builds the
+    /// scenario once with every parameter at its mean. Shared by [`BatchPlan::new`] and
+    /// [`BatchPlan::from_payload`], so a plan rebuilt on another machine is checked the
+    /// same way.
+    pub(super) fn assemble(
+        spec: BatchSpec,
+        file: &Path,
+        scenario_file: PathBuf,
+        tree: toml::Value,
+        seed: u64,
+    ) -> Result<Self> {
+        let f = file.display().to_string();
+        let err = |p: &str, m: String| Error::invalid(p, m).in_file(&f);
         let mut parameters = Vec::new();
         for (k, p) in spec.parameter.iter().enumerate() {
             let at = format!("parameter[{k}]");

@@ -87,6 +87,23 @@ fn field_with_unit(
     }
 }
 
+/// The key-value metadata of `batch.parquet`: the ridelab version, the batch's name,
+/// master seed and fingerprint.
+pub fn parquet_metadata(plan: &super::BatchPlan) -> Vec<(String, String)> {
+    vec![
+        (
+            "ridelab_version".to_string(),
+            env!("CARGO_PKG_VERSION").to_string(),
+        ),
+        (
+            "batch".to_string(),
+            plan.spec.name.clone().unwrap_or_default(),
+        ),
+        ("seed".to_string(), plan.seed.to_string()),
+        ("fingerprint".to_string(), plan.fingerprint()),
+    ]
+}
+
 /// `batch.parquet`; `metadata` goes into the file's key-value metadata (e.g. the batch
 /// name, seed and ridelab version).
 pub fn to_parquet(b: &BatchResult, metadata: &[(String, String)]) -> Result<Vec<u8>> {
