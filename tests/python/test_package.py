@@ -107,6 +107,68 @@ def test_linear_equals_the_cli_and_python_control():
         assert np.min(np.abs(poles - m["eigenvalue"])) < 1e-8 * abs(m["eigenvalue"])
 
 
+@pytest.mark.parametrize("study", ["quarter-random", "quarter-bump-hole"])
+def test_python_control_forced_response_equals_the_run(study):
+    """linear().to_control() driven by control.forced_response with the recorded road
+    gives the run's states: within 1e-3 of each state's peak at 1 kHz (forced_response
+    holds the input first-order between samples, the run sees the road itself) and
+    within 1e-6 at 30 kHz, with reference tolerances (docs/scenarios.md, rtol)."""
+    import control
+
+    f = ROOT / "studies" / "model-comparison" / f"{study}.toml"
+    worst = {}
+    for rate in (1000.0, 30000.0):
+        s = ridelab.Scenario.from_file(
+            f,
+            overrides={
+                "simulation.output_rate": rate,
+                "simulation.duration": 2.0,
+                "simulation.rtol": 1e-10,
+                "simulation.atol": 1e-13,
+            },
+        )
+        r = s.run()
+        lin = s.linear()
+        u = np.vstack([r[n] for n in lin.inputs])
+        resp = control.forced_response(lin.to_control(), T=r.t, U=u, X0=np.zeros(len(lin.states)))
+        worst[rate] = max(
+            np.max(np.abs(resp.states[k] - r[n])) / np.max(np.abs(r[n]))
+            for k, n in enumerate(lin.states)
+        )
+    assert worst[1000.0] < 1e-3, worst
+    assert worst[30000.0] < 1e-6, worst
+    # The 1 kHz difference is the input hold, which a finer output grid removes.
+    assert worst[30000.0] < worst[1000.0] / 100, worst
+
+
+def test_design_lqr_equals_the_cli_and_python_control():
+    import control
+
+    f = ROOT / "studies" / "active-quarter-car" / "lqr.toml"
+    out = subprocess.run([RIDELAB, "design", "lqr", f, "--json"], check=True, capture_output=True)
+    ref = json.loads(out.stdout)
+    s = ridelab.Scenario.from_file(f)
+    d = ridelab.design.lqr(s)
+    assert d.states == ref["states"] and d.inputs == ref["inputs"]
+    for k in ["A", "B", "Q", "R", "N", "K", "P"]:
+        assert np.array_equal(getattr(d, k), np.array(ref[k])), k
+    assert d.riccati_residual == ref["riccati_residual"] < 1e-10
+    eig = np.array([complex(*e) for e in ref["closed_loop_eigenvalues"]])
+    assert np.array_equal(np.array(d.closed_loop_eigenvalues), eig)
+    # python-control's own Riccati solver (SLICOT/SciPy) on the same weights.
+    K, P, E = control.lqr(d.A, d.B, d.Q, d.R, d.N)
+    assert np.allclose(d.K, K, rtol=1e-7, atol=1e-9 * np.abs(K).max())
+    assert np.allclose(np.sort_complex(d.closed_loop_eigenvalues), np.sort_complex(E), rtol=1e-7)
+    # Weights given here replace the table's; a heavier force weight gives a smaller gain.
+    soft = ridelab.design.lqr(s, input_weight=100 * ref["R"][0][0])
+    assert np.abs(soft.K).max() < np.abs(d.K).max()
+    with pytest.raises(ridelab.ScenarioError, match="unknown output channel") as e:
+        ridelab.design.lqr(s, outputs={"body.nope": 1.0})
+    assert e.value.path == "design.lqr.outputs.body.nope"
+    with pytest.raises(ridelab.ScenarioError, match="actuators"):
+        ridelab.design.lqr(ridelab.Scenario.from_file(BUMP), outputs={"body.heave_acc": 1.0})
+
+
 def batch_file(tmp_path, runs=16):
     scenario = ROOT / "studies" / "model-comparison" / "quarter-random.toml"
     p = tmp_path / "b.toml"

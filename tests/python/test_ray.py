@@ -26,6 +26,7 @@ SCENARIO = ROOT / "studies" / "model-comparison" / "quarter-random.toml"
 def cluster():
     # One node on this machine; no other host joins. (Ray 2.61 reports the node by its
     # interface address even when asked for 127.0.0.1; docs/distributed.md.)
+    os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
     ctx = ray.init(num_cpus=2, include_dashboard=False, logging_level="WARNING")
     yield ctx.address_info["gcs_address"]
     ray.shutdown()

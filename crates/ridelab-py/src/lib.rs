@@ -9,6 +9,7 @@
 //!   resumable through its journal, interruptible with Ctrl-C;
 //! - [`distributed`]: `BatchSession` and `run_chunk`, a batch's runs done elsewhere (the
 //!   Ray backend, python/ridelab/_ray.py) and placed by the driver;
+//! - [`design`]: `ridelab.design.lqr(...)`, the LQR gain with its verification;
 //! - [`compare`]: `ridelab.compare(...)`, comparison.csv as arrays and every run;
 //! - [`sweep`]: `ridelab.sweep(...)`, results.csv as arrays and every run's recording;
 //! - [`errors`]: library errors as `ridelab.ScenarioError` (bad input, with `.file`,
@@ -18,6 +19,7 @@
 
 mod batch;
 mod compare;
+mod design;
 mod distributed;
 mod errors;
 mod linear;
@@ -39,6 +41,8 @@ fn _ridelab(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<linear::LinearModel>()?;
     m.add_class::<batch::BatchResult>()?;
     m.add_function(wrap_pyfunction!(batch::batch, m)?)?;
+    m.add_class::<design::LqrDesign>()?;
+    m.add_function(wrap_pyfunction!(design::design_lqr, m)?)?;
     m.add_class::<distributed::BatchSession>()?;
     m.add_function(wrap_pyfunction!(distributed::run_chunk, m)?)?;
     m.add_class::<sweep::SweepResult>()?;

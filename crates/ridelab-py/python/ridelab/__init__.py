@@ -35,6 +35,7 @@ from ._ridelab import (  # noqa: F401
     sweep,
 )
 from ._batch import MonteCarloResult, batch, montecarlo  # noqa: F401
+from . import design  # noqa: F401
 
 __all__ = [
     "BatchResult",
@@ -51,6 +52,7 @@ __all__ = [
     "__version__",
     "batch",
     "compare",
+    "design",
     "montecarlo",
     "run_chunk",
     "sweep",

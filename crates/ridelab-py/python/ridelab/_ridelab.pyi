@@ -171,3 +171,27 @@ class CompareResult:
 
 def compare(path: _Path) -> CompareResult:
     """Runs a comparison study as `ridelab compare` does."""
+
+class LqrDesign:
+    """An LQR design u = -K x with its verification."""
+
+    states: List[str]
+    inputs: List[str]
+    K: Any
+    P: Any
+    Q: Any
+    R: Any
+    N: Any
+    A: Any
+    B: Any
+    closed_loop_eigenvalues: List[complex]
+    riccati_residual: float
+    newton_kleinman_steps: int
+
+def design_lqr(
+    scenario: Scenario,
+    outputs: Optional[Dict[str, float]] = None,
+    states: Optional[Dict[str, float]] = None,
+    input_weight: Optional[float] = None,
+) -> LqrDesign:
+    """The LQR design of a scenario's model (ridelab.design.lqr wraps it)."""
