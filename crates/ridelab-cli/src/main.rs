@@ -108,6 +108,16 @@ enum Command {
         #[arg(long)]
         threads: Option<usize>,
     },
+    /// Minimise a metric expression (CMA-ES, Nelder–Mead) or find a Pareto front
+    /// (NSGA-II) over parameter paths, resumable: evaluations.csv/.parquet,
+    /// optimization.json, best.toml or pareto.csv, plots, report.html.
+    Optimize {
+        study: PathBuf,
+        #[command(flatten)]
+        out: OutArgs,
+        #[arg(long)]
+        threads: Option<usize>,
+    },
     /// Vary parameters (in parallel) and tabulate the metrics of every run.
     Sweep {
         sweep: PathBuf,
@@ -301,6 +311,11 @@ fn main() -> ExitCode {
                 commands::batch::Kind::MonteCarlo,
                 threads,
             ),
+            Command::Optimize {
+                study,
+                out,
+                threads,
+            } => commands::optimize::cmd(&study, &out.dir(&study), threads),
             Command::Sweep { sweep, out } => commands::sweep::cmd(&sweep, &out.dir(&sweep)),
             Command::Ts { command } => match command {
                 TsCommand::Build { model, out, set } => {

@@ -5,37 +5,11 @@
 #![allow(clippy::unwrap_used)]
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .canonicalize()
-        .unwrap()
-}
-
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new(test: &str) -> Self {
-        let p = std::env::temp_dir().join(format!("ridelab-batch-{}-{test}", std::process::id()));
-        if p.exists() {
-            std::fs::remove_dir_all(&p).unwrap();
-        }
-        std::fs::create_dir_all(&p).unwrap();
-        Self(p.canonicalize().unwrap())
-    }
-    fn join(&self, rel: &str) -> PathBuf {
-        self.0.join(rel)
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
+mod common;
+use common::{ok, ridelab, root, stderr, Scratch};
 
 /// A batch of the study 002 quarter car on class C roads, `runs` runs of `duration` s.
 fn batch_file(dir: &Scratch, name: &str, runs: u64, duration: f64, extra: &str) -> PathBuf {
@@ -68,26 +42,6 @@ high = 2400.0
     let p = dir.join(name);
     std::fs::write(&p, text).unwrap();
     p
-}
-
-fn ridelab(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ridelab"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn ok(o: &Output) {
-    assert!(
-        o.status.success(),
-        "exit {:?}\nstderr: {}",
-        o.status,
-        String::from_utf8_lossy(&o.stderr)
-    );
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 const TABLES: [&str; 3] = ["batch.csv", "batch.parquet", "batch.json"];
@@ -175,11 +129,6 @@ fn montecarlo_is_independent_of_threads_and_writes_its_statistics() {
 }
 
 /// Counts complete journal lines.
-fn journal_lines(p: &Path) -> usize {
-    std::fs::read(p)
-        .map(|b| b.iter().filter(|&&c| c == b'\n').count())
-        .unwrap_or(0)
-}
 
 #[test]
 fn a_batch_killed_part_way_resumes_to_the_same_bytes() {
@@ -214,7 +163,7 @@ fn a_batch_killed_part_way_resumes_to_the_same_bytes() {
         // Kill it once about a third of the runs are journaled (header and columns are
         // two more lines).
         let t0 = Instant::now();
-        while journal_lines(&journal) < 2 + runs as usize / 3 {
+        while common::lines(&journal) < 2 + runs as usize / 3 {
             assert!(
                 t0.elapsed() < Duration::from_secs(120),
                 "the batch did not progress"
@@ -228,7 +177,7 @@ fn a_batch_killed_part_way_resumes_to_the_same_bytes() {
         child.kill().unwrap(); // SIGKILL
         child.wait().unwrap();
         assert!(!out.exists(), "a killed batch left an output");
-        let kept = journal_lines(&journal) - 2;
+        let kept = common::lines(&journal) - 2;
         assert!(kept < runs as usize, "killed after the last run");
         let o = ridelab(&[
             "batch",
@@ -348,7 +297,7 @@ fn failed_runs_are_rows_and_bad_files_are_refused_with_their_key() {
         .unwrap();
     let j3 = s.join(".o3.journal");
     let t0 = Instant::now();
-    while journal_lines(&j3) < 4 && t0.elapsed() < Duration::from_secs(60) {
+    while common::lines(&j3) < 4 && t0.elapsed() < Duration::from_secs(60) {
         std::thread::sleep(Duration::from_millis(5));
     }
     child.kill().unwrap();

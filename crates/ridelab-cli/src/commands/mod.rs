@@ -7,6 +7,7 @@ pub mod design;
 pub mod fis;
 pub mod freq;
 pub mod linear;
+pub mod optimize;
 pub mod run;
 pub mod sweep;
 pub mod train;

@@ -69,6 +69,9 @@ pub struct Series {
     pub label: String,
     pub x: Vec<f64>,
     pub y: Vec<f64>,
+    /// Drawn as separate markers (a scatter plot: evaluations of an optimiser) rather
+    /// than as a line.
+    pub markers: bool,
 }
 
 impl Series {
@@ -77,6 +80,15 @@ impl Series {
             label: label.into(),
             x,
             y,
+            markers: false,
+        }
+    }
+
+    /// A series of unconnected points.
+    pub fn points(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>) -> Self {
+        Series {
+            markers: true,
+            ..Series::new(label, x, y)
         }
     }
 }
@@ -372,10 +384,13 @@ struct PanelJob<'a> {
     y_label: &'a str,
     y_span: Span,
     y_ticks: Ticks,
-    /// (label, drawn points in axis space) per series.
-    lines: Vec<(&'a str, Vec<(f64, f64)>)>,
+    /// (label, drawn points in axis space, markers rather than a line) per series.
+    lines: Vec<DrawnSeries<'a>>,
     legend: Option<Corner>,
 }
+
+/// A series as drawn: its label, its points in axis space, and whether they are markers.
+type DrawnSeries<'a> = (&'a str, Vec<(f64, f64)>, bool);
 
 fn prepare_single(spec: &PlotSpec, size: (u32, u32)) -> Result<Job<'_>, PlotError> {
     prepare(
@@ -569,23 +584,23 @@ fn prepare<'a>(
         .zip(y_spans.into_iter().zip(y_ticks))
         .enumerate()
     {
-        let lines: Vec<(&str, Vec<(f64, f64)>)> = spec
+        let lines: Vec<DrawnSeries> = spec
             .series
             .iter()
             .zip(lines)
             .map(|(s, pts)| {
-                let pts = if pts.len() > DECIMATE_ABOVE {
+                let pts = if pts.len() > DECIMATE_ABOVE && !s.markers {
                     scale::decimate(&pts, x_span, plot_width)
                 } else {
                     pts
                 };
-                (s.label.as_str(), pts)
+                (s.label.as_str(), pts, s.markers)
             })
             .collect();
 
         let legend = if lines.len() > 1 {
             let mut text_w = 0;
-            for (label, _) in &lines {
+            for (label, _, _) in &lines {
                 text_w = text_w.max(text_size(LEGEND_PT, label)?.0);
             }
             let (_, line_h) = text_size(LEGEND_PT, "Xg")?;
@@ -594,7 +609,8 @@ fn prepare<'a>(
             let legend_h = (f64::from(line_h) * (1.25 * (n - 1.0) + 1.0)).ceil()
                 + f64::from(2 * LEGEND_MARGIN + 5);
             let approx_plot_h = f64::from(panel_height.saturating_sub(80).max(50));
-            let polylines: Vec<&[(f64, f64)]> = lines.iter().map(|(_, p)| p.as_slice()).collect();
+            let polylines: Vec<&[(f64, f64)]> =
+                lines.iter().map(|(_, p, _)| p.as_slice()).collect();
             Some(scale::pick_legend_corner(
                 &polylines,
                 x_span,
@@ -815,9 +831,19 @@ where
         .map_err(render_err)?;
 
     let with_legend = panel.legend.is_some();
-    for (i, (label, points)) in panel.lines.iter().enumerate() {
+    for (i, (label, points, markers)) in panel.lines.iter().enumerate() {
         let color = PALETTE[i % PALETTE.len()];
         let style = color.stroke_width(LINE_WIDTH);
+        if *markers {
+            let anno = chart
+                .draw_series(points.iter().map(|p| Circle::new(*p, 3, color.filled())))
+                .map_err(render_err)?;
+            if with_legend && !label.is_empty() {
+                anno.label(*label)
+                    .legend(move |(x, y)| Circle::new((x + 10, y), 3, color.filled()));
+            }
+            continue;
+        }
         if points.len() == 1 {
             // A single point has no line; mark it so it is visible.
             chart
@@ -1169,7 +1195,7 @@ mod tests {
         // Generous bound for an unoptimised build on a busy machine.
         assert!(elapsed.as_secs_f64() < 20.0, "took {elapsed:?}");
         let job = prepare_single(&spec, DEFAULT_SIZE).expect("prepare");
-        for (_, pts) in &job.panels[0].lines {
+        for (_, pts, _) in &job.panels[0].lines {
             assert!(
                 pts.len() < 4 * 1000 && pts.len() < n as usize,
                 "{}",

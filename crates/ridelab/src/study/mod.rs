@@ -15,6 +15,7 @@
 
 pub mod batch;
 pub mod compare;
+pub mod optimize;
 pub mod plan;
 pub mod run;
 pub mod sweep;

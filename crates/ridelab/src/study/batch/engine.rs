@@ -78,7 +78,12 @@ pub struct RunOutcome {
 /// Runs run `run` of the plan: its parameters drawn, its scenario built and simulated.
 /// A failure is an outcome with an error, never an `Err`.
 pub fn run_one(plan: &BatchPlan, run: u64) -> RunOutcome {
-    let params = plan.draw(run);
+    run_with(plan, run, plan.draw(run))
+}
+
+/// Runs the plan's scenario on stream `run` (or 0 with `road = "common"`) with the given
+/// parameter values (an optimiser's point rather than a draw).
+pub fn run_with(plan: &BatchPlan, run: u64, params: Vec<f64>) -> RunOutcome {
     let mut record = RunRecord {
         run,
         params: params.clone(),
@@ -137,11 +142,17 @@ impl Session {
     /// a journal of another batch); rows of runs beyond a lowered `runs` stay in the
     /// journal but not in the result.
     pub fn open(plan: &BatchPlan, journal: Option<&Path>) -> Result<Self> {
+        Self::open_as(plan, journal, &plan.fingerprint())
+    }
+
+    /// As [`Session::open`], with the journal identified by `fingerprint` rather than the
+    /// plan's own (an optimisation adds its settings to it).
+    pub fn open_as(plan: &BatchPlan, journal: Option<&Path>, fingerprint: &str) -> Result<Self> {
         let parameters: Vec<String> = plan.parameters.iter().map(|p| p.path.clone()).collect();
         let total = plan.runs();
         let (journal, contents) = match journal {
             Some(p) => {
-                let (j, c) = Journal::open(p, &plan.fingerprint(), &parameters)?;
+                let (j, c) = Journal::open(p, fingerprint, &parameters)?;
                 (Some(j), c)
             }
             None => (None, Default::default()),
@@ -180,6 +191,16 @@ impl Session {
     /// Rows read back from the journal when the session opened.
     pub fn resumed(&self) -> u64 {
         self.resumed
+    }
+
+    /// The rows placed so far, in the order they were placed (resumed ones first).
+    pub fn rows(&self) -> &[RunRecord] {
+        &self.rows
+    }
+
+    /// The kept metrics (name, unit), fixed by the first successful run.
+    pub fn columns(&self) -> Option<&[(String, String)]> {
+        self.columns.as_deref()
     }
 
     /// Whether run `run` has a row.

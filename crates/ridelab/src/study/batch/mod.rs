@@ -23,5 +23,5 @@ pub mod statistics;
 pub mod table;
 
 pub use distribution::Distribution;
-pub use engine::{run, run_one, BatchOptions, BatchResult, RunOutcome, Session};
+pub use engine::{run, run_one, run_with, BatchOptions, BatchResult, RunOutcome, Session};
 pub use plan::{BatchPlan, BatchSpec, RoadStreams};

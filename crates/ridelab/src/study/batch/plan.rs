@@ -426,6 +426,31 @@ impl BatchPlan {
         })
     }
 
+    /// The base scenario's own value at a parameter path (after presets and `set`), if
+    /// it holds a number there.
+    pub fn base_value(&self, path: &str) -> Option<f64> {
+        match path::get(&self.base_tree, path) {
+            Ok(Some(toml::Value::Float(v))) => Some(*v),
+            Ok(Some(toml::Value::Integer(v))) => Some(*v as f64),
+            _ => None,
+        }
+    }
+
+    /// The base scenario tree with the given parameter values set: run `values` as a
+    /// scenario file of its own (e.g. an optimiser's best design).
+    pub fn tree_with(&self, values: &[f64]) -> Result<toml::Value> {
+        let mut tree = self.base_tree.clone();
+        for (p, v) in self.parameters.iter().zip(values) {
+            let value = if p.integer && v.abs() < 9.0e15 {
+                toml::Value::Integer(*v as i64)
+            } else {
+                toml::Value::Float(*v)
+            };
+            apply_override(&mut tree, &p.path, value)?;
+        }
+        Ok(tree)
+    }
+
     /// Whether a metric is kept.
     pub fn keeps(&self, metric: &str) -> bool {
         match &self.metric_patterns {
