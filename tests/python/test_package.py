@@ -169,6 +169,68 @@ def test_design_lqr_equals_the_cli_and_python_control():
         ridelab.design.lqr(ridelab.Scenario.from_file(BUMP), outputs={"body.heave_acc": 1.0})
 
 
+def optimize_file(tmp_path, method="cma-es", evaluations=40):
+    scenario = ROOT / "studies" / "model-comparison" / "quarter-random.toml"
+    objective = (
+        'objective = "body.heave_acc.wk_rms"'
+        if method != "nsga2"
+        else 'objectives = ["body.heave_acc.wk_rms", "wheel.tire_force.rel_rms"]\npopulation = 8'
+    )
+    p = tmp_path / f"{method}.toml"
+    p.write_text(
+        f"""schema_version = 1
+scenario = "{scenario}"
+seed = 5
+[set]
+"road.profile.class" = "C"
+"simulation.duration" = 2.0
+[[parameter]]
+path = "vehicle.corner_defaults.damper.coefficient"
+low = 200.0
+high = 8000.0
+scale = "log"
+[optimize]
+method = "{method}"
+{objective}
+constraints = ["wheel.travel.peak <= 0.08"]
+max_evaluations = {evaluations}
+"""
+    )
+    return p
+
+
+def test_optimize_equals_ridelab_optimize(tmp_path):
+    f = optimize_file(tmp_path)
+    out = tmp_path / "out"
+    cli("optimize", f, "--out", out)
+    doc = json.loads((out / "optimization.json").read_text())
+    with open(out / "evaluations.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    r = ridelab.optimize(f, threads=2)
+    assert r.termination == doc["termination"] and r.generations == doc["generations"]
+    assert r.best["evaluation"] == doc["best"]["evaluation"]
+    assert r.best["parameters"] == doc["best"]["parameters"]
+    assert r.best["objectives"] == doc["best"]["objectives"]
+    assert r.best["metrics"] == doc["best"]["metrics"]
+    assert r.baseline["parameters"] == doc["baseline"]["parameters"]
+    # Every evaluation's objective equals the CLI table's (the baseline is the last row).
+    cli_obj = [float(x["objective"]) if x["objective"] else np.inf for x in rows]
+    assert list(r.objectives[:, 0]) == cli_obj
+    assert len(r.evaluations) == len(rows) == 41
+    # The best design as a scenario reproduces its metrics.
+    again = r.best_scenario().run()
+    assert again.metrics["body.heave_acc.wk_rms"] == r.best["objectives"][0]
+    assert again.metrics["wheel.travel.peak"] <= 0.08
+    front = ridelab.optimize(optimize_file(tmp_path, "nsga2", 24)).front
+    assert len(front) >= 2 and all(p["feasible"] for p in front)
+    assert all(a["objectives"][0] <= b["objectives"][0] for a, b in zip(front, front[1:]))
+    bad = tmp_path / "bad.toml"
+    bad.write_text(f.read_text().replace('"body.heave_acc.wk_rms"', '"body.heave_acc.wk_rms +"'))
+    with pytest.raises(ridelab.ScenarioError) as e:
+        ridelab.optimize(bad)
+    assert e.value.path == "optimize.objective"
+
+
 def batch_file(tmp_path, runs=16):
     scenario = ROOT / "studies" / "model-comparison" / "quarter-random.toml"
     p = tmp_path / "b.toml"

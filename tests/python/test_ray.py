@@ -164,3 +164,47 @@ def test_errors_are_clear(cluster, tmp_path):
     # What finished is kept; the same call without the fault completes the batch.
     r = ridelab.batch(f, journal=journal, backend="ray", chunk_size=3)
     assert r.complete and 0 < r.resumed < 12
+
+
+def test_optimize_on_ray_equals_local_even_with_a_killed_worker(cluster, tmp_path):
+    f = tmp_path / "o.toml"
+    f.write_text(
+        f"""schema_version = 1
+scenario = "{SCENARIO}"
+seed = 5
+[set]
+"road.profile.class" = "C"
+"simulation.duration" = 2.0
+[[parameter]]
+path = "vehicle.corner_defaults.damper.coefficient"
+low = 200.0
+high = 8000.0
+scale = "log"
+[[parameter]]
+path = "vehicle.corner_defaults.spring.stiffness"
+low = 10000.0
+high = 40000.0
+[optimize]
+method = "nsga2"
+objectives = ["body.heave_acc.wk_rms", "wheel.tire_force.rel_rms"]
+constraints = ["wheel.travel.peak <= 0.08"]
+population = 8
+max_evaluations = 32
+"""
+    )
+    local = ridelab.optimize(f)
+    marks = tmp_path / "marks"
+    marks.mkdir()
+
+    def dies_once(payload, asks, threads):
+        mark = marks / str(asks[0][0])
+        if asks[0][0] == 8 and not mark.exists():
+            mark.touch()
+            os.kill(os.getpid(), signal.SIGKILL)
+        return ridelab.run_chunk_at(payload, asks, threads)
+
+    r = ridelab.optimize(f, backend="ray", chunk_size=3, task=dies_once)
+    assert (marks / "8").exists()
+    assert r.objectives.tobytes() == local.objectives.tobytes()
+    assert [p["evaluation"] for p in r.front] == [p["evaluation"] for p in local.front]
+    assert r.termination == local.termination

@@ -192,3 +192,28 @@ pub fn run_chunk<'py>(
         .map_err(to_py)?;
     Ok(PyBytes::new(py, &bytes))
 }
+
+/// Runs the given (run, [values]) pairs of a batch payload (an optimiser's points rather
+/// than draws) on `threads` threads, the GIL released; their rows as an Arrow IPC stream,
+/// as `run_chunk`.
+#[pyfunction]
+#[pyo3(signature = (payload, asks, threads=1))]
+pub fn run_chunk_at<'py>(
+    py: Python<'py>,
+    payload: &str,
+    asks: Vec<(u64, Vec<f64>)>,
+    threads: usize,
+) -> PyResult<Bound<'py, PyBytes>> {
+    if threads == 0 {
+        return Err(PyValueError::new_err("threads: allowed: 1 or more"));
+    }
+    let pool = pool(threads)?;
+    let bytes = py
+        .detach(|| {
+            let plan = plan_of(payload)?;
+            let outcomes = pool.install(|| chunk::run_chunk_with(&plan, &asks))?;
+            chunk::encode(&plan, &outcomes)
+        })
+        .map_err(to_py)?;
+    Ok(PyBytes::new(py, &bytes))
+}

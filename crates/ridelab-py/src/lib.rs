@@ -10,6 +10,8 @@
 //! - [`distributed`]: `BatchSession` and `run_chunk`, a batch's runs done elsewhere (the
 //!   Ray backend, python/ridelab/_ray.py) and placed by the driver;
 //! - [`design`]: `ridelab.design.lqr(...)`, the LQR gain with its verification;
+//! - [`optimize`]: `ridelab.optimize(...)`, the optimiser of `ridelab optimize`, its
+//!   generations evaluated here or by a Python callable (Ray);
 //! - [`compare`]: `ridelab.compare(...)`, comparison.csv as arrays and every run;
 //! - [`sweep`]: `ridelab.sweep(...)`, results.csv as arrays and every run's recording;
 //! - [`errors`]: library errors as `ridelab.ScenarioError` (bad input, with `.file`,
@@ -23,6 +25,7 @@ mod design;
 mod distributed;
 mod errors;
 mod linear;
+mod optimize;
 mod result;
 mod scenario;
 mod sweep;
@@ -45,6 +48,9 @@ fn _ridelab(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(design::design_lqr, m)?)?;
     m.add_class::<distributed::BatchSession>()?;
     m.add_function(wrap_pyfunction!(distributed::run_chunk, m)?)?;
+    m.add_function(wrap_pyfunction!(distributed::run_chunk_at, m)?)?;
+    m.add_class::<optimize::OptimizeResult>()?;
+    m.add_function(wrap_pyfunction!(optimize::optimize, m)?)?;
     m.add_class::<sweep::SweepResult>()?;
     m.add_class::<compare::CompareResult>()?;
     m.add_function(wrap_pyfunction!(compare::compare, m)?)?;

@@ -30,11 +30,13 @@ from ._ridelab import (  # noqa: F401
     SimulationError,
     SweepResult,
     __version__,
+    OptimizeResult,
     compare,
     run_chunk,
+    run_chunk_at,
     sweep,
 )
-from ._batch import MonteCarloResult, batch, montecarlo  # noqa: F401
+from ._batch import MonteCarloResult, batch, montecarlo, optimize  # noqa: F401
 from . import design  # noqa: F401
 
 __all__ = [
@@ -54,6 +56,9 @@ __all__ = [
     "compare",
     "design",
     "montecarlo",
+    "optimize",
+    "OptimizeResult",
     "run_chunk",
+    "run_chunk_at",
     "sweep",
 ]

@@ -90,3 +90,45 @@ def montecarlo(path, journal=None, threads: Optional[int] = None, **options) -> 
     `ridelab montecarlo` writes. Takes batch()'s options (backend="ray" included)."""
     b = batch(path, journal, threads, **options)
     return MonteCarloResult(batch=b, statistics=b.statistics())
+
+
+def optimize(
+    path,
+    journal=None,
+    threads: Optional[int] = None,
+    *,
+    backend: str = "local",
+    chunk_size: Optional[int] = None,
+    threads_per_task: int = 1,
+    max_retries: int = 3,
+    task: Optional[Callable[[str, list, int], bytes]] = None,
+) -> "_ridelab.OptimizeResult":
+    """Runs the optimisation file at `path` (docs/scenarios.md, "Optimisation") as
+    `ridelab optimize` does and returns its OptimizeResult (best, baseline, front,
+    evaluations, objectives, best_scenario()).
+
+    journal: a file recording every evaluation; a later call continues by replay.
+    backend: "local" evaluates each generation on this machine's threads (`threads`);
+        "ray" evaluates it as Ray tasks (chunk_size, threads_per_task, max_retries and
+        task as for batch(); `task(payload, asks, threads) -> bytes` defaults to
+        ridelab.run_chunk_at).
+
+    The result depends only on the file: not on the backend or thread count.
+    """
+    if backend == "local":
+        if chunk_size is not None or task is not None:
+            raise ValueError("chunk_size and task are options of backend='ray'")
+        return _ridelab.optimize(path, journal, threads, None)
+    if backend == "ray":
+        if threads is not None:
+            raise ValueError("threads is an option of backend='local'; use threads_per_task")
+        from ._ray import ray_evaluator
+
+        evaluate = ray_evaluator(
+            chunk_size=chunk_size,
+            threads_per_task=threads_per_task,
+            max_retries=max_retries,
+            task=task,
+        )
+        return _ridelab.optimize(path, journal, None, evaluate)
+    raise ValueError(f"backend: {backend!r} is not a backend; allowed: {', '.join(BACKENDS)}")

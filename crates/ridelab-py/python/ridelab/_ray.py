@@ -26,6 +26,11 @@ def run_task(payload: str, runs: list, threads: int) -> bytes:
     return _ridelab.run_chunk(payload, runs, threads)
 
 
+def run_task_at(payload: str, asks: list, threads: int) -> bytes:
+    """What one Ray task of an optimiser's generation does: ridelab.run_chunk_at."""
+    return _ridelab.run_chunk_at(payload, asks, threads)
+
+
 def default_chunk_size(pending: int, slots: int) -> int:
     """About four chunks per task slot of the cluster (so that a slow node or a retried
     task delays the end little), at most MAX_CHUNK runs, at least one."""
@@ -100,3 +105,43 @@ def batch_on_ray(
         session.sync()
         raise
     return session.finish()
+
+
+def ray_evaluator(
+    *,
+    chunk_size: Optional[int] = None,
+    threads_per_task: int = 1,
+    max_retries: int = 3,
+    task: Optional[Callable[[str, list, int], bytes]] = None,
+):
+    """An `evaluate(payload, asks) -> [bytes]` for ridelab.optimize that runs each
+    generation's evaluations as Ray tasks (chunks of `chunk_size`, default about four
+    per task slot) and returns their Arrow tables once all have finished. A task whose
+    worker dies is retried by Ray; an error a task raises ends the optimisation (the
+    journal keeps what finished)."""
+    import ray
+
+    if chunk_size is not None and chunk_size < 1:
+        raise ValueError("chunk_size: allowed: 1 or more")
+    if not ray.is_initialized():
+        ray.init()
+    remote = ray.remote(task or run_task_at).options(
+        num_cpus=threads_per_task, max_retries=max_retries
+    )
+    state = {}
+
+    def evaluate(payload, asks):
+        if state.get("payload") != payload:
+            state["payload"], state["ref"] = payload, ray.put(payload)
+        cpus = int(ray.cluster_resources().get("CPU", 1))
+        size = chunk_size or default_chunk_size(len(asks), cpus // threads_per_task)
+        chunks = [asks[i : i + size] for i in range(0, len(asks), size)]
+        refs = [remote.remote(state["ref"], c, threads_per_task) for c in chunks]
+        try:
+            return ray.get(refs)
+        except BaseException:
+            for r in refs:
+                ray.cancel(r)
+            raise
+
+    return evaluate

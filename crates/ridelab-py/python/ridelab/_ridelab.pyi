@@ -195,3 +195,26 @@ def design_lqr(
     input_weight: Optional[float] = None,
 ) -> LqrDesign:
     """The LQR design of a scenario's model (ridelab.design.lqr wraps it)."""
+
+def run_chunk_at(payload: str, asks: List[Any], threads: int = 1) -> bytes:
+    """Runs (evaluation, [values]) pairs of a batch payload; their rows as an Arrow IPC stream."""
+
+class OptimizeResult:
+    """A finished optimisation: best, baseline, front, evaluations, objectives."""
+
+    best: Optional[Dict[str, Any]]
+    baseline: Optional[Dict[str, Any]]
+    front: List[Dict[str, Any]]
+    objective_names: List[str]
+    evaluations: BatchResult
+    objectives: Any
+    violation: Any
+    termination: str
+    generations: int
+    def best_scenario(self) -> Optional[Scenario]:
+        """The best design as a Scenario, ready to run()."""
+
+def optimize(
+    path: _Path, journal: Optional[_Path] = None, threads: Optional[int] = None, evaluate: Any = None
+) -> OptimizeResult:
+    """Runs an optimisation file (ridelab.optimize wraps it, with backends)."""

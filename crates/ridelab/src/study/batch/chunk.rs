@@ -46,6 +46,31 @@ pub fn run_chunk(plan: &BatchPlan, runs: &[u64]) -> Result<Vec<RunOutcome>> {
     Ok(runs.par_iter().map(|&r| run_one(plan, r)).collect())
 }
 
+/// Runs the given (run, parameter values) pairs of the plan, as an optimiser asks for
+/// them, in parallel on the current rayon pool; the outcomes in the order given.
+pub fn run_chunk_with(plan: &BatchPlan, asks: &[(u64, Vec<f64>)]) -> Result<Vec<RunOutcome>> {
+    use rayon::prelude::*;
+    for (r, v) in asks {
+        if *r >= plan.runs() {
+            return Err(bad(format!(
+                "run {r} is outside the batch; allowed: 0 to {}",
+                plan.runs() - 1
+            )));
+        }
+        if v.len() != plan.parameters.len() || v.iter().any(|x| !x.is_finite()) {
+            return Err(bad(format!(
+                "run {r}: {} parameter values {v:?}; this batch takes {} finite values",
+                v.len(),
+                plan.parameters.len()
+            )));
+        }
+    }
+    Ok(asks
+        .par_iter()
+        .map(|(r, v)| super::engine::run_with(plan, *r, v.clone()))
+        .collect())
+}
+
 /// The outcomes as an Arrow IPC stream (see the module doc).
 pub fn encode(plan: &BatchPlan, outcomes: &[RunOutcome]) -> Result<Vec<u8>> {
     let err = |e: arrow_schema::ArrowError| bad(e.to_string());
