@@ -457,6 +457,8 @@ fn report(
                 sorted.sort_by(f64::total_cmp);
                 let cut = |q: f64| sorted[((sorted.len() - 1) as f64 * q).round() as usize];
                 let (c1, c2) = (cut(1.0 / 3.0), cut(2.0 / 3.0));
+                // Band edges to four significant digits: a legend, not a table.
+                let num = |v: f64| format!("{}", format!("{v:.3e}").parse::<f64>().unwrap_or(v));
                 for (label, lo, hi) in [
                     (
                         format!("front, {name} <= {}", num(c1)),
