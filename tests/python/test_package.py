@@ -231,6 +231,31 @@ def test_optimize_equals_ridelab_optimize(tmp_path):
     assert e.value.path == "optimize.objective"
 
 
+@pytest.mark.parametrize(
+    "study, sets",
+    [("halfcar-mr-ts", {"validation.duration": 0.5}), ("ts-affine-example", {})],
+)
+def test_ts_build_and_validate_equal_ridelab_ts(tmp_path, study, sets):
+    f = ROOT / "studies" / study / "model.toml"
+    args = [a for k, v in sets.items() for a in ("--set", f"{k}={v}")]
+    cli("ts", "build", f, "--out", tmp_path / "b", *args)
+    model = ridelab.ts.build(f, overrides=sets)
+    assert model.to_json() == json.loads((tmp_path / "b" / "ts_model.json").read_text())
+    assert len(model.rules) == 2 ** len(model.premises)
+    r0 = model.rules[0]
+    assert r0["A"].shape == (len(model.states), len(model.states))
+    cli("ts", "validate", f, "--out", tmp_path / "v", *args)
+    want = json.loads((tmp_path / "v" / "validation.json").read_text())
+    got = ridelab.ts.validate(f, overrides=sets)
+    assert set(got) == set(want)
+    for case, run in got.items():
+        assert run["errors"] == want[case], case
+        assert run["nonlinear"].shape == run["ts"].shape == (len(run["names"]), len(run["t"]))
+    if not ridelab.ts.HAS_LMI:
+        with pytest.raises(ridelab.Error, match="lmi"):
+            ridelab.ts.synthesize(f)
+
+
 def batch_file(tmp_path, runs=16):
     scenario = ROOT / "studies" / "model-comparison" / "quarter-random.toml"
     p = tmp_path / "b.toml"

@@ -81,3 +81,9 @@ pub fn to_py(e: LibError) -> PyErr {
         err
     })
 }
+
+/// A capability this build lacks (e.g. the `lmi` feature), as `ridelab.Error`.
+#[allow(dead_code)]
+pub fn unsupported(message: &str) -> PyErr {
+    Error::new_err(message.to_string())
+}

@@ -12,6 +12,8 @@
 //! - [`design`]: `ridelab.design.lqr(...)`, the LQR gain with its verification;
 //! - [`optimize`]: `ridelab.optimize(...)`, the optimiser of `ridelab optimize`, its
 //!   generations evaluated here or by a Python callable (Ray);
+//! - [`ts`]: `ridelab.ts.build / validate / synthesize` (the last with the `lmi`
+//!   feature);
 //! - [`compare`]: `ridelab.compare(...)`, comparison.csv as arrays and every run;
 //! - [`sweep`]: `ridelab.sweep(...)`, results.csv as arrays and every run's recording;
 //! - [`errors`]: library errors as `ridelab.ScenarioError` (bad input, with `.file`,
@@ -29,6 +31,7 @@ mod optimize;
 mod result;
 mod scenario;
 mod sweep;
+mod ts;
 
 use pyo3::prelude::*;
 
@@ -51,6 +54,11 @@ fn _ridelab(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(distributed::run_chunk_at, m)?)?;
     m.add_class::<optimize::OptimizeResult>()?;
     m.add_function(wrap_pyfunction!(optimize::optimize, m)?)?;
+    m.add_class::<ts::TsModel>()?;
+    m.add_function(wrap_pyfunction!(ts::ts_build, m)?)?;
+    m.add_function(wrap_pyfunction!(ts::ts_validate, m)?)?;
+    m.add_function(wrap_pyfunction!(ts::ts_synthesize, m)?)?;
+    m.add("HAS_LMI", cfg!(feature = "lmi"))?;
     m.add_class::<sweep::SweepResult>()?;
     m.add_class::<compare::CompareResult>()?;
     m.add_function(wrap_pyfunction!(compare::compare, m)?)?;

@@ -66,18 +66,9 @@ pub fn build(file: &Path, out: &OutDir, sets: &Overrides) -> CliResult<()> {
 
 /// Error statistics of one channel (validation.json).
 pub(crate) fn errors(nl: &[f64], ts: &[f64]) -> Value {
-    let peak = nl.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-    let n = nl.len().max(1) as f64;
-    let (mut max, mut ss) = (0.0f64, 0.0);
-    for (a, b) in nl.iter().zip(ts) {
-        let e = (a - b).abs();
-        max = max.max(e);
-        ss += e * e;
-    }
-    let rms = (ss / n).sqrt();
-    let rel = |v: f64| if peak > 0.0 { v / peak } else { 0.0 };
-    json!({"peak": peak, "max_abs_error": max, "rms_abs_error": rms,
-           "max_rel_error": rel(max), "rms_rel_error": rel(rms)})
+    let e = ridelab::study::ts::ChannelError::of(nl, ts);
+    json!({"peak": e.peak, "max_abs_error": e.max_abs_error, "rms_abs_error": e.rms_abs_error,
+           "max_rel_error": e.max_rel_error, "rms_rel_error": e.rms_rel_error})
 }
 
 /// What `ts validate` writes per case (`validation-<case>.csv`) and collects for

@@ -9,7 +9,6 @@ use crate::figures::write_figure;
 use crate::output::{json, num, OutDir, Staging};
 use crate::report::Block;
 use ridelab::ts::study::VehicleTsStudy;
-use ridelab::ts::validate::validate_case;
 use std::path::Path;
 use std::time::Instant;
 
@@ -33,35 +32,23 @@ pub fn build(f: &str, file: &Path, tree: toml::Value, out: &OutDir) -> CliResult
 
 pub fn validate(f: &str, file: &Path, tree: toml::Value, out: &OutDir) -> CliResult<()> {
     let study = load(f, file, tree)?;
-    let v = &study.spec.validation;
     let t0 = Instant::now();
-    let mut runs = Vec::new();
-    for (name, s) in &study.cases {
-        let err = |e| CliError::new(format!("{f} (test `{name}`)"), e);
-        let run = validate_case(
-            &s.model,
-            &study.model,
-            &study.system,
-            &study.command0,
-            v.duration,
-            v.output_rate,
-        )
-        .map_err(err)?;
-        runs.push((name.clone(), run, &study.system.premises));
-        // The paper variant against the same nonlinear motion: its own case.
-        if let Some(p) = &study.paper {
-            let run = validate_case(
-                &s.model,
-                &p.model,
-                &p.system,
-                &study.command0,
-                v.duration,
-                v.output_rate,
-            )
-            .map_err(err)?;
-            runs.push((format!("{name}-paper"), run, &p.system.premises));
-        }
-    }
+    let cases = ridelab::study::ts::validate_vehicle(&study).map_err(|e| CliError::new(f, e))?;
+    let v = &study.spec.validation;
+    let runs: Vec<_> = cases
+        .into_iter()
+        .map(|(name, run)| {
+            let sectors = if name.ends_with("-paper") {
+                study
+                    .paper
+                    .as_ref()
+                    .map_or(&study.system.premises, |p| &p.system.premises)
+            } else {
+                &study.system.premises
+            };
+            (name, run, sectors)
+        })
+        .collect();
     let wall = t0.elapsed().as_secs_f64();
     let stage = Staging::new(out)?;
     let mut outputs = ValidationOutputs::default();

@@ -37,7 +37,7 @@ from ._ridelab import (  # noqa: F401
     sweep,
 )
 from ._batch import MonteCarloResult, batch, montecarlo, optimize  # noqa: F401
-from . import design  # noqa: F401
+from . import design, ts  # noqa: F401
 
 __all__ = [
     "BatchResult",
@@ -61,4 +61,5 @@ __all__ = [
     "run_chunk",
     "run_chunk_at",
     "sweep",
+    "ts",
 ]

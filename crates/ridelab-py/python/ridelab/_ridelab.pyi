@@ -218,3 +218,19 @@ def optimize(
     path: _Path, journal: Optional[_Path] = None, threads: Optional[int] = None, evaluate: Any = None
 ) -> OptimizeResult:
     """Runs an optimisation file (ridelab.optimize wraps it, with backends)."""
+
+HAS_LMI: bool
+
+class TsModel:
+    """A Takagi-Sugeno model: premises, rules with vertex matrices."""
+
+    states: List[str]
+    inputs: List[str]
+    disturbances: List[str]
+    premises: List[Dict[str, Any]]
+    rules: List[Dict[str, Any]]
+    def to_json(self) -> Dict[str, Any]: ...
+
+def ts_build(path: _Path, overrides: Optional[Dict[str, Any]] = None) -> TsModel: ...
+def ts_validate(path: _Path, overrides: Optional[Dict[str, Any]] = None) -> Dict[str, Dict[str, Any]]: ...
+def ts_synthesize(path: _Path, overrides: Optional[Dict[str, Any]] = None) -> Dict[str, Any]: ...

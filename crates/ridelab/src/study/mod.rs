@@ -19,6 +19,7 @@ pub mod optimize;
 pub mod plan;
 pub mod run;
 pub mod sweep;
+pub mod ts;
 pub mod ts_synthesize;
 
 pub use compare::{ComparePlan, CompareSpec, Comparison};
