@@ -26,7 +26,8 @@
 #   fails on one side; 2 for a usage or setup error.
 #
 # Which command reads a file is decided by its content (tomllib, scripts/regress_diff.py):
-#   [[config]] -> compare; [[parameter]] -> sweep; [damper] + [test] -> characterize;
+#   [[config]] -> compare; [optimize] + [[parameter]] -> optimize; runs + scenario ->
+#   montecarlo; [[parameter]] -> sweep; [damper] + [test] -> characterize;
 #   [[inputs]] + [[outputs]] (a FIS) -> fis surface (needs exactly two inputs);
 #   [model] + [[tests]] (a T-S study) -> ts build, ts validate, and ts synthesize if it
 #   has [synthesis]; [[case]] + [network] + [training] -> train nn; [[case]] + [pid] +
@@ -83,7 +84,7 @@ run_one() {
     stdout_to="$logs/$cmd.stdout"
     local -a args
     case $cmd in
-        run | freq | compare | sweep | characterize) args=("$cmd" "$study" --out "$out" --force) ;;
+        run | freq | compare | sweep | characterize | optimize | montecarlo) args=("$cmd" "$study" --out "$out" --force) ;;
         fis-surface) args=(fis surface "$study" --out "$out" --force) ;;
         ts-build) args=(ts build "$study" --out "$out" --force) ;;
         ts-validate) args=(ts validate "$study" --out "$out" --force) ;;

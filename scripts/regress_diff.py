@@ -89,6 +89,10 @@ def classify(doc: dict) -> tuple[list[str], list[str]]:
     skips: list[str] = []
     if is_table_array(doc.get("config")):
         return ["compare"], skips
+    if isinstance(doc.get("optimize"), dict) and is_table_array(doc.get("parameter")):
+        return ["optimize"], skips
+    if "runs" in doc and isinstance(doc.get("scenario"), str):
+        return ["montecarlo"], skips
     if is_table_array(doc.get("parameter")):
         return ["sweep"], skips
     if isinstance(doc.get("damper"), dict) and isinstance(doc.get("test"), dict):
@@ -158,7 +162,7 @@ def slow_reason(path: Path, doc: dict, cmd: str) -> str | None:
             for c in doc.get("config", [])
             if isinstance(c, dict)
         ]
-    elif cmd == "sweep" and isinstance(doc.get("scenario"), str):
+    elif cmd in ("sweep", "optimize", "montecarlo") and isinstance(doc.get("scenario"), str):
         runs = [(path.parent / doc["scenario"], doc.get("set") or {})]
     if any(control_type(f, s) == "mpc" for f, s in runs):
         return "runs the MPC controller, a QP per sample"
