@@ -198,13 +198,15 @@ max_evaluations = 32
 
     def dies_once(payload, asks, threads):
         mark = marks / str(asks[0][0])
-        if asks[0][0] == 8 and not mark.exists():
+        # Evaluations are runs 1 to 32 (run 0 is the baseline): the second generation's
+        # chunks start at runs 9, 12 and 15.
+        if asks[0][0] == 12 and not mark.exists():
             mark.touch()
             os.kill(os.getpid(), signal.SIGKILL)
         return ridelab.run_chunk_at(payload, asks, threads)
 
     r = ridelab.optimize(f, backend="ray", chunk_size=3, task=dies_once)
-    assert (marks / "8").exists()
+    assert (marks / "12").exists()
     assert r.objectives.tobytes() == local.objectives.tobytes()
     assert [p["evaluation"] for p in r.front] == [p["evaluation"] for p in local.front]
     assert r.termination == local.termination

@@ -247,7 +247,6 @@ pub fn batch(
         .build()
         .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
     let stop = AtomicBool::new(false);
-    let done = AtomicBool::new(false);
     let mut interrupted = None;
     let result = std::thread::scope(|scope| {
         let worker = scope.spawn(|| {
@@ -261,11 +260,12 @@ pub fn batch(
                     },
                 )
             });
-            done.store(true, Ordering::Release);
             r
         });
         // This thread keeps the GIL only to look for Ctrl-C every 50 ms.
-        while !done.load(Ordering::Acquire) {
+        // Until the worker ends, however it ends (a panic too: a flag set after the
+        // work would never be set).
+        while !worker.is_finished() {
             if let Err(e) = py.check_signals() {
                 stop.store(true, Ordering::Relaxed);
                 interrupted.get_or_insert(e);

@@ -198,7 +198,6 @@ pub fn optimize(
             Ok(outcomes)
         };
     let stop = AtomicBool::new(false);
-    let done = AtomicBool::new(false);
     let mut interrupted = None;
     let result = std::thread::scope(|scope| {
         let worker = scope.spawn(|| {
@@ -217,10 +216,11 @@ pub fn optimize(
                     },
                 )
             });
-            done.store(true, Ordering::Release);
             r
         });
-        while !done.load(Ordering::Acquire) {
+        // Until the worker ends, however it ends (a panic too: a flag set after the
+        // work would never be set).
+        while !worker.is_finished() {
             if let Err(e) = py.check_signals() {
                 stop.store(true, Ordering::Relaxed);
                 interrupted.get_or_insert(e);

@@ -175,6 +175,28 @@ fn a_stopped_optimisation_resumes_to_the_uninterrupted_result() {
     assert_eq!(timeless(&resumed), timeless(&whole));
     assert_eq!(resumed.best, whole.best);
     assert_eq!(resumed.termination, whole.termination);
+    // An interrupted optimisation continued with a larger budget is the larger one's.
+    let body = |n: &str| {
+        format!(
+            "{DAMPER}{}",
+            COMFORT.replace("METHOD", "cma-es").replace("120", n)
+        )
+    };
+    let f = write("resume-grow", &body("40"));
+    let small = OptimizePlan::new(ridelab::study::load(&f).unwrap(), &f).unwrap();
+    let journal = dir("resume-grow-journal").join("j");
+    run(&small, Some(&journal), Some(12));
+    std::fs::write(
+        &f,
+        std::fs::read_to_string(&f)
+            .unwrap()
+            .replace("max_evaluations = 40", "max_evaluations = 72"),
+    )
+    .unwrap();
+    let grown = OptimizePlan::new(ridelab::study::load(&f).unwrap(), &f).unwrap();
+    let continued = run(&grown, Some(&journal), None);
+    assert!(continued.evaluations.resumed > 0);
+    assert_eq!(timeless(&continued), timeless(&run(&grown, None, None)));
     // A journal of another optimisation (another objective) is refused.
     let other = plan(
         "resume-other",
@@ -253,6 +275,9 @@ fn bad_files_are_refused_by_key() {
         (format!("{DAMPER}[optimize]\nobjective = \"a\"\nconstraints = [\"a < 1\"]\nmax_evaluations = 5\n"), "optimize.constraints[0]"),
         ("[[parameter]]\npath = \"vehicle.body.mass\"\nlow = 0.0\nhigh = 10.0\nscale = \"log\"\n[optimize]\nobjective = \"a\"\nmax_evaluations = 5\n".to_string(), "parameter[0].low"),
         ("[[parameter]]\npath = \"vehicle.body.mass\"\nlow = 5.0\nhigh = 1.0\n[optimize]\nobjective = \"a\"\nmax_evaluations = 5\n".to_string(), "parameter[0].high"),
+        (format!("{DAMPER}[optimize]\nmethod = \"nsga2\"\nobjectives = [\"a\", \"b\"]\nmax_evaluations = 30\n"), "optimize.max_evaluations: 30 is less than the first generation (40 evaluations)"),
+        (format!("{DAMPER}[optimize]\nobjective = \"a\"\npopulation = 1000000000000\nmax_evaluations = 50\n"), "optimize.max_evaluations: 50 is less than the first generation"),
+        (format!("{DAMPER}[optimize]\nmethod = \"nelder-mead\"\nobjective = \"a\"\nstep = 0.8\nmax_evaluations = 50\n"), "optimize.step"),
     ];
     for (k, (body, want)) in cases.iter().enumerate() {
         let f = write(&format!("bad{k}"), body);

@@ -230,8 +230,9 @@ pub fn cmd(file: &Path, out: &OutDir, threads: Option<usize>) -> CliResult<()> {
     let _ = std::fs::remove_file(&journal);
     let sim: f64 = evals.rows.iter().map(|r| r.simulated_s).sum();
     eprintln!(
-        "{} evaluations ({} failed, {} from the journal), {} generations: {}; {:.1} s simulated in {wall:.3} s wall (aggregate real-time factor {:.0} on {} threads)",
-        evals.rows.len(),
+        "{} evaluations{} ({} failed, {} from the journal), {} generations: {}; {:.1} s simulated in {wall:.3} s wall (aggregate real-time factor {:.0} on {} threads)",
+        evals.rows.len() - usize::from(result.baseline.is_some()),
+        if result.baseline.is_some() { " and the baseline" } else { "" },
         evals.failed(),
         evals.resumed,
         result.generations,
@@ -428,7 +429,7 @@ fn report(
         } else {
             plan.constraints
                 .first()
-                .and_then(|c| c.lhs.metrics().first().cloned())
+                .and_then(|c| c.metrics().first().cloned())
                 .map(|m| {
                     let v = r
                         .front
@@ -451,7 +452,9 @@ fn report(
                     .collect(),
             ));
         match color {
-            Some((name, values)) if r.front.len() >= 3 => {
+            Some((name, values))
+                if r.front.len() >= 3 && values.iter().filter(|v| v.is_finite()).count() >= 3 =>
+            {
                 let mut sorted: Vec<f64> =
                     values.iter().copied().filter(|v| v.is_finite()).collect();
                 sorted.sort_by(f64::total_cmp);
@@ -512,8 +515,16 @@ fn report(
                 ));
             }
         }
-        blocks.push(Block::Heading("Pareto front".into()));
-        blocks.push(Block::Svg(write_plot(stage, "pareto", &spec)?));
+        // Nothing feasible (or only a baseline): no plot rather than an empty one.
+        spec.series.retain(|s| !s.x.is_empty());
+        if !feasible.is_empty() {
+            blocks.push(Block::Heading("Pareto front".into()));
+            blocks.push(Block::Svg(write_plot(stage, "pareto", &spec)?));
+        } else {
+            blocks.push(Block::Paragraph(
+                "No evaluation met every constraint: there is no front.".into(),
+            ));
+        }
     }
     Ok(blocks)
 }

@@ -37,14 +37,10 @@ pub fn validate(f: &str, file: &Path, tree: toml::Value, out: &OutDir) -> CliRes
     let v = &study.spec.validation;
     let runs: Vec<_> = cases
         .into_iter()
-        .map(|(name, run)| {
-            let sectors = if name.ends_with("-paper") {
-                study
-                    .paper
-                    .as_ref()
-                    .map_or(&study.system.premises, |p| &p.system.premises)
-            } else {
-                &study.system.premises
+        .map(|(name, run, paper)| {
+            let sectors = match (&study.paper, paper) {
+                (Some(p), true) => &p.system.premises,
+                _ => &study.system.premises,
             };
             (name, run, sectors)
         })

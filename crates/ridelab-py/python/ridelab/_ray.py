@@ -123,6 +123,10 @@ def ray_evaluator(
 
     if chunk_size is not None and chunk_size < 1:
         raise ValueError("chunk_size: allowed: 1 or more")
+    if threads_per_task < 1:
+        raise ValueError("threads_per_task: allowed: 1 or more")
+    if max_retries < 0:
+        raise ValueError("max_retries: allowed: 0 or more")
     if not ray.is_initialized():
         ray.init()
     remote = ray.remote(task or run_task_at).options(

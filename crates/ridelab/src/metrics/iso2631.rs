@@ -437,6 +437,60 @@ impl WeightingFilter {
     /// Errors: `signal` empty, or a non-finite sample (path `signal[i]`).
     pub fn apply(&self, samples: &[f64]) -> Result<Vec<f64>> {
         validate_signal(samples)?;
+        // The weightings' orders, with the order known to the compiler: the same
+        // operations in the same order (so the same bits) with the loops unrolled.
+        let out = match self.c.len() {
+            2 => self.run::<2>(samples),
+            4 => self.run::<4>(samples),
+            6 => self.run::<6>(samples),
+            8 => self.run::<8>(samples),
+            _ => self.run_any(samples),
+        };
+        if let Some(i) = out.iter().position(|v| !v.is_finite()) {
+            return Err(Error::invalid(
+                format!("signal[{i}]"),
+                "weighted signal overflowed (input magnitude too large)",
+            ));
+        }
+        Ok(out)
+    }
+
+    /// [`WeightingFilter::apply`]'s recursion for a filter of order `N`.
+    fn run<const N: usize>(&self, samples: &[f64]) -> Vec<f64> {
+        let mut phi = [[0.0; N]; N];
+        for (r, row) in phi.iter_mut().zip(self.phi.chunks_exact(N)) {
+            r.copy_from_slice(row);
+        }
+        let (mut g0, mut g1, mut c) = ([0.0; N], [0.0; N], [0.0; N]);
+        g0.copy_from_slice(&self.gamma0);
+        g1.copy_from_slice(&self.gamma1);
+        c.copy_from_slice(&self.c);
+        let mut x = [0.0; N];
+        let mut out = Vec::with_capacity(samples.len());
+        for (k, &u) in samples.iter().enumerate() {
+            let mut y = self.d * u;
+            for i in 0..N {
+                y += c[i] * x[i];
+            }
+            out.push(y);
+            if let Some(&u_next) = samples.get(k + 1) {
+                let du = u_next - u;
+                let mut next = [0.0; N];
+                for i in 0..N {
+                    let mut acc = g0[i] * u + g1[i] * du;
+                    for j in 0..N {
+                        acc += phi[i][j] * x[j];
+                    }
+                    next[i] = acc;
+                }
+                x = next;
+            }
+        }
+        out
+    }
+
+    /// The same recursion for any order.
+    fn run_any(&self, samples: &[f64]) -> Vec<f64> {
         let n = self.c.len();
         let mut x = vec![0.0; n];
         let mut x_next = vec![0.0; n];
@@ -464,13 +518,7 @@ impl WeightingFilter {
                 std::mem::swap(&mut x, &mut x_next);
             }
         }
-        if let Some(i) = out.iter().position(|v| !v.is_finite()) {
-            return Err(Error::invalid(
-                format!("signal[{i}]"),
-                "weighted signal overflowed (input magnitude too large)",
-            ));
-        }
-        Ok(out)
+        out
     }
 }
 

@@ -37,18 +37,20 @@ pub struct ChannelError {
 }
 
 impl ChannelError {
-    /// The errors of `ts` against `nonlinear`, sample by sample.
+    /// The errors of `ts` against `nonlinear`, sample by sample over the samples both
+    /// have. A NaN in either (a diverged run) makes every error NaN rather than hiding.
     pub fn of(nonlinear: &[f64], ts: &[f64]) -> Self {
-        let peak = nonlinear.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        let n = nonlinear.len().max(1) as f64;
+        let n = nonlinear.len().min(ts.len());
+        let peak = nonlinear[..n].iter().fold(0.0f64, |a, v| a.max(v.abs()));
         let (mut max, mut ss) = (0.0f64, 0.0);
-        for (a, b) in nonlinear.iter().zip(ts) {
+        for (a, b) in nonlinear[..n].iter().zip(&ts[..n]) {
             let e = (a - b).abs();
-            max = max.max(e);
+            // f64::max would drop a NaN; keep it.
+            max = if e.is_nan() || e > max { e } else { max };
             ss += e * e;
         }
-        let rms = (ss / n).sqrt();
-        let rel = |v: f64| if peak > 0.0 { v / peak } else { 0.0 };
+        let rms = (ss / n.max(1) as f64).sqrt();
+        let rel = |v: f64| if peak > 0.0 { v / peak } else { 0.0 * v };
         Self {
             peak,
             max_abs_error: max,
@@ -103,7 +105,12 @@ impl TsStudy {
     pub fn validate(&self) -> Result<Vec<(String, ValidationRun)>> {
         let mut runs = Vec::new();
         match self {
-            Self::Vehicle(study) => return validate_vehicle(study),
+            Self::Vehicle(study) => {
+                return Ok(validate_vehicle(study)?
+                    .into_iter()
+                    .map(|(n, r, _)| (n, r))
+                    .collect())
+            }
             Self::Affine { spec, system } => {
                 let model = spec.affine_model()?;
                 spec.check_validation()?;
@@ -119,36 +126,45 @@ impl TsStudy {
 }
 
 /// The validation cases of a vehicle study: each test's nonlinear vehicle against its
-/// T-S model (and against the paper variant's, as `<test>-paper`).
-pub fn validate_vehicle(study: &VehicleTsStudy) -> Result<Vec<(String, ValidationRun)>> {
+/// T-S model, and against the paper variant's as `<test>-paper` (the flag says which
+/// system a case used). A test name that would clash with a paper case is refused.
+pub fn validate_vehicle(study: &VehicleTsStudy) -> Result<Vec<(String, ValidationRun, bool)>> {
     let v = &study.spec.validation;
+    if study.paper.is_some() {
+        for (name, _) in &study.cases {
+            if let Some(base) = name.strip_suffix("-paper") {
+                if study.cases.iter().any(|(n, _)| n == base) {
+                    return Err(Error::invalid(
+                        "tests",
+                        format!("test `{name}` has the name of test `{base}`'s paper-variant case; rename it"),
+                    ));
+                }
+            }
+        }
+    }
     let mut runs = Vec::new();
     for (name, s) in &study.cases {
         let at = |e: Error| e.in_file(&format!("test `{name}`"));
-        runs.push((
-            name.clone(),
+        let run = |model: &crate::ts::VehicleTs, system: &TsSystem| {
             validate_case(
                 &s.model,
-                &study.model,
-                &study.system,
+                model,
+                system,
                 &study.command0,
                 v.duration,
                 v.output_rate,
             )
-            .map_err(at)?,
+        };
+        runs.push((
+            name.clone(),
+            run(&study.model, &study.system).map_err(at)?,
+            false,
         ));
         if let Some(p) = &study.paper {
             runs.push((
                 format!("{name}-paper"),
-                validate_case(
-                    &s.model,
-                    &p.model,
-                    &p.system,
-                    &study.command0,
-                    v.duration,
-                    v.output_rate,
-                )
-                .map_err(at)?,
+                run(&p.model, &p.system).map_err(at)?,
+                true,
             ));
         }
     }

@@ -40,8 +40,11 @@ impl BatchPlan {
         serde_json::to_string(&Payload {
             format: FORMAT.into(),
             fingerprint: self.fingerprint(),
-            file: self.file.clone(),
-            scenario_file: self.scenario_file.clone(),
+            // Absolute, so that a worker with another working directory finds a CSV
+            // road where the driver has it (on a shared filesystem).
+            file: std::path::absolute(&self.file).unwrap_or_else(|_| self.file.clone()),
+            scenario_file: std::path::absolute(&self.scenario_file)
+                .unwrap_or_else(|_| self.scenario_file.clone()),
             seed: self.seed,
             spec,
             tree,

@@ -1,9 +1,10 @@
 //! CMA-ES with IPOP restarts, in ask-and-tell form over the unit cube [0, 1]ⁿ.
 //!
 //! The covariance matrix adaptation evolution strategy as N. Hansen, "The CMA Evolution
-//! Strategy: A Tutorial", arXiv:1604.00772 (2016), gives it (default λ, μ, weights and
-//! learning rates of its Table 1, rank-one and rank-μ updates, cumulative step-size
-//! adaptation with the h_σ stall), restarted with a doubled population when a run
+//! Strategy: A Tutorial", arXiv:1604.00772 (2016), gives it in its positive-weights form
+//! (λ = 4 + ⌊3 ln n⌋, μ = ⌊λ/2⌋ positive log-linear weights, the learning rates c_σ, d_σ,
+//! c_c, c₁, c_μ of its Table 1 for those weights, rank-one and rank-μ updates, cumulative
+//! step-size adaptation with the h_σ stall; not the active CMA of negative weights), restarted with a doubled population when a run
 //! converges or stalls (IPOP: A. Auger and N. Hansen, "A restart CMA evolution strategy
 //! with increasing population size", CEC 2005). Samples outside the cube are mirrored
 //! back into it (x → 2 − x above 1, −x below 0); the update uses the mirrored points,
@@ -51,8 +52,8 @@ pub struct CmaEsSettings {
     /// Restarts after the first run (each doubles the population).
     pub restarts: usize,
     /// A run has converged when σ·max √Cᵢᵢ (the search's extent in the unit cube) is
-    /// below this, or its best fitness has not changed by more than `tol_fun` in
-    /// 10 + ⌈30 n / λ⌉ generations.
+    /// below this, or its best fitness has not changed by more than `tol_fun` times its
+    /// magnitude (relative) in 10 + ⌈30 n / λ⌉ generations.
     pub tol_x: f64,
     pub tol_fun: f64,
 }

@@ -6,10 +6,12 @@
 //! optimisation asks for the same points in the same order, and every evaluation the
 //! journal holds (same index, same parameter values to the bit) is taken from it instead
 //! of run again. A killed optimisation therefore continues where it stopped and ends
-//! exactly as an uninterrupted one; raising `max_evaluations` continues a finished one.
+//! exactly as an uninterrupted one, and with a larger `max_evaluations` goes on past
+//! where the journal ends (the baseline is run 0 and evaluation k is run k + 1, so no
+//! index depends on the budget).
 
 use super::cmaes::{CmaEs, CmaEsSettings};
-use super::fitness::{non_dominated, Fitness};
+use super::fitness::{pareto_front, Fitness};
 use super::nelder_mead::{NelderMead, NelderMeadSettings};
 use super::nsga2::Nsga2;
 use super::plan::{MethodName, OptimizePlan};
@@ -42,8 +44,8 @@ pub struct OptimizeOptions<'a> {
 /// A finished optimisation.
 #[derive(Debug, Clone)]
 pub struct OptimizeResult {
-    /// Every evaluation as a batch row (run = evaluation index), in index order. The
-    /// baseline, when there is one, is the last row.
+    /// Every evaluation as a batch row, in run order: run 0 is the baseline (when there is
+    /// one), run k + 1 the method's evaluation k.
     pub evaluations: BatchResult,
     /// The fitness of each row.
     pub fitness: Vec<Fitness>,
@@ -83,8 +85,9 @@ fn metric_map(columns: &[(String, String)], r: &RunRecord) -> BTreeMap<String, f
 
 impl OptimizePlan {
     /// The fitness of a row: objectives evaluated on its metrics, and the sum of the
-    /// constraints' violations, each relative to its bound's magnitude (absolute for a
-    /// bound of 0).
+    /// constraints' violations, each relative to its bound's magnitude
+    /// ([`Constraint::violation`](super::expr::Constraint::violation)); a NaN anywhere
+    /// makes it a failed evaluation.
     pub fn fitness(&self, columns: &[(String, String)], r: &RunRecord) -> Fitness {
         let k = self.objectives.len();
         if r.error.is_some() {
@@ -95,10 +98,10 @@ impl OptimizePlan {
             self.objectives.iter().map(|(_, e)| e.eval(&m)).collect();
         let mut violation = 0.0;
         for c in &self.constraints {
-            let (Some(v), Some(bound)) = (c.violation(&m), c.rhs.eval(&m)) else {
+            let Some(v) = c.violation(&m) else {
                 return Fitness::failed(k);
             };
-            violation += if bound != 0.0 { v / bound.abs() } else { v };
+            violation += v;
         }
         match objectives {
             Some(o) => Fitness::new(o, violation),
@@ -174,17 +177,19 @@ impl OptimizePlan {
 const OPTIMIZER_SALT: u64 = 0x7269_6465_6c61_622f ^ 0x1f00;
 
 /// Runs the optimisation (see the module doc). The baseline design, when the base
-/// scenario holds one within the bounds, is evaluated too, as the row after the budget.
+/// scenario holds one within the bounds, is evaluated too, as run 0; the method's
+/// evaluation k is run k + 1, so that neither moves when the budget changes.
 pub fn optimize(plan: &OptimizePlan, options: &OptimizeOptions) -> Result<OptimizeResult> {
     use rayon::prelude::*;
     let budget = plan.spec.optimize.max_evaluations;
     let baseline = plan.baseline();
     let mut batch = plan.batch.clone();
-    // One more run than the budget: the baseline's row.
+    // Run 0 is the baseline's (kept free when there is none), evaluation k is run k + 1.
     batch.spec.runs = budget + 1;
     let mut session = Session::open_as(&batch, options.journal, &plan.fingerprint())?;
     let mut cache: HashMap<u64, RunRecord> =
         session.rows().iter().map(|r| (r.run, r.clone())).collect();
+    let from_journal: std::collections::HashSet<u64> = cache.keys().copied().collect();
     let evaluate = |asks: &[(u64, Vec<f64>)]| -> Result<Vec<RunOutcome>> {
         match options.evaluate {
             Some(f) => f(&batch, asks),
@@ -234,7 +239,7 @@ pub fn optimize(plan: &OptimizePlan, options: &OptimizeOptions) -> Result<Optimi
             .collect()
     };
     if let Some(b) = &baseline {
-        place(&mut session, vec![(budget, b.clone())])?;
+        place(&mut session, vec![(0, b.clone())])?;
     }
     let mut method = plan.method();
     let mut used = 0u64;
@@ -257,7 +262,7 @@ pub fn optimize(plan: &OptimizePlan, options: &OptimizeOptions) -> Result<Optimi
         let asks: Vec<(u64, Vec<f64>)> = xs
             .iter()
             .enumerate()
-            .map(|(k, x)| (used + k as u64, plan.to_values(x)))
+            .map(|(k, x)| (used + k as u64 + 1, plan.to_values(x)))
             .collect();
         used += asks.len() as u64;
         let rows = place(&mut session, asks)?;
@@ -290,7 +295,12 @@ pub fn optimize(plan: &OptimizePlan, options: &OptimizeOptions) -> Result<Optimi
     let mut evaluations = session.finish()?;
     evaluations
         .rows
-        .retain(|r| r.run < used || (baseline.is_some() && r.run == budget));
+        .retain(|r| r.run <= used && (r.run > 0 || baseline.is_some()));
+    evaluations.resumed = evaluations
+        .rows
+        .iter()
+        .filter(|r| from_journal.contains(&r.run))
+        .count() as u64;
     evaluations.complete = !stopped;
     let fitness: Vec<Fitness> = evaluations
         .rows
@@ -299,7 +309,7 @@ pub fn optimize(plan: &OptimizePlan, options: &OptimizeOptions) -> Result<Optimi
         .collect();
     let baseline_row = baseline
         .as_ref()
-        .and_then(|_| evaluations.rows.iter().position(|r| r.run == budget));
+        .and_then(|_| evaluations.rows.iter().position(|r| r.run == 0));
     let candidates: Vec<usize> = (0..evaluations.rows.len())
         .filter(|&k| Some(k) != baseline_row)
         .collect();
@@ -313,8 +323,11 @@ pub fn optimize(plan: &OptimizePlan, options: &OptimizeOptions) -> Result<Optimi
         .copied()
         .filter(|&k| fitness[k].feasible())
         .collect();
-    let sub: Vec<Fitness> = feasible.iter().map(|&k| fitness[k].clone()).collect();
-    let mut front: Vec<usize> = non_dominated(&sub)
+    let points: Vec<&[f64]> = feasible
+        .iter()
+        .map(|&k| fitness[k].objectives.as_slice())
+        .collect();
+    let mut front: Vec<usize> = pareto_front(&points)
         .into_iter()
         .map(|j| feasible[j])
         .collect();

@@ -21,12 +21,16 @@ pub enum Expr {
     Call(String, Vec<Expr>),
 }
 
-/// `lhs <= rhs` (or `>=`, stored as `rhs <= lhs`): violated by `max(0, lhs - rhs)`.
+/// `lhs <= rhs` or `lhs >= rhs`, as written: violated by how far the expression side
+/// is past the bound, divided by the magnitude of the side that is a constant (the
+/// bound), so that constraints in different units add up.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Constraint {
     pub text: String,
     pub lhs: Expr,
     pub rhs: Expr,
+    /// `>=` rather than `<=`.
+    pub at_least: bool,
 }
 
 const FUNCTIONS: [&str; 4] = ["abs", "sqrt", "min", "max"];
@@ -246,7 +250,7 @@ impl Expr {
 impl Constraint {
     /// Parses `lhs <= rhs` or `lhs >= rhs`.
     pub fn parse(text: &str, at: &str) -> Result<Self> {
-        let (l, r, flip) = if let Some((l, r)) = text.split_once("<=") {
+        let (l, r, at_least) = if let Some((l, r)) = text.split_once("<=") {
             (l, r, false)
         } else if let Some((l, r)) = text.split_once(">=") {
             (l, r, true)
@@ -256,18 +260,29 @@ impl Constraint {
                 format!("`{text}` is not a constraint; write `expression <= value` or `expression >= value`"),
             ));
         };
-        let (l, r) = (Expr::parse(l, at)?, Expr::parse(r, at)?);
-        let (lhs, rhs) = if flip { (r, l) } else { (l, r) };
         Ok(Self {
             text: text.trim().to_string(),
-            lhs,
-            rhs,
+            lhs: Expr::parse(l, at)?,
+            rhs: Expr::parse(r, at)?,
+            at_least,
         })
     }
 
-    /// How far it is violated (0 when satisfied); `None` when a metric is missing.
+    /// How far it is violated, relative to the constant side's magnitude (absolute when
+    /// neither side is a nonzero constant); 0 when satisfied, NaN when a side is NaN (a
+    /// failed evaluation), `None` when a metric is missing.
     pub fn violation(&self, m: &BTreeMap<String, f64>) -> Option<f64> {
-        Some((self.lhs.eval(m)? - self.rhs.eval(m)?).max(0.0))
+        let (l, r) = (self.lhs.eval(m)?, self.rhs.eval(m)?);
+        let past = if self.at_least { r - l } else { l - r };
+        let scale = match (&self.rhs, &self.lhs) {
+            (Expr::Number(b), _) | (_, Expr::Number(b)) if *b != 0.0 => b.abs(),
+            _ => 1.0,
+        };
+        Some(if past.is_nan() {
+            f64::NAN
+        } else {
+            past.max(0.0) / scale
+        })
     }
 
     /// The metric names it reads.
@@ -321,9 +336,19 @@ mod tests {
     #[test]
     fn constraints_measure_their_violation() {
         let c = Constraint::parse("wheel.travel.peak <= 0.08", "c").unwrap();
-        assert!((c.violation(&m()).unwrap() - 0.01).abs() < 1e-15);
+        assert!((c.violation(&m()).unwrap() - 0.01 / 0.08).abs() < 1e-14);
         let c = Constraint::parse("wheel.travel.peak >= 0.08", "c").unwrap();
         assert_eq!(c.violation(&m()), Some(0.0));
+        // Measured from the bound, relative to the bound, whichever way round.
+        let c = Constraint::parse("wheel.travel.peak >= 0.1", "c").unwrap();
+        assert!((c.violation(&m()).unwrap() - 0.1).abs() < 1e-14);
+        let c = Constraint::parse("0.1 <= wheel.travel.peak", "c").unwrap();
+        assert!((c.violation(&m()).unwrap() - 0.1).abs() < 1e-14);
+        let c = Constraint::parse("wheel.travel.peak - 0.2 >= 0", "c").unwrap();
+        assert!((c.violation(&m()).unwrap() - 0.11).abs() < 1e-14);
+        // A NaN is not a satisfied constraint.
+        let c = Constraint::parse("sqrt(wheel.travel.peak - 1) <= 0.5", "c").unwrap();
+        assert!(c.violation(&m()).unwrap().is_nan());
         assert!(Constraint::parse("wheel.travel.peak < 0.08", "c").is_err());
     }
 }

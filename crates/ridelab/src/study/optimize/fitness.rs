@@ -78,6 +78,33 @@ pub fn non_dominated(f: &[Fitness]) -> Vec<usize> {
         .collect()
 }
 
+/// The indices of the non-dominated points of a set of objective vectors (all feasible),
+/// in lexicographic order of their objectives. Sorting first means a point can only be
+/// dominated by one before it, so each is checked against the front so far: O(N log N +
+/// N·F) for F points on the front, not O(N²).
+pub fn pareto_front(points: &[&[f64]]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..points.len()).collect();
+    order.sort_by(|&a, &b| {
+        points[a]
+            .iter()
+            .zip(points[b])
+            .map(|(x, y)| x.total_cmp(y))
+            .find(|o| o.is_ne())
+            .unwrap_or(Ordering::Equal)
+            .then(a.cmp(&b))
+    });
+    let dominates = |q: &[f64], p: &[f64]| {
+        q.iter().zip(p).all(|(a, b)| a <= b) && q.iter().zip(p).any(|(a, b)| a < b)
+    };
+    let mut front: Vec<usize> = Vec::new();
+    for i in order {
+        if !front.iter().any(|&q| dominates(points[q], points[i])) {
+            front.push(i);
+        }
+    }
+    front
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -95,5 +122,18 @@ mod tests {
         assert_eq!(c.cmp_single(&d), Ordering::Less);
         assert!(Fitness::new(vec![f64::NAN], 0.0) == Fitness::failed(1));
         assert_eq!(non_dominated(&[a, b, c, d]), [0]);
+        let pts: Vec<Vec<f64>> = vec![
+            vec![1.0, 3.0],
+            vec![2.0, 2.0],
+            vec![2.0, 3.0],
+            vec![3.0, 1.0],
+            vec![1.0, 3.0],
+            vec![0.5, 4.0],
+        ];
+        let refs: Vec<&[f64]> = pts.iter().map(|p| p.as_slice()).collect();
+        let mut front = pareto_front(&refs);
+        front.sort_unstable();
+        // (2, 3) is dominated; the two equal (1, 3) both stay.
+        assert_eq!(front, [0, 1, 3, 4, 5]);
     }
 }

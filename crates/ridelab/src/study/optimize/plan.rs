@@ -217,6 +217,38 @@ impl OptimizePlan {
                 }
             }
         }
+        // The first generation must fit in the budget, or nothing would run.
+        let n = spec.parameter.len();
+        let first = match o.method {
+            MethodName::CmaEs if o.population == 0 => 4 + (3.0 * (n as f64).ln()).floor() as usize,
+            MethodName::CmaEs => o.population.max(2),
+            MethodName::NelderMead => n + 1,
+            MethodName::Nsga2 => {
+                (if o.population == 0 { 40 } else { o.population })
+                    .max(4)
+                    .div_ceil(2)
+                    .saturating_mul(2)
+            }
+        };
+        if first as u64 > o.max_evaluations {
+            return Err(err(
+                "optimize.max_evaluations",
+                format!(
+                    "{} is less than the first generation ({first} evaluations{}); allowed: {first} or more",
+                    o.max_evaluations,
+                    if o.population > 0 { ", from `population`" } else { "" }
+                ),
+            ));
+        }
+        if o.method == MethodName::NelderMead && o.step.is_some_and(|s| s > 0.5) {
+            return Err(err(
+                "optimize.step",
+                format!(
+                    "{} is too large for the first simplex; allowed: up to 0.5 (of the unit range)",
+                    o.step.unwrap_or(0.0)
+                ),
+            ));
+        }
         let batch_spec = BatchSpec {
             schema_version: spec.schema_version,
             name: spec.name.clone(),
