@@ -399,6 +399,12 @@ def test_road_response_equals_ridelab_freq(tmp_path):
     # The same complex numbers; |.| by NumPy and by num-complex may differ in the last ulp.
     assert np.allclose(np.abs(h[:, k]), mag, rtol=1e-14, atol=0)
     assert np.allclose(np.degrees(np.angle(h[:, k])), phase, atol=1e-9)
+    # Scenario.freq is the CLI's grid and responses, every corner.
+    fr = ridelab.Scenario.from_file(FULL).freq(0.5, 20.0, 7)
+    assert list(fr["f_hz"]) == f and set(lin.corners) <= set(fr) and fr["outputs"] == lin.outputs
+    assert np.array_equal(fr["rl"], h)
+    with pytest.raises(ValueError, match="points"):
+        ridelab.Scenario.from_file(FULL).freq(points=1)
     with pytest.raises(KeyError, match="no corner `wheel`"):
         lin.road_response(f, "wheel")
     with pytest.raises(ValueError, match="f_hz"):

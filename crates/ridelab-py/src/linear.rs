@@ -19,7 +19,7 @@ pub struct LinearModel {
     #[pyo3(get)]
     inputs: Vec<String>,
     #[pyo3(get)]
-    outputs: Vec<String>,
+    pub(crate) outputs: Vec<String>,
     a: DMatrix<f64>,
     b: DMatrix<f64>,
     c: DMatrix<f64>,
@@ -120,7 +120,7 @@ impl LinearModel {
     /// f_hz[i] Hz, the road's rate taken as jω times it (C (jωI − A)⁻¹ (B_z + jω B_ż)
     /// + D_z + jω D_ż; `ridelab freq` writes its magnitude and phase). `corner` is a
     /// corner id (`wheel`, `fl`, `front`, …).
-    fn road_response<'py>(
+    pub(crate) fn road_response<'py>(
         &self,
         py: Python<'py>,
         f_hz: Vec<f64>,
@@ -159,6 +159,16 @@ impl LinearModel {
         }
         PyArray2::from_vec2(py, &rows)
             .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))
+    }
+
+    /// The corner ids whose road inputs the model has, in input order.
+    #[getter]
+    pub(crate) fn corners(&self) -> Vec<String> {
+        self.lin
+            .road_columns
+            .iter()
+            .map(|(id, _, _)| id.clone())
+            .collect()
     }
 
     fn __repr__(&self) -> String {

@@ -142,6 +142,49 @@ impl Scenario {
         LinearModel::new(&self.inner)
     }
 
+    /// The frequency response of `ridelab freq` on its grid: `points` log-spaced
+    /// frequencies from `from_hz` to `to_hz` (the CLI's defaults), and for every corner
+    /// with a road input the complex response H (frequency × output) per metre of road
+    /// height under that wheel (`LinearModel.road_response`). Returns {"f_hz": array,
+    /// "outputs": [names], "<corner>": H, ...}.
+    #[pyo3(signature = (from_hz=0.1, to_hz=50.0, points=200))]
+    fn freq<'py>(
+        &self,
+        py: Python<'py>,
+        from_hz: f64,
+        to_hz: f64,
+        points: usize,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        use pyo3::exceptions::PyValueError;
+        if !(from_hz.is_finite()
+            && from_hz > 0.0
+            && to_hz.is_finite()
+            && to_hz > from_hz
+            && to_hz <= 1e9)
+        {
+            return Err(PyValueError::new_err(format!(
+                "from_hz, to_hz: need 0 < from_hz < to_hz <= 1e9 Hz, got {from_hz} and {to_hz}"
+            )));
+        }
+        if points < 2 {
+            return Err(PyValueError::new_err(format!(
+                "points: need at least 2, got {points}"
+            )));
+        }
+        // The grid of `ridelab freq`, to the bit.
+        let f: Vec<f64> = (0..points)
+            .map(|k| from_hz * (to_hz / from_hz).powf(k as f64 / (points - 1) as f64))
+            .collect();
+        let lin = LinearModel::new(&self.inner)?;
+        let d = PyDict::new(py);
+        for c in lin.corners() {
+            d.set_item(&c, lin.road_response(py, f.clone(), &c)?)?;
+        }
+        d.set_item("outputs", lin.outputs.clone())?;
+        d.set_item("f_hz", numpy::IntoPyArray::into_pyarray(f, py))?;
+        Ok(d)
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Scenario(name={:?}, seed={})",

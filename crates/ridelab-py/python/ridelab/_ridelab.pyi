@@ -48,6 +48,8 @@ class Scenario:
         """Runs the scenario (GIL released) and returns its channels, metrics and statistics."""
     def linear(self) -> "LinearModel":
         """The model linearised about static equilibrium."""
+    def freq(self, from_hz: float = 0.1, to_hz: float = 50.0, points: int = 200) -> Dict[str, Any]:
+        """`ridelab freq`: {"f_hz", "outputs", <corner>: complex H (frequency x output)}."""
 
 class RunResult:
     """One run: channels as NumPy arrays (SI units), metrics, solver statistics."""
@@ -78,6 +80,7 @@ class LinearModel:
     states: List[str]
     inputs: List[str]
     outputs: List[str]
+    corners: List[str]
     @property
     def A(self) -> npt.NDArray[np.float64]: ...
     @property
