@@ -223,12 +223,10 @@ impl OptimizePlan {
             MethodName::CmaEs if o.population == 0 => 4 + (3.0 * (n as f64).ln()).floor() as usize,
             MethodName::CmaEs => o.population.max(2),
             MethodName::NelderMead => n + 1,
-            MethodName::Nsga2 => {
-                (if o.population == 0 { 40 } else { o.population })
-                    .max(4)
-                    .div_ceil(2)
-                    .saturating_mul(2)
-            }
+            MethodName::Nsga2 => (if o.population == 0 { 40 } else { o.population })
+                .max(4)
+                .div_ceil(2)
+                .saturating_mul(2),
         };
         if first as u64 > o.max_evaluations {
             return Err(err(
