@@ -507,7 +507,11 @@ impl Scenario {
             motion.distance(settings.duration) + 1.0,
         );
         let mut rng = build::rng(seed, run_index);
-        let road = build::road(&spec.road, base_dir, range, &mut rng)
+        let right_used = vehicle
+            .corners
+            .iter()
+            .any(|c| c.side() == crate::road::Side::Right);
+        let road = build::road(&spec.road, base_dir, range, &mut rng, right_used)
             .map_err(|e| rename_err(e, &renames))?;
         let loads = build::loads(&spec.loads)?;
         let model = VehicleModel::new(vehicle, road, loads)?;

@@ -272,11 +272,15 @@ fn track(
 
 /// Builds the two-track road. `range` is the distance span the wheels cover (m).
 /// Random parts draw from `rng` in order: left track parts, then right track parts.
+/// `right_used` is false when no wheel runs on the right track (the quarter car): an
+/// independent right track is then not synthesised (it is the last draw, so the left
+/// track is the same either way) and the left one stands in for it.
 pub fn road(
     spec: &RoadSpec,
     base_dir: &Path,
     range: (f64, f64),
     rng: &mut ChaCha8Rng,
+    right_used: bool,
 ) -> Result<Road> {
     let motion = motion(spec)?;
     let independent = spec.tracks == Some(Tracks::Independent);
@@ -287,7 +291,7 @@ pub fn road(
             let replay = rng.clone();
             let l = track(p, spec.start, "road.profile", "left", base_dir, range, rng)?;
             let has_csv = p.iter().any(|x| matches!(x, ProfileSpec::Csv { .. }));
-            let r = if independent {
+            let r = if independent && right_used {
                 track(p, spec.start, "road.profile", "right", base_dir, range, rng)?
             } else if has_csv {
                 let mut replay = replay;
