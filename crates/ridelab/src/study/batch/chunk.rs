@@ -10,7 +10,7 @@
 //! did not report that metric. Decoding gives back each run's [`RunOutcome`] bit for bit
 //! (Arrow holds the `f64` bits, NaN and infinities included).
 
-use super::engine::{run_one, Kept, RunOutcome};
+use super::engine::{Kept, RunOutcome};
 use super::journal::RunRecord;
 use super::plan::BatchPlan;
 use crate::error::{Error, Result};
@@ -33,17 +33,11 @@ fn bad(message: impl Into<String>) -> Error {
     Error::invalid("chunk", message)
 }
 
-/// Runs `runs` of the plan in parallel on the current rayon pool; the outcomes in the
-/// order given.
+/// Runs `runs` of the plan (each with its own drawn parameters) in parallel on the
+/// current rayon pool; the outcomes in the order given.
 pub fn run_chunk(plan: &BatchPlan, runs: &[u64]) -> Result<Vec<RunOutcome>> {
-    use rayon::prelude::*;
-    if let Some(&r) = runs.iter().find(|&&r| r >= plan.runs()) {
-        return Err(bad(format!(
-            "run {r} is outside the batch; allowed: 0 to {}",
-            plan.runs() - 1
-        )));
-    }
-    Ok(runs.par_iter().map(|&r| run_one(plan, r)).collect())
+    let asks: Vec<(u64, Vec<f64>)> = runs.iter().map(|&r| (r, plan.draw(r))).collect();
+    run_chunk_with(plan, &asks)
 }
 
 /// Runs the given (run, parameter values) pairs of the plan, as an optimiser asks for
