@@ -11,7 +11,6 @@ use ridelab::study::batch as engine;
 use ridelab::study::batch::statistics;
 use ridelab::study::batch::{BatchOptions, BatchPlan, BatchSpec};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 /// A finished batch: `columns()` gives the table of batch.csv as NumPy arrays (`run`,
@@ -236,49 +235,23 @@ pub fn batch(
 ) -> PyResult<BatchResult> {
     let spec: BatchSpec = ridelab::study::load(&path).map_err(to_py)?;
     let plan = BatchPlan::new(spec, &path).map_err(to_py)?;
-    let mut builder = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = threads {
-        if n == 0 {
-            return Err(PyValueError::new_err("threads: allowed: 1 or more"));
-        }
-        builder = builder.num_threads(n);
-    }
-    let pool = builder
-        .build()
-        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
-    let stop = AtomicBool::new(false);
-    let mut interrupted = None;
-    let result = std::thread::scope(|scope| {
-        let worker = scope.spawn(|| {
-            let r = pool.install(|| {
-                engine::run(
-                    &plan,
-                    &BatchOptions {
-                        journal: journal.as_deref(),
-                        stop: &stop,
-                        on_done: &|_, _| {},
-                    },
-                )
-            });
-            r
-        });
-        // This thread keeps the GIL only to look for Ctrl-C every 50 ms.
-        // Until the worker ends, however it ends (a panic too: a flag set after the
-        // work would never be set).
-        while !worker.is_finished() {
-            if let Err(e) = py.check_signals() {
-                stop.store(true, Ordering::Relaxed);
-                interrupted.get_or_insert(e);
-            }
-            py.detach(|| std::thread::sleep(Duration::from_millis(50)));
-        }
-        worker.join()
-    });
-    let result = result
-        .map_err(|_| pyo3::exceptions::PyRuntimeError::new_err("the batch worker thread panicked"))?
-        .map_err(to_py)?;
-    if let Some(e) = interrupted {
-        return Err(e);
-    }
+    let pool = crate::interrupt::pool(threads)?;
+    // This thread keeps the GIL only to look for Ctrl-C every 50 ms.
+    let result = crate::interrupt::run_interruptibly(
+        py,
+        &pool,
+        Duration::from_millis(50),
+        "batch worker",
+        |stop| {
+            engine::run(
+                &plan,
+                &BatchOptions {
+                    journal: journal.as_deref(),
+                    stop,
+                    on_done: &|_, _| {},
+                },
+            )
+        },
+    )?;
     Ok(BatchResult::new(result, &plan))
 }

@@ -166,10 +166,33 @@ fn pool(threads: usize) -> PyResult<Arc<rayon::ThreadPool>> {
     Ok(p)
 }
 
+/// Runs `work` on a payload's plan on `threads` threads with the GIL released, and
+/// returns its outcomes as Arrow IPC stream bytes.
+fn chunk_bytes<'py>(
+    py: Python<'py>,
+    payload: &str,
+    threads: usize,
+    work: impl FnOnce(&BatchPlan) -> ridelab::error::Result<Vec<ridelab::study::batch::RunOutcome>>
+        + Send,
+) -> PyResult<Bound<'py, PyBytes>> {
+    if threads == 0 {
+        return Err(PyValueError::new_err("threads: allowed: 1 or more"));
+    }
+    let pool = pool(threads)?;
+    let bytes = py
+        .detach(|| {
+            let plan = plan_of(payload)?;
+            let outcomes = pool.install(|| work(&plan))?;
+            chunk::encode(&plan, &outcomes)
+        })
+        .map_err(to_py)?;
+    Ok(PyBytes::new(py, &bytes))
+}
+
 /// Runs the given runs of a batch (a `BatchSession.payload`) on `threads` threads, the
 /// GIL released, and returns their rows as an Arrow table in IPC stream bytes
 /// (`pyarrow.ipc.open_stream(b).read_all()` reads it; `BatchSession.add(b)` places it).
-/// A run that fails is a row with its error; a payload from another ridelab build is
+/// A run that fails is a row with its error; a payload from another ridelab version is
 /// refused (ScenarioError).
 #[pyfunction]
 #[pyo3(signature = (payload, runs, threads=1))]
@@ -179,18 +202,7 @@ pub fn run_chunk<'py>(
     runs: Vec<u64>,
     threads: usize,
 ) -> PyResult<Bound<'py, PyBytes>> {
-    if threads == 0 {
-        return Err(PyValueError::new_err("threads: allowed: 1 or more"));
-    }
-    let pool = pool(threads)?;
-    let bytes = py
-        .detach(|| {
-            let plan = plan_of(payload)?;
-            let outcomes = pool.install(|| chunk::run_chunk(&plan, &runs))?;
-            chunk::encode(&plan, &outcomes)
-        })
-        .map_err(to_py)?;
-    Ok(PyBytes::new(py, &bytes))
+    chunk_bytes(py, payload, threads, |plan| chunk::run_chunk(plan, &runs))
 }
 
 /// Runs the given (run, [values]) pairs of a batch payload (an optimiser's points rather
@@ -204,16 +216,7 @@ pub fn run_chunk_at<'py>(
     asks: Vec<(u64, Vec<f64>)>,
     threads: usize,
 ) -> PyResult<Bound<'py, PyBytes>> {
-    if threads == 0 {
-        return Err(PyValueError::new_err("threads: allowed: 1 or more"));
-    }
-    let pool = pool(threads)?;
-    let bytes = py
-        .detach(|| {
-            let plan = plan_of(payload)?;
-            let outcomes = pool.install(|| chunk::run_chunk_with(&plan, &asks))?;
-            chunk::encode(&plan, &outcomes)
-        })
-        .map_err(to_py)?;
-    Ok(PyBytes::new(py, &bytes))
+    chunk_bytes(py, payload, threads, |plan| {
+        chunk::run_chunk_with(plan, &asks)
+    })
 }

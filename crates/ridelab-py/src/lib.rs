@@ -26,6 +26,7 @@ mod compare;
 mod design;
 mod distributed;
 mod errors;
+mod interrupt;
 mod linear;
 mod optimize;
 mod result;

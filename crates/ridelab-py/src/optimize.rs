@@ -6,7 +6,7 @@ use crate::batch::BatchResult;
 use crate::errors::to_py;
 use crate::scenario::Scenario;
 use numpy::{IntoPyArray, PyArray2};
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyList};
 use ridelab::study::batch::{chunk, BatchPlan, RunOutcome};
@@ -14,7 +14,6 @@ use ridelab::study::optimize::{
     optimize as run_optimize, OptimizeOptions, OptimizePlan, OptimizeResult as Inner, OptimizeSpec,
 };
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::OnceLock;
 use std::time::Duration;
 
@@ -162,16 +161,7 @@ pub fn optimize(
 ) -> PyResult<OptimizeResult> {
     let spec: OptimizeSpec = ridelab::study::load(&path).map_err(to_py)?;
     let plan = OptimizePlan::new(spec, &path).map_err(to_py)?;
-    let mut builder = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = threads {
-        if n == 0 {
-            return Err(PyValueError::new_err("threads: allowed: 1 or more"));
-        }
-        builder = builder.num_threads(n);
-    }
-    let pool = builder
-        .build()
-        .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    let pool = crate::interrupt::pool(threads)?;
     let payload: OnceLock<Result<String, String>> = OnceLock::new();
     let remote =
         |batch: &BatchPlan, asks: &[(u64, Vec<f64>)]| -> ridelab::error::Result<Vec<RunOutcome>> {
@@ -197,43 +187,26 @@ pub fn optimize(
             }
             Ok(outcomes)
         };
-    let stop = AtomicBool::new(false);
-    let mut interrupted = None;
-    let result = std::thread::scope(|scope| {
-        let worker = scope.spawn(|| {
-            let r = pool.install(|| {
-                run_optimize(
-                    &plan,
-                    &OptimizeOptions {
-                        journal: journal.as_deref(),
-                        stop: &stop,
-                        on_progress: &|_, _, _, _| {},
-                        evaluate: if evaluate.is_some() {
-                            Some(&remote)
-                        } else {
-                            None
-                        },
+    let inner = crate::interrupt::run_interruptibly(
+        py,
+        &pool,
+        Duration::from_millis(20),
+        "optimisation",
+        |stop| {
+            run_optimize(
+                &plan,
+                &OptimizeOptions {
+                    journal: journal.as_deref(),
+                    stop,
+                    on_progress: &|_, _, _, _| {},
+                    evaluate: if evaluate.is_some() {
+                        Some(&remote)
+                    } else {
+                        None
                     },
-                )
-            });
-            r
-        });
-        // Until the worker ends, however it ends (a panic too: a flag set after the
-        // work would never be set).
-        while !worker.is_finished() {
-            if let Err(e) = py.check_signals() {
-                stop.store(true, Ordering::Relaxed);
-                interrupted.get_or_insert(e);
-            }
-            py.detach(|| std::thread::sleep(Duration::from_millis(20)));
-        }
-        worker.join()
-    });
-    let inner = result
-        .map_err(|_| PyRuntimeError::new_err("the optimisation thread panicked"))?
-        .map_err(to_py)?;
-    if let Some(e) = interrupted {
-        return Err(e);
-    }
+                },
+            )
+        },
+    )?;
     Ok(OptimizeResult { plan, inner })
 }
