@@ -118,6 +118,11 @@ enum Command {
         #[arg(long)]
         threads: Option<usize>,
     },
+    /// FMI 2.0 co-simulation FMUs of a scenario's vehicle or controller (docs/fmi.md).
+    Fmu {
+        #[command(subcommand)]
+        command: FmuCommand,
+    },
     /// Vary parameters (in parallel) and tabulate the metrics of every run.
     Sweep {
         sweep: PathBuf,
@@ -204,6 +209,35 @@ enum TrainCommand {
         #[command(flatten)]
         out: OutArgs,
     },
+}
+
+#[derive(Subcommand)]
+enum FmuCommand {
+    /// Write an FMU: modelDescription.xml, the shared library, the scenario as a resource.
+    Build {
+        scenario: PathBuf,
+        /// The FMU file to write (ending in .fmu); written complete or not at all.
+        #[arg(long)]
+        out: PathBuf,
+        /// plant: the vehicle without its controller (road and commands are inputs);
+        /// controller: the scenario's controller (its measurements are inputs).
+        #[arg(long, value_enum, default_value = "plant")]
+        kind: FmuKind,
+        /// Replace an existing file.
+        #[arg(long)]
+        force: bool,
+        /// The ridelab-fmu shared library to package (default: beside this binary).
+        #[arg(long)]
+        library: Option<PathBuf>,
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        set: Vec<String>,
+    },
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum FmuKind {
+    Plant,
+    Controller,
 }
 
 #[derive(Subcommand)]
@@ -317,6 +351,29 @@ fn main() -> ExitCode {
                 threads,
             } => commands::optimize::cmd(&study, &out.dir(&study), threads),
             Command::Sweep { sweep, out } => commands::sweep::cmd(&sweep, &out.dir(&sweep)),
+            Command::Fmu {
+                command:
+                    FmuCommand::Build {
+                        scenario,
+                        out,
+                        kind,
+                        force,
+                        library,
+                        set,
+                    },
+            } => parse_sets(&set).and_then(|s| {
+                commands::fmu::build(&commands::fmu::BuildArgs {
+                    scenario: &scenario,
+                    out: &out,
+                    kind: match kind {
+                        FmuKind::Plant => ridelab::cosim::UnitKind::Plant,
+                        FmuKind::Controller => ridelab::cosim::UnitKind::Controller,
+                    },
+                    overrides: &s,
+                    force,
+                    library: library.as_deref(),
+                })
+            }),
             Command::Ts { command } => match command {
                 TsCommand::Build { model, out, set } => {
                     parse_sets(&set).and_then(|s| commands::ts::build(&model, &out.dir(&model), &s))

@@ -4,6 +4,7 @@
 
 pub mod analysis;
 pub mod control;
+pub mod cosim;
 pub mod design;
 pub mod element;
 pub mod error;

@@ -5,6 +5,7 @@ pub mod characterize;
 pub mod compare;
 pub mod design;
 pub mod fis;
+pub mod fmu;
 pub mod freq;
 pub mod linear;
 pub mod optimize;

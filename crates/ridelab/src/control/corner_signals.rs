@@ -60,6 +60,23 @@ impl CornerChannels {
         })
     }
 
+    /// Every channel index this corner reads: its signals, and with `damper_states` the
+    /// damper's internal states (read only by an inverse damper model).
+    pub fn indices(&self, damper_states: bool) -> Vec<usize> {
+        let mut v = vec![
+            self.travel,
+            self.travel_vel,
+            self.body_vel,
+            self.wheel_vel,
+            self.body_acc,
+            self.damper_force,
+        ];
+        if damper_states {
+            v.extend(&self.damper_states);
+        }
+        v
+    }
+
     pub fn read(&self, y: &[f64]) -> CornerSignals {
         CornerSignals {
             travel: y[self.travel],

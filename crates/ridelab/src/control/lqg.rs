@@ -1,7 +1,7 @@
 //! LQG: the LQR gain on a steady-state Kalman estimate from noisy measured channels.
 
 use super::signature::gather;
-use super::{Controller, Measurement, Signature};
+use super::{Controller, Measurement, Reads, Signature};
 use crate::error::{Error, Result};
 use nalgebra::{DMatrix, DVector};
 use rand_chacha::ChaCha8Rng;
@@ -104,6 +104,10 @@ impl Controller for Lqg {
     }
     fn sample_time(&self) -> Option<f64> {
         Some(self.sample_time)
+    }
+    fn reads(&self) -> Option<Reads> {
+        // The true state enters only the estimation-error report (`max_error`).
+        Some(Reads::new(self.index.clone(), self.state_index.clone()))
     }
     fn bind(&mut self, sig: &Signature) -> Result<()> {
         if self.k.shape() != (self.commands.len(), self.states.len()) {

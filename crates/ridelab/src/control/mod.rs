@@ -40,6 +40,25 @@ pub struct Measurement<'a> {
     pub state: &'a [f64],
 }
 
+/// What a bound controller reads of a plant: channel and state indices, in the plant's
+/// order, each once.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Reads {
+    pub channels: Vec<usize>,
+    pub states: Vec<usize>,
+}
+
+impl Reads {
+    /// Channels and states, each sorted and listed once.
+    pub fn new(mut channels: Vec<usize>, mut states: Vec<usize>) -> Self {
+        channels.sort_unstable();
+        channels.dedup();
+        states.sort_unstable();
+        states.dedup();
+        Self { channels, states }
+    }
+}
+
 /// A sampled controller.
 pub trait Controller: Send {
     /// Short name for reports.
@@ -55,6 +74,12 @@ pub trait Controller: Send {
     fn bind(&mut self, sig: &Signature) -> Result<()>;
     /// Computes the commands to hold until the next sample.
     fn update(&mut self, m: &Measurement, commands: &mut [f64]) -> Result<()>;
+    /// The plant's channels and states this controller reads (indices resolved by
+    /// [`Controller::bind`]), or `None` when it does not say (then everything is assumed
+    /// read). A controller FMU (`cosim`) exposes exactly these as its inputs.
+    fn reads(&self) -> Option<Reads> {
+        None
+    }
     /// What the controller reports about its run (name, value), e.g. an MPC's solve times
     /// and constraint slack; written to metrics.json under `controller`.
     fn report(&self) -> Vec<(String, f64)> {

@@ -2,7 +2,7 @@
 //! API), with hard actuator limits and a soft suspension-travel constraint.
 
 use super::signature::gather;
-use super::{Controller, Measurement, Signature};
+use super::{Controller, Measurement, Reads, Signature};
 use crate::error::{Error, Result};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -271,6 +271,9 @@ impl Controller for Mpc {
     }
     fn sample_time(&self) -> Option<f64> {
         Some(self.model.sample_time)
+    }
+    fn reads(&self) -> Option<Reads> {
+        Some(Reads::new(Vec::new(), self.state_index.clone()))
     }
     fn bind(&mut self, sig: &Signature) -> Result<()> {
         if sig.commands.len() != 1 || self.model.commands.len() != 1 {

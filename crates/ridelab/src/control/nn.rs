@@ -1,6 +1,6 @@
 //! A small multilayer perceptron as a sampled controller, weights in JSON.
 
-use super::{Controller, Measurement, Signature};
+use super::{Controller, Measurement, Reads, Signature};
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 
@@ -167,6 +167,9 @@ impl Controller for NnController {
     }
     fn sample_time(&self) -> Option<f64> {
         Some(self.sample_time)
+    }
+    fn reads(&self) -> Option<Reads> {
+        Some(Reads::new(self.index.clone(), Vec::new()))
     }
     fn bind(&mut self, sig: &Signature) -> Result<()> {
         sig.require_commands("nn", "an actuator (vehicle.corners.<id>.actuator)")?;

@@ -1,6 +1,6 @@
 //! Open-loop commands from time tables, sampled and held.
 
-use super::{Controller, Measurement, Signature};
+use super::{Controller, Measurement, Reads, Signature};
 use crate::error::{Error, Result};
 use crate::TimeTable;
 
@@ -48,6 +48,9 @@ impl Controller for OpenLoopTable {
     }
     fn sample_time(&self) -> Option<f64> {
         Some(self.sample_time)
+    }
+    fn reads(&self) -> Option<Reads> {
+        Some(Reads::default())
     }
     fn bind(&mut self, sig: &Signature) -> Result<()> {
         self.index = sig.commands_exactly("open-loop", &self.names)?;

@@ -1,6 +1,6 @@
 //! The passive "controller": no commands, never sampled.
 
-use super::{Controller, Measurement, Signature};
+use super::{Controller, Measurement, Reads, Signature};
 use crate::error::Result;
 
 /// No control action: every command stays 0 (an ideal actuator then exerts no force).
@@ -13,6 +13,9 @@ impl Controller for Passive {
     }
     fn sample_time(&self) -> Option<f64> {
         None
+    }
+    fn reads(&self) -> Option<Reads> {
+        Some(Reads::default())
     }
     fn bind(&mut self, _sig: &Signature) -> Result<()> {
         Ok(())

@@ -4,7 +4,7 @@
 //! range (clipped or not).
 
 use super::signature::gather;
-use super::{Controller, Measurement, Signature};
+use super::{Controller, Measurement, Reads, Signature};
 use crate::error::{Error, Result};
 use crate::fuzzy::takagi_sugeno::{TsModel, TsSystem};
 use nalgebra::{DMatrix, DVector};
@@ -119,6 +119,9 @@ impl<M: TsModel + Send> Controller for PdcController<M> {
     }
     fn sample_time(&self) -> Option<f64> {
         Some(self.sample_time)
+    }
+    fn reads(&self) -> Option<Reads> {
+        Some(Reads::new(Vec::new(), self.state_index.clone()))
     }
     fn bind(&mut self, sig: &Signature) -> Result<()> {
         self.state_index = sig.states_named(&self.name, &self.ts.states)?;

@@ -1,6 +1,6 @@
 //! Sampled PID with a filtered derivative and anti-windup, for actuator corners.
 
-use super::{Controller, Measurement, Signature};
+use super::{Controller, Measurement, Reads, Signature};
 use crate::error::{Error, Result};
 
 /// u = K_p e + K_i ∫e dt + K_d ė_f on e = r − y (y a measured channel, r the set point;
@@ -65,6 +65,9 @@ impl Controller for Pid {
     }
     fn sample_time(&self) -> Option<f64> {
         Some(self.sample_time)
+    }
+    fn reads(&self) -> Option<Reads> {
+        Some(Reads::new(vec![self.index], Vec::new()))
     }
     fn bind(&mut self, sig: &Signature) -> Result<()> {
         sig.require_commands("pid", "an actuator (vehicle.corners.<id>.actuator)")?;

@@ -3,7 +3,7 @@
 
 use super::corner_signals::{CornerChannels, CornerSignals};
 use super::force_laws::ForceLaw;
-use super::{Controller, Measurement, Signature};
+use super::{Controller, Measurement, Reads, Signature};
 use crate::element::{DamperElement, ElementInput};
 use crate::error::{Error, Result};
 use std::sync::Arc;
@@ -135,6 +135,15 @@ impl Controller for SemiActive {
     fn sample_time(&self) -> Option<f64> {
         Some(self.sample_time)
     }
+    fn reads(&self) -> Option<Reads> {
+        Some(Reads::new(
+            self.bound
+                .iter()
+                .flat_map(|b| b.indices(matches!(self.command, CommandLaw::InverseModel(_))))
+                .collect(),
+            Vec::new(),
+        ))
+    }
     fn bind(&mut self, sig: &Signature) -> Result<()> {
         if self.laws.len() != self.corners.len() {
             return Err(Error::invalid(
@@ -214,6 +223,9 @@ impl Controller for Constant {
     }
     fn sample_time(&self) -> Option<f64> {
         Some(self.sample_time)
+    }
+    fn reads(&self) -> Option<Reads> {
+        Some(Reads::default())
     }
     fn bind(&mut self, sig: &Signature) -> Result<()> {
         self.index = sig.commands_exactly("constant", &self.names)?;

@@ -1,7 +1,7 @@
 //! Linear state feedback u = −K x (LQR), sampled and held, bound to the plant by name.
 
 use super::signature::gather;
-use super::{Controller, Measurement, Signature};
+use super::{Controller, Measurement, Reads, Signature};
 use crate::error::{Error, Result};
 use nalgebra::DMatrix;
 
@@ -75,6 +75,9 @@ impl Controller for StateFeedback {
     }
     fn sample_time(&self) -> Option<f64> {
         Some(self.sample_time)
+    }
+    fn reads(&self) -> Option<Reads> {
+        Some(Reads::new(Vec::new(), self.state_index.clone()))
     }
     fn bind(&mut self, sig: &Signature) -> Result<()> {
         self.state_index = sig.states_named("lqr", &self.states)?;

@@ -59,6 +59,15 @@ pub struct Runner<'a> {
     xs: Vec<f64>,
 }
 
+/// The stepper of `method` for `n` states.
+fn stepper_for<'a>(method: Method, n: usize) -> Box<dyn Stepper + 'a> {
+    match method {
+        Method::Rk4 { step } => Box::new(Rk4::new(step, n)),
+        Method::Dopri5(set) => Box::new(Dopri5::new(set, n)),
+        Method::Rosenbrock(set) => Box::new(super::rosenbrock::Ros34pw2::new(set, n)),
+    }
+}
+
 /// Output sampler: the fixed output grid and the recorded columns, each allocated once
 /// at its final length and filled sample by sample (no row buffer to transpose: a batch
 /// runs thousands of these, and the second megabyte-sized buffer per run cost more in
@@ -102,11 +111,7 @@ impl<'a> Runner<'a> {
         horizon: f64,
     ) -> Result<Self> {
         let n = plant.state_names().len();
-        let stepper: Box<dyn Stepper> = match method {
-            Method::Rk4 { step } => Box::new(Rk4::new(step, n)),
-            Method::Dopri5(set) => Box::new(Dopri5::new(set, n)),
-            Method::Rosenbrock(set) => Box::new(super::rosenbrock::Ros34pw2::new(set, n)),
-        };
+        let stepper = stepper_for(method, n);
         controller.bind(&crate::control::Signature::of(plant))?;
         let sample_time = controller.sample_time();
         if let Some(ts) = sample_time {
@@ -134,6 +139,60 @@ impl<'a> Runner<'a> {
         };
         r.sample_controller()?;
         Ok(r)
+    }
+
+    /// A runner that continues from time `t` and state `x` with the commands `u` held and
+    /// no controller: the inputs come from outside, as in an FMU's `doStep` between two
+    /// communication points (`cosim`). Breakpoints and jumps are those in (t, until],
+    /// `until` included; a jump within the same instant as `t` belongs to the call that
+    /// reached `t`, which applied it. Solver statistics start at zero.
+    pub fn continue_from(
+        plant: &'a dyn Plant,
+        method: Method,
+        t: f64,
+        x: Vec<f64>,
+        u: Vec<f64>,
+        until: f64,
+    ) -> Result<Self> {
+        let n = plant.state_names().len();
+        if x.len() != n || u.len() != plant.n_commands() {
+            return Err(Error::invalid(
+                "state",
+                format!(
+                    "{} states and {} commands given; the model has {n} and {}",
+                    x.len(),
+                    u.len(),
+                    plant.n_commands()
+                ),
+            ));
+        }
+        let stepper = stepper_for(method, n);
+        let w = |s: f64| SAME_TIME * s.abs().max(1.0);
+        Ok(Self {
+            plant,
+            // Passive is a zero-sized type: leaking its box allocates nothing.
+            controller: Box::leak(Box::new(crate::control::Passive)),
+            stepper,
+            t,
+            x,
+            u,
+            stats: SolverStats::default(),
+            sample_time: None,
+            next_sample: 0,
+            breakpoints: plant.breakpoints(t, until),
+            next_break: 0,
+            jumps: plant.jumps(t + w(t), until + w(until)),
+            next_jump: 0,
+            g_old: vec![0.0; plant.n_events()],
+            g_new: vec![0.0; plant.n_events()],
+            y: vec![0.0; plant.channels().len()],
+            xs: vec![0.0; n],
+        })
+    }
+
+    /// The state reached, by value (for the next [`Runner::continue_from`]).
+    pub fn into_state(self) -> Vec<f64> {
+        self.x
     }
 
     /// Current time (s), state and held commands.

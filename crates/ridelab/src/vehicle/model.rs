@@ -240,7 +240,9 @@ impl VehicleModel {
         }
     }
 
-    fn load_inputs(&self, t: f64) -> [f64; 3] {
+    /// The external loads at time t: heave force (N), pitch moment and roll moment (N·m)
+    /// from `[loads]` (zero where none is given).
+    pub fn load_inputs(&self, t: f64) -> [f64; 3] {
         let f = |tab: &Option<crate::TimeTable>| tab.as_ref().map_or(0.0, |x| x.value(t));
         [
             f(&self.loads.heave_force),
@@ -402,6 +404,44 @@ impl VehicleModel {
     ) {
         let mut ev = Eval::default();
         self.evaluate(x, u, road, loads, &mut ev, Some(dx));
+    }
+
+    /// Event function values (`Plant::events`) for explicit road and load inputs.
+    pub fn events_explicit(
+        &self,
+        x: &[f64],
+        u: &[f64],
+        road: &[(f64, f64)],
+        loads: [f64; 3],
+        g: &mut [f64],
+    ) {
+        let mut ev = Eval::default();
+        self.evaluate(x, u, road, loads, &mut ev, None);
+        for (k, &(i, lift)) in self.events.iter().enumerate() {
+            g[k] = if lift {
+                ev.corner[i].contact_unclipped
+            } else {
+                ev.corner[i].travel_vel
+            };
+        }
+    }
+
+    /// Breakpoints of the load tables in (t0, t1) (their knots), sorted.
+    pub fn load_breakpoints(&self, t0: f64, t1: f64) -> Vec<f64> {
+        let mut b = Vec::new();
+        for tab in [
+            &self.loads.heave_force,
+            &self.loads.pitch_moment,
+            &self.loads.roll_moment,
+        ]
+        .into_iter()
+        .flatten()
+        {
+            b.extend(tab.knots().iter().copied().filter(|&t| t > t0 && t < t1));
+        }
+        b.sort_by(f64::total_cmp);
+        b.dedup();
+        b
     }
 
     /// Channel values for explicit inputs.

@@ -88,16 +88,7 @@ impl Plant for VehicleModel {
     }
     fn breakpoints(&self, t0: f64, t1: f64) -> Vec<f64> {
         let mut b = self.road.breakpoint_times(&self.wheels, t0, t1);
-        for tab in [
-            &self.loads.heave_force,
-            &self.loads.pitch_moment,
-            &self.loads.roll_moment,
-        ]
-        .into_iter()
-        .flatten()
-        {
-            b.extend(tab.knots().iter().copied().filter(|&t| t > t0 && t < t1));
-        }
+        b.extend(self.load_breakpoints(t0, t1));
         b.sort_by(f64::total_cmp);
         b.dedup();
         b
@@ -106,14 +97,14 @@ impl Plant for VehicleModel {
         self.events.len()
     }
     fn events(&self, t: f64, x: &[f64], u: &[f64], g: &mut [f64]) {
-        let mut ev = Eval::default();
-        self.evaluate_at(t, x, u, &mut ev, None);
-        for (k, &(i, lift)) in self.events.iter().enumerate() {
-            g[k] = if lift {
-                ev.corner[i].contact_unclipped
-            } else {
-                ev.corner[i].travel_vel
-            };
-        }
+        let mut road = [(0.0, 0.0); MAX_CORNERS];
+        self.road_inputs(t, &mut road);
+        self.events_explicit(
+            x,
+            u,
+            &road[..self.vehicle.corners.len()],
+            self.load_inputs(t),
+            g,
+        );
     }
 }
