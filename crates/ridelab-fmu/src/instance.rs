@@ -35,7 +35,7 @@ impl Instance {
             .map_err(|e| format!("{}: {e}", file.display()))?;
         if unit.interface.guid != guid {
             return Err(format!(
-                "this FMU's unit has GUID {} but the master passed {guid}: modelDescription.xml and resources/{UNIT_FILE} do not belong together (or were written by another ridelab version)",
+                "this FMU's unit has GUID {} but the master passed {guid}: modelDescription.xml and resources/{UNIT_FILE} do not belong together, or this library is from another ridelab build than the `ridelab fmu build` that wrote them (rebuild both together)",
                 unit.interface.guid
             ));
         }

@@ -32,51 +32,56 @@ fn platform() -> CliResult<(&'static str, &'static str)> {
     }
 }
 
-/// The built `ridelab-fmu` library: `--library`, else `RIDELAB_FMU_LIBRARY`, else beside
-/// this executable (where `cargo build` puts both) or in `../lib` of it.
+/// The built `ridelab-fmu` library: `--library`, else `RIDELAB_FMU_LIBRARY`, else the
+/// newest of those beside this executable (where `cargo build` puts both), in its
+/// `deps/` (where `cargo test` leaves it) and in `../lib`.
 fn find_library(given: Option<&Path>, suffix: &str) -> CliResult<PathBuf> {
-    if let Some(p) = given {
-        return if p.is_file() {
-            Ok(p.to_path_buf())
-        } else {
-            Err(CliError::plain(format!(
-                "--library {}: no such file",
-                p.display()
-            )))
-        };
-    }
-    if let Some(p) = std::env::var_os("RIDELAB_FMU_LIBRARY") {
-        let p = PathBuf::from(p);
-        return if p.is_file() {
+    let named = |p: PathBuf, how: &str| {
+        if p.is_file() {
             Ok(p)
         } else {
             Err(CliError::plain(format!(
-                "RIDELAB_FMU_LIBRARY={}: no such file",
+                "{how}{}: no such file",
                 p.display()
             )))
-        };
+        }
+    };
+    if let Some(p) = given {
+        return named(p.to_path_buf(), "--library ");
+    }
+    if let Some(p) = std::env::var_os("RIDELAB_FMU_LIBRARY") {
+        return named(PathBuf::from(p), "RIDELAB_FMU_LIBRARY=");
     }
     let file = match suffix {
         "dll" => "ridelab_fmu.dll".to_string(),
         s => format!("libridelab_fmu.{s}"),
     };
-    let mut tried = Vec::new();
-    if let Some(dir) = std::env::current_exe()
+    let dir = std::env::current_exe()
         .ok()
         .and_then(|e| e.parent().map(Path::to_path_buf))
-    {
-        for d in [dir.clone(), dir.join("../lib")] {
-            let p = d.join(&file);
-            if p.is_file() {
-                return Ok(p);
-            }
-            tried.push(p.display().to_string());
-        }
-    }
-    Err(CliError::plain(format!(
-        "the FMU library {file} was not found (looked in {}); build it with `cargo build --release -p ridelab-fmu` next to the ridelab binary, or pass --library PATH",
-        tried.join(", ")
-    )))
+        .unwrap_or_default();
+    let tried: Vec<PathBuf> = [dir.clone(), dir.join("deps"), dir.join("../lib")]
+        .into_iter()
+        .map(|d| d.join(&file))
+        .collect();
+    let newest = tried
+        .iter()
+        .filter_map(|p| {
+            let t = std::fs::metadata(p).and_then(|m| m.modified()).ok()?;
+            Some((t, p))
+        })
+        .max_by_key(|(t, _)| *t)
+        .map(|(_, p)| p.clone());
+    newest.ok_or_else(|| {
+        CliError::plain(format!(
+            "the FMU library {file} was not found (looked in {}); build it with `cargo build --release -p ridelab-fmu` next to the ridelab binary, or pass --library PATH",
+            tried
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ))
+    })
 }
 
 /// A C identifier from the scenario's name and the unit's kind (the model identifier
