@@ -5,6 +5,8 @@ use super::road_inputs::RoadInputs;
 use super::variables::{Interface, Role};
 use crate::error::{Error, Result};
 use crate::scenario::Scenario;
+use crate::sim::runner::stepper_for;
+use crate::sim::stepper::Stepper;
 use crate::sim::{Plant, Runner, SolverStats};
 use crate::vehicle::model::MAX_CORNERS;
 
@@ -19,6 +21,8 @@ pub(super) struct PlantRun {
     road_vr: Vec<(usize, usize)>,
     /// Channel values at `t` for the current inputs (computed when first read).
     y: Option<Vec<f64>>,
+    /// The integrator, kept from step to step (its step-size memory).
+    stepper: Option<Box<dyn Stepper>>,
     pub stats: SolverStats,
 }
 
@@ -47,6 +51,7 @@ impl PlantRun {
             command_vr,
             road_vr,
             y: None,
+            stepper: None,
             stats: SolverStats::default(),
         })
     }
@@ -120,17 +125,23 @@ impl PlantRun {
             }
         }
         let u = self.commands(values);
+        let n = self.x.len();
         let method = self.scenario.settings.method;
+        let stepper = self
+            .stepper
+            .take()
+            .unwrap_or_else(|| stepper_for(method, n));
         // A failed step leaves the state where it was (the master may only reset then).
         let x = self.x.clone();
-        let (x, stats) = if self.embedded {
-            let mut r = Runner::continue_from(&self.scenario.model, method, self.t, x, u, until)?;
+        let (x, stepper, stats) = if self.embedded {
+            let mut r = Runner::continue_with(&self.scenario.model, stepper, self.t, x, u, until)?;
             r.advance(until)?;
             let stats = r.stats();
-            (r.into_state(), stats)
+            let (x, stepper) = r.into_parts();
+            (x, stepper, stats)
         } else {
             let plant = self.road_inputs(values, derivs);
-            let mut r = Runner::continue_from(&plant, method, self.t, x, u, until)?;
+            let mut r = Runner::continue_with(&plant, stepper, self.t, x, u, until)?;
             r.advance(until)?;
             let stats = r.stats();
             let held = plant.road_at(until);
@@ -138,9 +149,11 @@ impl PlantRun {
                 values[h] = z;
                 values[dh] = rate;
             }
-            (r.into_state(), stats)
+            let (x, stepper) = r.into_parts();
+            (x, stepper, stats)
         };
         self.x = x;
+        self.stepper = Some(stepper);
         self.stats.steps += stats.steps;
         self.stats.rejected_steps += stats.rejected_steps;
         self.stats.rhs_evals += stats.rhs_evals;

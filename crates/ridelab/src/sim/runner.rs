@@ -41,7 +41,7 @@ fn same(a: f64, b: f64) -> bool {
 pub struct Runner<'a> {
     plant: &'a dyn Plant,
     controller: &'a mut dyn Controller,
-    stepper: Box<dyn Stepper + 'a>,
+    stepper: Box<dyn Stepper>,
     t: f64,
     x: Vec<f64>,
     u: Vec<f64>,
@@ -60,7 +60,7 @@ pub struct Runner<'a> {
 }
 
 /// The stepper of `method` for `n` states.
-fn stepper_for<'a>(method: Method, n: usize) -> Box<dyn Stepper + 'a> {
+pub fn stepper_for(method: Method, n: usize) -> Box<dyn Stepper> {
     match method {
         Method::Rk4 { step } => Box::new(Rk4::new(step, n)),
         Method::Dopri5(set) => Box::new(Dopri5::new(set, n)),
@@ -154,6 +154,22 @@ impl<'a> Runner<'a> {
         u: Vec<f64>,
         until: f64,
     ) -> Result<Self> {
+        let stepper = stepper_for(method, plant.state_names().len());
+        Self::continue_with(plant, stepper, t, x, u, until)
+    }
+
+    /// [`Runner::continue_from`] with a stepper kept from the previous call
+    /// ([`Runner::into_parts`]): an adaptive method keeps its step-size controller's
+    /// memory across calls instead of choosing an initial step again (which doubled the
+    /// cost of 1 ms communication steps).
+    pub fn continue_with(
+        plant: &'a dyn Plant,
+        stepper: Box<dyn Stepper>,
+        t: f64,
+        x: Vec<f64>,
+        u: Vec<f64>,
+        until: f64,
+    ) -> Result<Self> {
         let n = plant.state_names().len();
         if x.len() != n || u.len() != plant.n_commands() {
             return Err(Error::invalid(
@@ -166,7 +182,6 @@ impl<'a> Runner<'a> {
                 ),
             ));
         }
-        let stepper = stepper_for(method, n);
         let w = |s: f64| SAME_TIME * s.abs().max(1.0);
         Ok(Self {
             plant,
@@ -190,9 +205,10 @@ impl<'a> Runner<'a> {
         })
     }
 
-    /// The state reached, by value (for the next [`Runner::continue_from`]).
-    pub fn into_state(self) -> Vec<f64> {
-        self.x
+    /// The state reached and the stepper (for the next [`Runner::continue_with`] or
+    /// [`Runner::continue_from`]).
+    pub fn into_parts(self) -> (Vec<f64>, Box<dyn Stepper>) {
+        (self.x, self.stepper)
     }
 
     /// Current time (s), state and held commands.
