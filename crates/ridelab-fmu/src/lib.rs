@@ -200,19 +200,16 @@ pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
 pub unsafe extern "C" fn fmi2SetupExperiment(
     c: fmi2Component,
     tolerance_defined: fmi2Boolean,
-    _tolerance: fmi2Real,
+    tolerance: fmi2Real,
     start_time: fmi2Real,
     stop_time_defined: fmi2Boolean,
     stop_time: fmi2Real,
 ) -> fmi2Status {
     with_instance(c, "fmi2SetupExperiment", |inst| {
         let stop = (stop_time_defined != FMI2_FALSE).then_some(stop_time);
-        let r = inst.unit.setup_experiment(start_time, stop);
-        let s = status(inst, "fmi2SetupExperiment", r);
-        if s == FMI2_OK && tolerance_defined != FMI2_FALSE {
-            inst.debug("fmi2SetupExperiment: the tolerance is the scenario's (parameter simulation.rtol), not the master's");
-        }
-        s
+        let tol = (tolerance_defined != FMI2_FALSE).then_some(tolerance);
+        let r = inst.unit.setup_experiment(start_time, stop, tol);
+        status(inst, "fmi2SetupExperiment", r)
     })
 }
 

@@ -6,7 +6,7 @@
 //! value.
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
-use ridelab::cosim::{Causality, Unit, UnitKind, ValueType};
+use ridelab::cosim::{Connection, Unit, UnitKind, ValueType};
 use ridelab::scenario::Scenario;
 use std::hint::black_box;
 use std::path::Path;
@@ -39,7 +39,7 @@ fn started(s: &Scenario, kind: UnitKind) -> Unit {
         let (vr, _) = u.interface.find("road.embedded").expect("road.embedded");
         u.set(vr, ValueType::Boolean, 1.0).expect("embedded");
     }
-    u.setup_experiment(0.0, Some(4.5)).expect("setup");
+    u.setup_experiment(0.0, Some(4.5), None).expect("setup");
     u.enter_initialization().expect("init");
     u.exit_initialization().expect("exit");
     u
@@ -90,33 +90,11 @@ fn cosim(c: &mut Criterion) {
                 )
             },
             |(mut plant, mut ctrl)| {
-                let links: Vec<(u32, u32)> = ctrl
-                    .interface
-                    .variables
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, v)| v.causality == Causality::Input)
-                    .map(|(k, v)| (vr(&plant, &v.name), k as u32))
-                    .collect();
-                let commands: Vec<(u32, u32)> = ctrl
-                    .interface
-                    .variables
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, v)| v.causality == Causality::Output)
-                    .map(|(k, v)| (k as u32, vr(&plant, &format!("input.{}", v.name))))
-                    .collect();
+                let link = Connection::by_name(&plant, &ctrl).expect("connect");
                 for k in 0..4500 {
                     let t = k as f64 * 1e-3;
-                    for &(p, c) in &links {
-                        let y = plant.get(p, ValueType::Real).expect("get");
-                        ctrl.set(c, ValueType::Real, y).expect("set");
-                    }
-                    ctrl.do_step(t, 1e-3).expect("step");
-                    for &(c, p) in &commands {
-                        let u = ctrl.get(c, ValueType::Real).expect("get");
-                        plant.set(p, ValueType::Real, u).expect("set");
-                    }
+                    link.exchange(&mut plant, &mut ctrl, t, 1e-3)
+                        .expect("exchange");
                     plant.do_step(t, 1e-3).expect("step");
                 }
                 (plant, ctrl)

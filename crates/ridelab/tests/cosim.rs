@@ -3,7 +3,7 @@
 //! 001 closed loop split into a plant unit and a controller unit.
 #![allow(clippy::unwrap_used)]
 
-use ridelab::cosim::{Causality, Role, Unit, UnitKind, ValueType};
+use ridelab::cosim::{Causality, Connection, Role, Unit, UnitKind, ValueType};
 use ridelab::scenario::Scenario;
 use ridelab::sim::Recording;
 use std::path::{Path, PathBuf};
@@ -35,7 +35,7 @@ fn vr(u: &Unit, name: &str) -> u32 {
 }
 
 fn start(u: &mut Unit, stop: f64) {
-    u.setup_experiment(0.0, Some(stop)).unwrap();
+    u.setup_experiment(0.0, Some(stop), None).unwrap();
     u.enter_initialization().unwrap();
     u.exit_initialization().unwrap();
 }
@@ -203,39 +203,14 @@ fn co_simulated_rms(s: &Scenario, channel: &str) -> (f64, usize) {
         .unwrap();
     start(&mut plant, dur);
     start(&mut ctrl, dur);
-    // Every controller input is a plant output of the same name; every controller
-    // output `<c>.command` drives the plant input `input.<c>.command`.
-    let links: Vec<(u32, u32)> = ctrl
-        .interface
-        .variables
-        .iter()
-        .enumerate()
-        .filter(|(_, v)| v.causality == Causality::Input)
-        .map(|(k, v)| (vr(&plant, &v.name), k as u32))
-        .collect();
-    let commands: Vec<(u32, u32)> = ctrl
-        .interface
-        .variables
-        .iter()
-        .enumerate()
-        .filter(|(_, v)| v.causality == Causality::Output)
-        .map(|(k, v)| (k as u32, vr(&plant, &format!("input.{}", v.name))))
-        .collect();
+    let link = Connection::by_name(&plant, &ctrl).unwrap();
     let h = s.controller().unwrap().sample_time().unwrap();
     let n = (dur / h).round() as usize;
     let out = vr(&plant, channel);
     let mut y = Vec::with_capacity(n + 1);
     for k in 0..=n {
         let t = k as f64 * h;
-        for &(p, c) in &links {
-            let v = plant.get(p, ValueType::Real).unwrap();
-            ctrl.set(c, ValueType::Real, v).unwrap();
-        }
-        ctrl.do_step(t, h).unwrap();
-        for &(c, p) in &commands {
-            let u = ctrl.get(c, ValueType::Real).unwrap();
-            plant.set(p, ValueType::Real, u).unwrap();
-        }
+        link.exchange(&mut plant, &mut ctrl, t, h).unwrap();
         // Read after the commands of t_k are set, as a native run records its outputs
         // after the controller's sample (an ideal actuator's force feeds through).
         y.push(plant.get(out, ValueType::Real).unwrap());
@@ -244,7 +219,7 @@ fn co_simulated_rms(s: &Scenario, channel: &str) -> (f64, usize) {
         }
         plant.do_step(t, h).unwrap();
     }
-    (rms(&y), links.len())
+    (rms(&y), link.measurements.len())
 }
 
 #[test]
@@ -334,8 +309,14 @@ fn bad_sequences_and_values_are_errors() {
     u.do_step(0.0, 0.001).unwrap();
     // A body mass that makes the scenario invalid is refused when the model is built.
     u.reset();
+    let e = u
+        .setup_experiment(0.0, Some(1.0), Some(0.0))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("tolerance"), "{e}");
+    assert!(u.setup_experiment(0.0, Some(-1.0), None).is_err());
     u.set(mass, ValueType::Real, -5.0).unwrap();
-    u.setup_experiment(0.0, Some(1.0)).unwrap();
+    u.setup_experiment(0.0, Some(1.0), None).unwrap();
     u.enter_initialization().unwrap();
     let e = u.exit_initialization().unwrap_err().to_string();
     assert!(e.contains("vehicle.body.mass"), "{e}");
@@ -368,4 +349,61 @@ fn a_parameter_set_before_initialisation_changes_the_model() {
     let got = u.get(heave, ValueType::Real).unwrap();
     let want = *rec.channel("body.heave").unwrap().last().unwrap();
     assert!((got - want).abs() < 1e-5 * 0.05, "{got} vs {want}");
+}
+
+#[test]
+fn units_of_different_scenarios_do_not_connect() {
+    let quarter = scenario(
+        "model-comparison/quarter-bump-hole.toml",
+        &[("simulation.duration", Value::Float(1.0))],
+    );
+    let lqr = scenario("active-quarter-car/lqr.toml", &[]);
+    let sedan = scenario("fullcar-mr-fuzzy/sedan-mr.toml", &[]);
+    let e = Connection::by_name(
+        &unit(&quarter, UnitKind::Plant),
+        &unit(&sedan, UnitKind::Controller),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("same scenario"), "{e}");
+    // The LQR reads the quarter car's states, but the passive quarter car has no
+    // command input for its force.
+    let e = Connection::by_name(
+        &unit(&quarter, UnitKind::Plant),
+        &unit(&lqr, UnitKind::Controller),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("input.wheel.command"), "{e}");
+}
+
+/// The master's tolerance is the integrator's: a loose one changes the result by about
+/// its size, a tight one reproduces the tight native run.
+#[test]
+fn the_masters_tolerance_drives_the_plant_units_integrator() {
+    let mut set = tight();
+    set.push(("simulation.duration", Value::Float(1.0)));
+    let s = scenario("model-comparison/quarter-bump-hole.toml", &set);
+    let want = *s
+        .run()
+        .unwrap()
+        .channel("body.heave")
+        .unwrap()
+        .last()
+        .unwrap();
+    let end = |tol: Option<f64>| {
+        let mut u = unit(&s, UnitKind::Plant);
+        u.set(vr(&u, "road.embedded"), ValueType::Boolean, 1.0)
+            .unwrap();
+        u.setup_experiment(0.0, Some(1.0), tol).unwrap();
+        u.enter_initialization().unwrap();
+        u.exit_initialization().unwrap();
+        for k in 0..100 {
+            u.do_step(k as f64 * 0.01, 0.01).unwrap();
+        }
+        u.get(vr(&u, "body.heave"), ValueType::Real).unwrap()
+    };
+    let loose = (end(Some(1e-3)) - want).abs();
+    let tight = (end(Some(1e-10)) - want).abs();
+    assert!(tight < 1e-9 && loose > 10.0 * tight, "{tight:e} {loose:e}");
 }

@@ -9,7 +9,9 @@
 //! - [`road_inputs`]: the vehicle driven by road inputs from outside.
 //! - [`model_description`]: writes `modelDescription.xml`.
 //! - [`embed`]: the scenario made self-contained for the FMU's resources.
+//! - [`connection`]: a plant and a controller unit connected by name.
 
+pub mod connection;
 mod controller_run;
 pub mod embed;
 pub mod model_description;
@@ -18,6 +20,7 @@ pub mod road_inputs;
 pub mod unit;
 pub mod variables;
 
+pub use connection::Connection;
 pub use model_description::{model_description, Description};
 pub use road_inputs::RoadInputs;
 pub use unit::{Phase, Unit};

@@ -43,6 +43,8 @@ pub struct Unit {
     phase: Phase,
     start_time: f64,
     stop_time: Option<f64>,
+    /// The master's relative tolerance (`fmi2SetupExperiment`), if it gave one.
+    tolerance: Option<f64>,
     engine: Option<Engine>,
 }
 
@@ -93,6 +95,7 @@ impl Unit {
             phase: Phase::Instantiated,
             start_time: 0.0,
             stop_time: None,
+            tolerance: None,
             engine: None,
         })
     }
@@ -110,9 +113,16 @@ impl Unit {
         }
     }
 
-    /// `fmi2SetupExperiment`: the start time and, if given, the stop time (s). A plant
-    /// unit builds its road up to the stop time (else the scenario's duration).
-    pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<()> {
+    /// `fmi2SetupExperiment`: the start time and, if given, the stop time (s) and the
+    /// relative tolerance. A plant unit builds its road up to the stop time (else the
+    /// scenario's duration) and integrates with the master's tolerance as
+    /// `simulation.rtol` when it gives one (an adaptive integrator's; RK4 has none).
+    pub fn setup_experiment(
+        &mut self,
+        start: f64,
+        stop: Option<f64>,
+        tolerance: Option<f64>,
+    ) -> Result<()> {
         if self.phase != Phase::Instantiated {
             return Err(sequence(
                 "fmi2SetupExperiment",
@@ -133,8 +143,18 @@ impl Unit {
                 ));
             }
         }
+        if let Some(tol) = tolerance {
+            if !(tol.is_finite() && tol > 0.0 && tol < 1.0) {
+                return Err(sequence(
+                    "tolerance",
+                    format!("must be a number in (0, 1), got {tol}"),
+                ));
+            }
+        }
         self.start_time = start;
         self.stop_time = stop;
+        self.tolerance = tolerance;
+        self.engine = None;
         Ok(())
     }
 
@@ -178,6 +198,7 @@ impl Unit {
         self.phase = Phase::Instantiated;
         self.start_time = 0.0;
         self.stop_time = None;
+        self.tolerance = None;
         self.engine = None;
     }
 
@@ -362,6 +383,13 @@ impl Unit {
                 "simulation.output_rate".into(),
                 Value::Float(1.0 / duration.max(1e-300)),
             ));
+            let rk4 = matches!(
+                path::get(&self.tree, "simulation.integrator")?,
+                Some(Value::String(m)) if m == "rk4"
+            );
+            if let (Some(tol), false) = (self.tolerance, rk4) {
+                overrides.push(("simulation.rtol".into(), Value::Float(tol)));
+            }
         }
         let s = Scenario::from_tree(self.tree.clone(), &self.base_dir, &self.name, &overrides, 0)?;
         let rebuilt = match self.interface.kind {

@@ -102,7 +102,8 @@ impl Interface {
     /// The plant unit of a scenario: every channel and every state as outputs; road
     /// height and rate under each wheel and every command as inputs (`input.<name>`);
     /// every number of the scenario's `vehicle`, `road` and `loads` tables as a parameter
-    /// by its path; and `road.embedded`.
+    /// by its path; the integrator's tolerances and step limits that the scenario gives
+    /// (`simulation.rtol`, `atol`, `max_step`, `step`); and `road.embedded`.
     pub fn plant(s: &Scenario, tree: &Value) -> Self {
         let model = &s.model;
         let mut v = Vec::new();
@@ -134,6 +135,7 @@ impl Interface {
             ));
         }
         push_parameters(&mut v, tree, &["vehicle", "road", "loads", "seed"]);
+        push_integrator_parameters(&mut v, tree);
         v.push(Variable {
             name: "road.embedded".into(),
             causality: Causality::Parameter,
@@ -296,6 +298,21 @@ fn push_parameters(v: &mut Vec<Variable>, tree: &Value, tops: &[&str]) {
     for (k, child) in t {
         if tops.contains(&k.as_str()) {
             leaves(child, k, v);
+        }
+    }
+}
+
+/// The integrator settings a plant unit exposes as parameters, where the scenario gives
+/// them (`simulation.duration` and `output_rate` are the experiment's, not the unit's).
+const INTEGRATOR_KEYS: [&str; 4] = ["rtol", "atol", "max_step", "step"];
+
+fn push_integrator_parameters(v: &mut Vec<Variable>, tree: &Value) {
+    let Some(Value::Table(sim)) = tree.get("simulation") else {
+        return;
+    };
+    for k in INTEGRATOR_KEYS {
+        if let Some(x) = sim.get(k) {
+            leaves(x, &format!("simulation.{k}"), v);
         }
     }
 }
