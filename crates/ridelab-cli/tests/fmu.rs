@@ -61,6 +61,8 @@ fn an_fmu_holds_its_description_library_and_scenario_and_rebuilds_to_the_same_by
         "{xml}"
     );
     assert!(xml.contains(r#"name="fl.travel_vel""#) && xml.contains(r#"name="rr.command""#));
+    // The commands change only in doStep: no direct feedthrough from the inputs.
+    assert_eq!(xml.matches(r#"dependencies="""#).count(), 4, "{xml}");
     let unit = String::from_utf8(e[2].1.clone()).unwrap();
     assert!(unit.contains("kind = \"controller\"") && unit.contains("files/0-fuzzy.toml"));
     assert_eq!(

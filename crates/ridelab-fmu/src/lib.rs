@@ -95,7 +95,11 @@ fn with_instance(
     };
     match catch_unwind(AssertUnwindSafe(|| body(&mut *inst))) {
         Ok(status) => status,
-        Err(p) => inst.error(call, &format!("internal error: {}", panic_text(p.as_ref()))),
+        Err(p) => {
+            // The unit's state may be half-updated: only reads and reset from here on.
+            inst.unit.fail();
+            inst.error(call, &format!("internal error: {}", panic_text(p.as_ref())))
+        }
     }
 }
 

@@ -40,6 +40,11 @@ pub fn file_uri_to_path(uri: &str) -> Result<PathBuf, String> {
     }
     let text = String::from_utf8(out)
         .map_err(|_| format!("resource location `{uri}` is not UTF-8 once decoded"))?;
+    // Windows: file:///C:/dir is the path C:/dir.
+    let b = text.as_bytes();
+    if b.len() >= 3 && b[0] == b'/' && b[1].is_ascii_alphabetic() && b[2] == b':' {
+        return Ok(PathBuf::from(&text[1..]));
+    }
     Ok(PathBuf::from(text))
 }
 
@@ -55,6 +60,7 @@ mod tests {
             ("file://localhost/tmp/x", "/tmp/x"),
             ("file:/tmp/x/", "/tmp/x/"),
             ("file:///tmp/%C3%A9t%C3%A9", "/tmp/été"),
+            ("file:///C:/Users/x", "C:/Users/x"),
         ] {
             assert_eq!(file_uri_to_path(uri), Ok(PathBuf::from(want)), "{uri}");
         }

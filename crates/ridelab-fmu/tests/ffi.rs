@@ -131,8 +131,22 @@ fn a_master_steps_the_fmu_and_bad_calls_are_errors() {
         assert!((t - 1.0).abs() < 1e-9, "{t}");
         // The embedded road ends at the stop time.
         assert_eq!(fmi2DoStep(c, 1.0, 1e-3, FMI2_TRUE), FMI2_ERROR);
-        assert_eq!(fmi2Terminate(c), FMI2_OK);
+        // After a failed step: reads only, then reset.
+        assert_eq!(fmi2Terminate(c), FMI2_ERROR);
+        assert_eq!(fmi2GetReal(c, [heave].as_ptr(), 1, y.as_mut_ptr()), FMI2_OK);
         assert_eq!(fmi2Reset(c), FMI2_OK);
+        assert_eq!(
+            fmi2SetupExperiment(c, FMI2_TRUE, -1.0, 0.0, FMI2_TRUE, 1.0),
+            FMI2_ERROR
+        );
+        assert_eq!(
+            fmi2SetupExperiment(c, FMI2_TRUE, 1e-8, 0.0, FMI2_TRUE, 1.0),
+            FMI2_OK
+        );
+        assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
+        assert_eq!(fmi2ExitInitializationMode(c), FMI2_OK);
+        assert_eq!(fmi2DoStep(c, 0.0, 1e-3, FMI2_TRUE), FMI2_OK);
+        assert_eq!(fmi2Terminate(c), FMI2_OK);
         fmi2FreeInstance(c);
         assert_eq!(
             fmi2DoStep(std::ptr::null_mut(), 0.0, 1e-3, FMI2_TRUE),

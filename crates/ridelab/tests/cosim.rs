@@ -407,3 +407,34 @@ fn the_masters_tolerance_drives_the_plant_units_integrator() {
     let tight = (end(Some(1e-10)) - want).abs();
     assert!(tight < 1e-9 && loose > 10.0 * tight, "{tight:e} {loose:e}");
 }
+
+/// Many small steps end exactly at the stop time (the master's clock, not a sum of
+/// steps), and a failed step puts the unit in its error phase until reset.
+#[test]
+fn small_steps_reach_the_stop_time_and_a_failed_step_needs_a_reset() {
+    let s = scenario(
+        "model-comparison/quarter-bump-hole.toml",
+        &[("simulation.duration", Value::Float(0.03))],
+    );
+    let mut u = unit(&s, UnitKind::Plant);
+    u.set(vr(&u, "road.embedded"), ValueType::Boolean, 1.0)
+        .unwrap();
+    start(&mut u, 0.03);
+    let h = 1e-5;
+    let mut t = 0.0;
+    for _ in 0..3000 {
+        u.do_step(t, h).unwrap();
+        t += h; // the master's own sum, as FMPy keeps it
+    }
+    let e = u.do_step(t, h).unwrap_err().to_string();
+    assert!(e.contains("road.embedded"), "{e}");
+    let e = u.do_step(t, h).unwrap_err().to_string();
+    assert!(e.contains("earlier step failed"), "{e}");
+    assert!(u
+        .set(vr(&u, "input.wheel.road"), ValueType::Real, 0.0)
+        .is_err());
+    assert!(u.get(vr(&u, "body.heave"), ValueType::Real).is_ok());
+    u.reset();
+    start(&mut u, 0.03);
+    u.do_step(0.0, h).unwrap();
+}

@@ -159,6 +159,13 @@ pub fn build(a: &BuildArgs) -> CliResult<()> {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
     };
+    if !parent.is_dir() {
+        return Err(CliError::plain(format!(
+            "--out {}: the directory {} does not exist",
+            a.out.display(),
+            parent.display()
+        )));
+    }
     let file_name = a
         .out
         .file_name()

@@ -60,7 +60,8 @@ impl ControllerRun {
         }
     }
 
-    pub fn step(&mut self, values: &[f64], h: f64) -> Result<()> {
+    pub fn step(&mut self, values: &[f64], t: f64, h: f64) -> Result<()> {
+        self.t = t;
         for (vr, role) in &self.inputs {
             match role {
                 Role::Channel(j) => self.channels[*j] = values[*vr],
@@ -80,19 +81,17 @@ impl ControllerRun {
                     channels: &self.channels,
                     state: &self.states,
                 };
-                self.controller.update(&m, &mut self.commands)?;
-                if let Some((k, v)) = self
-                    .commands
-                    .iter()
-                    .enumerate()
-                    .find(|(_, v)| !v.is_finite())
-                {
+                // Into a copy: a failed sample leaves the outputs at the last good commands.
+                let mut next = self.commands.clone();
+                self.controller.update(&m, &mut next)?;
+                if let Some((k, v)) = next.iter().enumerate().find(|(_, v)| !v.is_finite()) {
                     return Err(Error::Diverged {
                         t: tk,
                         state: format!("command {k}"),
                         value: *v,
                     });
                 }
+                self.commands = next;
                 self.next_sample += 1;
             }
         }

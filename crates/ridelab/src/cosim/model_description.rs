@@ -143,7 +143,19 @@ pub fn model_description(i: &Interface, d: &Description) -> String {
     if !outputs.is_empty() {
         let _ = writeln!(x, "    <Outputs>");
         for k in &outputs {
-            let _ = writeln!(x, r#"      <Unknown index="{k}"/>"#);
+            // No direct feedthrough from any input: a controller's commands change only
+            // in doStep, and a plant's states only by integration (FMI 2.0.4 §2.2.8; an
+            // absent attribute would mean "depends on every input", a false algebraic
+            // loop between plant and controller). Plant channels may feed through
+            // (tyre force from the road input, body acceleration from an actuator).
+            let v = &i.variables[k - 1];
+            let none = i.kind == UnitKind::Controller
+                || matches!(v.role, super::variables::Role::State(_));
+            if none {
+                let _ = writeln!(x, r#"      <Unknown index="{k}" dependencies=""/>"#);
+            } else {
+                let _ = writeln!(x, r#"      <Unknown index="{k}"/>"#);
+            }
         }
         let _ = writeln!(x, "    </Outputs>");
         let _ = writeln!(x, "    <InitialUnknowns>");

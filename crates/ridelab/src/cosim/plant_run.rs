@@ -108,13 +108,17 @@ impl PlantRun {
         &mut self,
         values: &mut [f64],
         derivs: &[Option<f64>],
+        t: f64,
         h: f64,
         stop: Option<f64>,
     ) -> Result<()> {
-        let until = self.t + h;
+        self.t = t;
+        let until = t + h;
         if self.embedded {
             let end = self.scenario.settings.duration;
-            if until > end * (1.0 + 1e-12) + 1e-12 {
+            // The road extends 1 m past `end`: a last step within the runner's "same
+            // instant" of it is the step that lands there.
+            if until > end + 1e-9 * end.abs().max(1.0) {
                 return Err(Error::invalid(
                     "road.embedded",
                     format!(

@@ -23,6 +23,9 @@ pub enum Phase {
     Initialization,
     Stepping,
     Terminated,
+    /// A step failed (or the library caught a panic): the state is no longer one a step
+    /// can continue from; only reads and `reset` are allowed (FMI 2.0.4 §4.2.4).
+    Error,
 }
 
 enum Engine {
@@ -236,6 +239,12 @@ impl Unit {
                 if self.phase == Phase::Terminated {
                     return Err(Error::invalid(&var.name, "the unit has terminated"));
                 }
+                if self.phase == Phase::Error {
+                    return Err(Error::invalid(
+                        &var.name,
+                        "an earlier step failed: only reading values, fmi2Reset and fmi2FreeInstance are allowed",
+                    ));
+                }
                 if let Some(Engine::Plant(p)) = &mut self.engine {
                     p.inputs_changed();
                 }
@@ -278,6 +287,12 @@ impl Unit {
     /// `fmi2DoStep(t, h)`: advances from the communication point `t` (which must be the
     /// time reached) by `h` > 0 s.
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<()> {
+        if self.phase == Phase::Error {
+            return Err(sequence(
+                "fmi2DoStep",
+                "an earlier step failed: only reading values, fmi2Reset and fmi2FreeInstance are allowed",
+            ));
+        }
         if self.phase != Phase::Stepping {
             return Err(sequence(
                 "fmi2DoStep",
@@ -297,14 +312,24 @@ impl Unit {
                 format!("is {t} s but the unit is at {now} s"),
             ));
         }
+        // The master's time is the clock: steps go from its t to its t + h, so that the
+        // unit's time does not drift from a sum of many small steps.
         let r = match &mut self.engine {
-            Some(Engine::Plant(p)) => p.step(&mut self.values, &self.derivs, h, self.stop_time),
-            Some(Engine::Controller(c)) => c.step(&self.values, h),
+            Some(Engine::Plant(p)) => p.step(&mut self.values, &self.derivs, t, h, self.stop_time),
+            Some(Engine::Controller(c)) => c.step(&self.values, t, h),
             None => Err(sequence("fmi2DoStep", "no model")),
         };
         // Derivatives belong to the communication point they were given at.
         self.derivs.iter_mut().for_each(|d| *d = None);
+        if r.is_err() {
+            self.phase = Phase::Error;
+        }
         r
+    }
+
+    /// Puts the unit in the error phase (the FFI layer calls it after catching a panic).
+    pub fn fail(&mut self) {
+        self.phase = Phase::Error;
     }
 
     /// `fmi2SetRealInputDerivatives` of order 1 for a plant unit's road inputs (see
@@ -370,14 +395,16 @@ impl Unit {
         if self.interface.kind == UnitKind::Plant {
             // The road is built to the stop time; the unit records nothing, so the output
             // rate only has to pass the scenario's checks (two samples).
-            let duration = match self.stop_time {
-                Some(stop) => stop,
-                None => match path::get(&self.tree, "simulation.duration")? {
-                    Some(Value::Float(d)) => *d,
-                    Some(Value::Integer(d)) => *d as f64,
-                    _ => 1.0,
-                },
+            // The road over the scenario's duration, so that its random realisation is
+            // the native run's; longer only when the experiment goes on beyond it.
+            let scenario_duration = match path::get(&self.tree, "simulation.duration")? {
+                Some(Value::Float(d)) => *d,
+                Some(Value::Integer(d)) => *d as f64,
+                _ => 1.0,
             };
+            let duration = self
+                .stop_time
+                .map_or(scenario_duration, |stop| stop.max(scenario_duration));
             overrides.push(("simulation.duration".into(), Value::Float(duration)));
             overrides.push((
                 "simulation.output_rate".into(),

@@ -329,7 +329,10 @@ fn leaves(node: &Value, at: &str, v: &mut Vec<Variable>) {
     };
     match node {
         Value::Float(x) if x.is_finite() => v.push(param(ValueType::Real, *x)),
-        Value::Integer(i) => v.push(param(ValueType::Integer, *i as f64)),
+        // fmi2Integer is 32-bit: a larger integer (a seed above 2^31) is not a parameter.
+        Value::Integer(i) if i32::try_from(*i).is_ok() => {
+            v.push(param(ValueType::Integer, *i as f64))
+        }
         Value::Table(t) => {
             for (k, child) in t {
                 let p = format!("{at}.{k}");
