@@ -438,3 +438,23 @@ fn small_steps_reach_the_stop_time_and_a_failed_step_needs_a_reset() {
     start(&mut u, 0.03);
     u.do_step(0.0, h).unwrap();
 }
+
+/// Abrupt road edges (the study's `edge = 0`) on the embedded road: every jump, with its
+/// tyre-damper impulse, is applied once across the communication points, as in the
+/// native run (the quarter and the full car, whose wheels cross each edge in turn).
+#[test]
+fn plant_unit_on_an_abrupt_road_applies_every_jump_once() {
+    for rel in [
+        "model-comparison/quarter-bump-hole.toml",
+        "model-comparison/full-bump-hole.toml",
+    ] {
+        let mut set = tight();
+        set.push(("simulation.duration", Value::Float(1.5)));
+        set.push(("road.profile.edge", Value::Float(0.0)));
+        let s = scenario(rel, &set);
+        let rec = s.run().unwrap();
+        let w = plant_against(&rec, &s, true, false);
+        eprintln!("{rel}, edge = 0: worst {} at {:e}", w.channel, w.rel);
+        assert!(w.rel < 1e-6, "{rel}: worst {} at {:e}", w.channel, w.rel);
+    }
+}

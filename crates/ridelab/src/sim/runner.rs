@@ -144,8 +144,9 @@ impl<'a> Runner<'a> {
     /// A runner that continues from time `t` and state `x` with the commands `u` held and
     /// no controller: the inputs come from outside, as in an FMU's `doStep` between two
     /// communication points (`cosim`). Breakpoints and jumps are those in (t, until],
-    /// `until` included; a jump within the same instant as `t` belongs to the call that
-    /// reached `t`, which applied it. Solver statistics start at zero.
+    /// `until` included; a jump (or a group of crossings within one instant) that begins
+    /// within the same instant as `t` belongs to the call that reached `t`, which applied
+    /// it. Solver statistics start at zero.
     pub fn continue_from(
         plant: &'a dyn Plant,
         method: Method,
@@ -196,7 +197,14 @@ impl<'a> Runner<'a> {
             next_sample: 0,
             breakpoints: plant.breakpoints(t, until),
             next_break: 0,
-            jumps: plant.jumps(t + w(t), until + w(until)),
+            // From before t, so that a group of crossings within one instant is seen from
+            // its first member: a group that begins within the instant of t began in the
+            // call that reached t, which applied all of it.
+            jumps: plant
+                .jumps(t - 2.0 * w(t), until + w(until))
+                .into_iter()
+                .filter(|&j| j > t + w(t))
+                .collect(),
             next_jump: 0,
             g_old: vec![0.0; plant.n_events()],
             g_new: vec![0.0; plant.n_events()],
