@@ -134,13 +134,19 @@ fn tight() -> Vec<(&'static str, Value)> {
     ]
 }
 
+/// The plant unit on its own road at the recording's 1 ms steps, tight tolerances: the
+/// worst channel against the native run of `rel` over `duration` s.
+fn own_road_worst(rel: &str, duration: f64) -> Worst {
+    let mut set = tight();
+    set.push(("simulation.duration", Value::Float(duration)));
+    let s = scenario(rel, &set);
+    let rec = s.run().unwrap();
+    plant_against(&rec, &s, true, false)
+}
+
 #[test]
 fn plant_unit_on_its_own_road_reproduces_the_native_linear_full_car() {
-    let mut set = tight();
-    set.push(("simulation.duration", Value::Float(3.0)));
-    let s = scenario("model-comparison/full-random.toml", &set);
-    let rec = s.run().unwrap();
-    let w = plant_against(&rec, &s, true, false);
+    let w = own_road_worst("model-comparison/full-random.toml", 3.0);
     assert!(
         w.rel < 1e-6,
         "worst {} at {:e} of its peak",
@@ -151,11 +157,7 @@ fn plant_unit_on_its_own_road_reproduces_the_native_linear_full_car() {
 
 #[test]
 fn plant_unit_on_its_own_road_reproduces_the_native_mr_sedan() {
-    let mut set = tight();
-    set.push(("simulation.duration", Value::Float(4.5)));
-    let s = scenario("fullcar-mr-fuzzy/sedan-mr.toml", &set);
-    let rec = s.run().unwrap();
-    let w = plant_against(&rec, &s, true, false);
+    let w = own_road_worst("fullcar-mr-fuzzy/sedan-mr.toml", 4.5);
     assert!(
         w.rel < 1e-6,
         "worst {} at {:e} of its peak",
