@@ -92,3 +92,66 @@ def test_pandas_and_polars_read_it(batch_dir):
     pf = pl.read_parquet(batch_dir / "batch.parquet")
     assert pf.shape == df.shape
     assert pf["vehicle.body.mass"].to_list() == df["vehicle.body.mass"].to_list()
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    """A full-car run with both time-series files, a channel selection and decimation."""
+    out = tmp_path_factory.mktemp("run") / "out"
+    scenario = ROOT / "studies" / "model-comparison" / "full-bump-hole.toml"
+    subprocess.run(
+        [
+            RIDELAB, "run", str(scenario), "--out", str(out), "--format", "both",
+            "--set", "simulation.duration=60",
+            "--set", 'output.channels=["body.*", "*.tire_force"]',
+            "--set", "output.decimation=3",
+        ],
+        check=True,
+        capture_output=True,
+    )
+    return out
+
+
+def test_timeseries_parquet_matches_the_csv_and_channels_json(run_dir):
+    table = pq.read_table(run_dir / "timeseries.parquet")
+    channels = json.loads((run_dir / "channels.json").read_text())
+    assert table.column_names == [c["name"] for c in channels]
+    assert table.column_names[0] == "t"
+    assert "fl.tire_force" in table.column_names and "fl.travel" not in table.column_names
+    for field, ch in zip(table.schema, channels):
+        assert field.metadata[b"unit"].decode() == ch["unit"]
+        assert field.metadata[b"description"].decode() == ch["description"]
+    # 60 s at 1 kHz, every third sample: t = 0, 0.003, ..., 60 -> 20001 rows, two row
+    # groups of at most 16384 rows.
+    assert table.num_rows == 20001
+    assert pq.ParquetFile(run_dir / "timeseries.parquet").num_row_groups == 2
+    with open(run_dir / "timeseries.csv", newline="") as f:
+        rows = list(csv.reader(f))
+    assert rows[0] == table.column_names
+    assert len(rows) - 1 == table.num_rows
+    frame = table.to_pandas()
+    for name in table.column_names:
+        csv_values = [float(r[rows[0].index(name)]) for r in rows[1:]]
+        # The CSV holds the shortest round-trip text of the same doubles.
+        assert frame[name].tolist() == csv_values, name
+    meta = pq.read_metadata(run_dir / "timeseries.parquet").metadata
+    assert meta[b"decimation"] == b"3"
+    assert meta[b"scenario"] == b"full-bump-hole"
+    # pandas and polars read it too.
+    assert pd.read_parquet(run_dir / "timeseries.parquet").shape == frame.shape
+    assert pl.read_parquet(run_dir / "timeseries.parquet").shape == frame.shape
+
+
+def test_metrics_use_every_sample_whatever_the_files_hold(run_dir, tmp_path):
+    """The same run without selection or decimation has the same metrics."""
+    out = tmp_path / "all"
+    scenario = ROOT / "studies" / "model-comparison" / "full-bump-hole.toml"
+    subprocess.run(
+        [RIDELAB, "run", str(scenario), "--out", str(out), "--set", "simulation.duration=60"],
+        check=True,
+        capture_output=True,
+    )
+    a = json.loads((run_dir / "metrics.json").read_text())["metrics"]
+    b = json.loads((out / "metrics.json").read_text())["metrics"]
+    assert a == b
+    assert "fl.travel.rms" in a

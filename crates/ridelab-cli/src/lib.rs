@@ -5,5 +5,6 @@ pub mod commands;
 pub mod error;
 pub mod figures;
 pub mod output;
+pub mod plot_buffer;
 pub mod report;
 pub mod study;

@@ -24,6 +24,9 @@ enum Command {
         /// Override a scenario value by parameter path, e.g. --set vehicle.body.mass=350
         #[arg(long = "set", value_name = "PATH=VALUE")]
         set: Vec<String>,
+        /// Time-series file format: timeseries.csv, timeseries.parquet or both.
+        #[arg(long, value_enum, default_value_t = commands::run::TimeseriesFormat::Csv)]
+        format: commands::run::TimeseriesFormat,
     },
     /// Linearise about static equilibrium: state-space matrices and modes.
     Linear {
@@ -305,107 +308,112 @@ fn parse_sets(sets: &[String]) -> CliResult<Vec<(String, toml::Value)>> {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     ridelab_cli::output::cleanup::install_signal_cleanup();
-    let result =
-        match cli.command {
-            Command::Run { scenario, out, set } => parse_sets(&set)
-                .and_then(|s| commands::run::cmd(&scenario, &out.dir(&scenario), &s)),
-            Command::Linear {
+    let result = match cli.command {
+        Command::Run {
+            scenario,
+            out,
+            set,
+            format,
+        } => parse_sets(&set)
+            .and_then(|s| commands::run::cmd(&scenario, &out.dir(&scenario), &s, format)),
+        Command::Linear {
+            scenario,
+            json,
+            set,
+        } => parse_sets(&set).and_then(|s| commands::linear::cmd(&scenario, json, &s)),
+        Command::Freq {
+            scenario,
+            out,
+            from,
+            to,
+            points,
+            set,
+        } => parse_sets(&set).and_then(|s| {
+            commands::freq::cmd(&scenario, &out.dir(&scenario), from, to, points, &s)
+        }),
+        Command::Compare { study, out } => commands::compare::cmd(&study, &out.dir(&study)),
+        Command::Batch {
+            batch,
+            out,
+            threads,
+        } => commands::batch::cmd(
+            &batch,
+            &out.dir(&batch),
+            commands::batch::Kind::Batch,
+            threads,
+        ),
+        Command::Montecarlo {
+            batch,
+            out,
+            threads,
+        } => commands::batch::cmd(
+            &batch,
+            &out.dir(&batch),
+            commands::batch::Kind::MonteCarlo,
+            threads,
+        ),
+        Command::Optimize {
+            study,
+            out,
+            threads,
+        } => commands::optimize::cmd(&study, &out.dir(&study), threads),
+        Command::Sweep { sweep, out } => commands::sweep::cmd(&sweep, &out.dir(&sweep)),
+        Command::Fmu {
+            command:
+                FmuCommand::Build {
+                    scenario,
+                    out,
+                    kind,
+                    force,
+                    library,
+                    set,
+                },
+        } => parse_sets(&set).and_then(|s| {
+            commands::fmu::build(&commands::fmu::BuildArgs {
+                scenario: &scenario,
+                out: &out,
+                kind: match kind {
+                    FmuKind::Plant => ridelab::cosim::UnitKind::Plant,
+                    FmuKind::Controller => ridelab::cosim::UnitKind::Controller,
+                },
+                overrides: &s,
+                force,
+                library: library.as_deref(),
+            })
+        }),
+        Command::Ts { command } => match command {
+            TsCommand::Build { model, out, set } => {
+                parse_sets(&set).and_then(|s| commands::ts::build(&model, &out.dir(&model), &s))
+            }
+            TsCommand::Validate { model, out, set } => {
+                parse_sets(&set).and_then(|s| commands::ts::validate(&model, &out.dir(&model), &s))
+            }
+            TsCommand::Synthesize { model, out, set } => parse_sets(&set)
+                .and_then(|s| commands::ts::synthesize(&model, &out.dir(&model), &s)),
+        },
+        Command::Characterize { damper, out } => {
+            commands::characterize::cmd(&damper, &out.dir(&damper))
+        }
+        Command::Tune { command } => match command {
+            TuneCommand::Pid { spec, out } => commands::train::pid(&spec, &out.dir(&spec)),
+        },
+        Command::Train { command } => match command {
+            TrainCommand::Nn { spec, out } => commands::train::nn(&spec, &out.dir(&spec)),
+        },
+        Command::Design { command } => match command {
+            DesignCommand::Lqr {
                 scenario,
                 json,
                 set,
-            } => parse_sets(&set).and_then(|s| commands::linear::cmd(&scenario, json, &s)),
-            Command::Freq {
-                scenario,
-                out,
-                from,
-                to,
-                points,
-                set,
-            } => parse_sets(&set).and_then(|s| {
-                commands::freq::cmd(&scenario, &out.dir(&scenario), from, to, points, &s)
-            }),
-            Command::Compare { study, out } => commands::compare::cmd(&study, &out.dir(&study)),
-            Command::Batch {
-                batch,
-                out,
-                threads,
-            } => commands::batch::cmd(
-                &batch,
-                &out.dir(&batch),
-                commands::batch::Kind::Batch,
-                threads,
-            ),
-            Command::Montecarlo {
-                batch,
-                out,
-                threads,
-            } => commands::batch::cmd(
-                &batch,
-                &out.dir(&batch),
-                commands::batch::Kind::MonteCarlo,
-                threads,
-            ),
-            Command::Optimize {
-                study,
-                out,
-                threads,
-            } => commands::optimize::cmd(&study, &out.dir(&study), threads),
-            Command::Sweep { sweep, out } => commands::sweep::cmd(&sweep, &out.dir(&sweep)),
-            Command::Fmu {
-                command:
-                    FmuCommand::Build {
-                        scenario,
-                        out,
-                        kind,
-                        force,
-                        library,
-                        set,
-                    },
-            } => parse_sets(&set).and_then(|s| {
-                commands::fmu::build(&commands::fmu::BuildArgs {
-                    scenario: &scenario,
-                    out: &out,
-                    kind: match kind {
-                        FmuKind::Plant => ridelab::cosim::UnitKind::Plant,
-                        FmuKind::Controller => ridelab::cosim::UnitKind::Controller,
-                    },
-                    overrides: &s,
-                    force,
-                    library: library.as_deref(),
-                })
-            }),
-            Command::Ts { command } => match command {
-                TsCommand::Build { model, out, set } => {
-                    parse_sets(&set).and_then(|s| commands::ts::build(&model, &out.dir(&model), &s))
-                }
-                TsCommand::Validate { model, out, set } => parse_sets(&set)
-                    .and_then(|s| commands::ts::validate(&model, &out.dir(&model), &s)),
-                TsCommand::Synthesize { model, out, set } => parse_sets(&set)
-                    .and_then(|s| commands::ts::synthesize(&model, &out.dir(&model), &s)),
-            },
-            Command::Characterize { damper, out } => {
-                commands::characterize::cmd(&damper, &out.dir(&damper))
+            } => parse_sets(&set).and_then(|s| commands::design::lqr(&scenario, json, &s)),
+        },
+        Command::Fis { command } => match command {
+            FisCommand::Eval { fis, input } => commands::fis::eval(&fis, &input),
+            FisCommand::Surface { fis, out, points } => {
+                commands::fis::surface(&fis, &out.dir(&fis), points)
             }
-            Command::Tune { command } => match command {
-                TuneCommand::Pid { spec, out } => commands::train::pid(&spec, &out.dir(&spec)),
-            },
-            Command::Train { command } => match command {
-                TrainCommand::Nn { spec, out } => commands::train::nn(&spec, &out.dir(&spec)),
-            },
-            Command::Design { command } => match command {
-                DesignCommand::Lqr {
-                    scenario,
-                    json,
-                    set,
-                } => parse_sets(&set).and_then(|s| commands::design::lqr(&scenario, json, &s)),
-            },
-            Command::Fis { command } => match command {
-                FisCommand::Eval { fis, input } => commands::fis::eval(&fis, &input),
-                FisCommand::Surface { fis, out, points } => {
-                    commands::fis::surface(&fis, &out.dir(&fis), points)
-                }
-            },
-        };
+        },
+    };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

@@ -1,5 +1,5 @@
 //! End-to-end tests through the `ridelab` binary against the output contract
-//! (/work/shared/design/OUTPUTS.md): files, names, determinism, refusal, atomicity,
+//! (docs/outputs.md): files, names, determinism, refusal, atomicity,
 //! linear modes and frequency responses against closed-form results, studies.
 #![allow(clippy::unwrap_used)]
 
@@ -881,6 +881,69 @@ fn sweep_tabulates_every_run() {
             "plots/metric_body_heave_acc_wk_rms_vs_vehicle_corner_defaults_damper_coefficient.png"
         )
         .is_file());
+}
+
+/// `[plots].metrics` and `[[plots.mark]]`: any metric against the parameter, with named
+/// values marked; a mark on a parameter that is not swept and an unknown metric are
+/// refused, naming the key.
+#[test]
+fn sweep_plots_chosen_metrics_with_marked_values() {
+    let dir = Scratch::new("sweep-marks");
+    let path = "vehicle.corner_defaults.damper.coefficient";
+    let text = |plots: &str| {
+        format!(
+            "schema_version = 1\nscenario = {}\n\n[[parameter]]\npath = \"{path}\"\nvalues = [600.0, 1200.0, 2400.0]\n\n[plots]\nchannels = [\"body.heave\"]\n{plots}",
+            toml_str(&scenario_abs(BUMP_HOLE))
+        )
+    };
+    let study = dir.write(
+        "sweep.toml",
+        &text("metrics = [\"wheel.tire_force.rel_rms\"]\n[[plots.mark]]\nvalue = 900.0\nlabel = \"soft design\"\n"),
+    );
+    let out = dir.join("out");
+    ok(
+        &ridelab(&[
+            "sweep",
+            study.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]),
+        "sweep",
+    );
+    let svg = std::fs::read_to_string(out.join(
+        "plots/metric_wheel_tire_force_rel_rms_vs_vehicle_corner_defaults_damper_coefficient.svg",
+    ))
+    .unwrap();
+    assert!(svg.contains("soft design (900)"), "mark in the legend");
+    assert!(svg.contains("base scenario (1200)"), "base in the legend");
+    let body = std::fs::read_to_string(
+        out.join("plots/metric_body_heave_rms_vs_vehicle_corner_defaults_damper_coefficient.svg"),
+    )
+    .unwrap();
+    assert!(
+        body.contains("soft design (900)"),
+        "marks on every plot of the parameter"
+    );
+
+    for (plots, key) in [
+        (
+            "[[plots.mark]]\nparameter = \"vehicle.body.mass\"\nvalue = 1.0\nlabel = \"x\"\n",
+            "plots.mark[0].parameter",
+        ),
+        ("metrics = [\"wheel.nothing.rms\"]\n", "plots.metrics[0]"),
+    ] {
+        let bad = dir.write("bad.toml", &text(plots));
+        let out = dir.join("bad-out");
+        let o = ridelab(&[
+            "sweep",
+            bad.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let line = one_error_line(&o);
+        assert!(line.contains("bad.toml") && line.contains(key), "{line}");
+        assert!(!out.exists());
+    }
 }
 
 #[test]

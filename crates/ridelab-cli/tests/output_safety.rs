@@ -506,3 +506,73 @@ fn a_folder_with_a_common_output_name_is_not_taken_for_an_output() {
     assert_refused(&o, "--force-foreign");
     assert!(data.join("thesis.tex").is_file());
 }
+
+/// Issue 11, part 1: a run whose files could not fit is refused before anything is
+/// written, naming the key and the size, and leaves no directory (no staging) behind.
+#[test]
+fn a_run_whose_files_exceed_the_disk_or_the_limit_is_refused_up_front() {
+    let dir = Scratch::new("too-big");
+    let proj = project(&dir);
+    let before = entries(&proj);
+    let o = ridelab(
+        &proj,
+        &[
+            "run",
+            "s.toml",
+            "--out",
+            "out",
+            "--set",
+            "simulation.duration=1e8",
+            "--set",
+            "simulation.output_rate=100",
+        ],
+    );
+    assert_refused(&o, "simulation.duration: ");
+    let e = stderr(&o);
+    assert!(e.contains("free") && e.contains("an upper estimate"), "{e}");
+    assert!(
+        e.contains("decimation") && e.contains("--format parquet"),
+        "{e}"
+    );
+    assert_eq!(entries(&proj), before, "nothing written");
+
+    let o = ridelab(
+        &proj,
+        &[
+            "run",
+            "s.toml",
+            "--out",
+            "out",
+            "--set",
+            "output.max_bytes=1e5",
+        ],
+    );
+    assert_refused(&o, "output.max_bytes: ");
+    assert!(stderr(&o).contains("at most 100.000 kB"), "{}", stderr(&o));
+    assert_eq!(entries(&proj), before, "nothing written");
+
+    // Decimated and selected, the same run fits the same limit.
+    let o = ridelab(
+        &proj,
+        &[
+            "run",
+            "s.toml",
+            "--out",
+            "out",
+            "--format",
+            "parquet",
+            "--set",
+            "output.max_bytes=1e5",
+            "--set",
+            "output.decimation=10",
+            "--set",
+            "output.channels=[\"body.*\"]",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = entries(&proj.join("out"));
+    assert!(out.contains(&"timeseries.parquet".to_string()), "{out:?}");
+    assert!(!out.contains(&"timeseries.csv".to_string()), "{out:?}");
+    let channels = std::fs::read_to_string(proj.join("out/channels.json")).unwrap();
+    assert!(channels.contains("body.heave_acc") && !channels.contains("wheel.travel"));
+}

@@ -124,5 +124,47 @@ fn mr(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, runs, mr);
+/// Streamed against in-memory runs of the 10 s full car (docs/performance.md, "Long
+/// runs"): the recording plus `summarize`, the online metrics alone, and the online
+/// metrics with the CSV or the Parquet writer (to `io::sink`, so no disk in the timing).
+fn stream(c: &mut Criterion) {
+    use ridelab::sim::timeseries::{TimeseriesCsv, TimeseriesParquet};
+    use ridelab::sim::{Plant, SampleSink};
+    struct Nothing;
+    impl SampleSink for Nothing {
+        fn sample(&mut self, _t: f64, _y: &[f64]) -> ridelab::Result<()> {
+            Ok(())
+        }
+    }
+    let s = load("studies/bench/full-10s.toml");
+    let ch = s.model.channels().to_vec();
+    let mut g = c.benchmark_group("stream");
+    g.sample_size(20);
+    g.bench_function("full_10s_recording_and_metrics", |b| {
+        b.iter(|| black_box(ridelab::study::execute(&s).expect("run").metrics.len()))
+    });
+    g.bench_function("full_10s_online_metrics", |b| {
+        b.iter(|| black_box(ridelab::study::execute_into(&s, &mut Nothing).expect("run")))
+    });
+    g.bench_function("full_10s_online_metrics_csv", |b| {
+        b.iter(|| {
+            let mut w = TimeseriesCsv::new(std::io::sink(), &ch, &s.output, "bench").expect("csv");
+            let r = ridelab::study::execute_into(&s, &mut w).expect("run");
+            w.finish().expect("flush");
+            black_box(r)
+        })
+    });
+    g.bench_function("full_10s_online_metrics_parquet", |b| {
+        b.iter(|| {
+            let mut w = TimeseriesParquet::new(std::io::sink(), &ch, &s.output, &[], "bench")
+                .expect("parquet");
+            let r = ridelab::study::execute_into(&s, &mut w).expect("run");
+            w.finish().expect("footer");
+            black_box(r)
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, runs, mr, stream);
 criterion_main!(benches);

@@ -924,16 +924,32 @@ fn half_roll_needs_only_its_own_track() {
     common::scenario("schema_version = 1\n[vehicle]\ntopology = \"half-roll\"\n[vehicle.body]\nmass = 600.0\nroll_inertia = 900.0\n[vehicle.geometry]\ntrack_front = 1.5\n[vehicle.corner_defaults]\nunsprung_mass = 50.0\ntire = { stiffness = 180000.0 }\nspring = { stiffness = 18000.0 }\n[road]\nspeed = 10.0\n[simulation]\nduration = 1.0\n");
 }
 
-/// Issue 9, item 4: a recording that could not fit in memory is refused when the
-/// scenario is built, naming the key, instead of aborting on a failed allocation.
+/// Issue 9, item 4: a recording that could not fit in memory is refused before anything
+/// is allocated, naming the key, instead of aborting on a failed allocation. Building
+/// the scenario refuses only what no run could produce (a streamed `ridelab run` holds
+/// no samples); holding the samples is refused when a run would hold them.
 #[test]
 fn a_run_too_long_to_record_is_refused_up_front() {
-    for duration in ["1e9", "1e5", "1e300"] {
+    for duration in ["1e9", "1e300"] {
         let text = with("duration = 1.0", &format!("duration = {duration}"));
         rejected_at(
             &text,
             "simulation.duration",
-            &["records", "allowed: at most", "output_rate"],
+            &["output samples", "allowed: at most", "output_rate"],
+        );
+    }
+    let text = with("duration = 1.0", "duration = 1e5");
+    let s = Scenario::from_tree(parse_text(&text).unwrap(), &PathBuf::from("."), "t", &[], 0)
+        .expect("a streamed run of 1e5 s may be built");
+    for e in [
+        s.recorded_samples().expect_err("too long to hold"),
+        s.run().expect_err("too long to hold"),
+    ] {
+        let (p, m) = invalid(e);
+        assert_eq!(p, "simulation.duration");
+        assert!(
+            m.contains("records") && m.contains("allowed: at most"),
+            "{m}"
         );
     }
     // An hour at the default rate is still fine for the quarter car.

@@ -131,7 +131,10 @@ pub fn cmd(file: &Path, out: &OutDir) -> CliResult<()> {
     for (c, (s, r)) in spec.config.iter().zip(results.iter()) {
         blocks.push(Block::Heading(format!("Configuration `{}`", c.name)));
         blocks.push(Block::Paragraph(crate::commands::run::summary_line(
-            &s.name, r,
+            &s.name,
+            r.recording.duration,
+            r.wall_time_s,
+            &r.recording.stats,
         )));
         blocks.push(Block::Pre(s.as_run_toml()));
     }
@@ -144,7 +147,15 @@ pub fn cmd(file: &Path, out: &OutDir) -> CliResult<()> {
     )?;
     let dir = stage.commit()?;
     for (c, (_, r)) in spec.config.iter().zip(results.iter()) {
-        eprintln!("{}", crate::commands::run::summary_line(&c.name, r));
+        eprintln!(
+            "{}",
+            crate::commands::run::summary_line(
+                &c.name,
+                r.recording.duration,
+                r.wall_time_s,
+                &r.recording.stats
+            )
+        );
     }
     eprintln!("{}", timing_line(results, wall));
     eprintln!("wrote {}", dir.display());

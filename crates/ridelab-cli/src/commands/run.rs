@@ -1,25 +1,50 @@
 //! `ridelab run SCENARIO.toml --out DIR`: one run, its time series, metrics, plots, report.
+//!
+//! The run streams: every output sample goes to the online metrics, to the time-series
+//! files (`[output]` selects channels and decimation) and to a bounded plot buffer as it
+//! is produced, so memory does not grow with the duration.
 
 use crate::error::{CliError, CliResult};
 use crate::figures;
-use crate::output::{csv, json, num, OutDir, Staging};
+use crate::output::space::{available_bytes, human_bytes};
+use crate::output::{json, num, OutDir, Staging};
+use crate::plot_buffer::PlotBuffer;
 use crate::report::{render_html, Block};
 use ridelab::metrics::Metrics;
 use ridelab::scenario::Scenario;
-use ridelab::sim::Recording;
+use ridelab::sim::timeseries::{
+    TimeseriesCsv, TimeseriesParquet, CSV_BYTES_PER_VALUE, PARQUET_BYTES_PER_VALUE,
+};
+use ridelab::sim::{Channel, Fanout, OutputSelection, Recording, SampleSink, SolverStats};
+use ridelab::study::StreamedRun;
 use serde_json::json;
+use std::io::BufWriter;
 use std::path::Path;
 
-pub use ridelab::study::RunResult;
+/// Which time-series files a run writes (`--format`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum TimeseriesFormat {
+    /// timeseries.csv
+    #[default]
+    Csv,
+    /// timeseries.parquet
+    Parquet,
+    /// Both files.
+    Both,
+}
 
-/// Runs a loaded scenario and computes its metrics; errors name the scenario file.
-pub fn execute(s: &Scenario, file: &str) -> CliResult<RunResult> {
-    ridelab::study::execute(s).map_err(|e| CliError::new(file, e))
+impl TimeseriesFormat {
+    fn csv(self) -> bool {
+        matches!(self, Self::Csv | Self::Both)
+    }
+    fn parquet(self) -> bool {
+        matches!(self, Self::Parquet | Self::Both)
+    }
 }
 
 /// The metrics.json document (docs/outputs.md).
-pub fn metrics_json(s: &Scenario, r: &RunResult) -> serde_json::Value {
-    let st = r.recording.stats;
+pub fn metrics_json(s: &Scenario, r: &StreamedRun) -> serde_json::Value {
+    let st = r.stats;
     json!({
         "ridelab_version": env!("CARGO_PKG_VERSION"),
         "scenario": s.name,
@@ -37,40 +62,186 @@ pub fn metrics_json(s: &Scenario, r: &RunResult) -> serde_json::Value {
     })
 }
 
-/// One line for the terminal: what ran, how fast.
-pub fn summary_line(name: &str, r: &RunResult) -> String {
+/// One line for the terminal: what ran, how fast (`wall_time_s` of the simulation).
+pub fn summary_line(name: &str, duration: f64, wall_time_s: f64, st: &SolverStats) -> String {
     format!(
         "{name}: {} s simulated in {:.3} ms (real-time factor {:.0}), {} steps, {} rejected, {} rhs evaluations",
-        num(r.recording.duration),
-        r.wall_time_s * 1e3,
-        r.real_time_factor(),
-        r.recording.stats.steps,
-        r.recording.stats.rejected_steps,
-        r.recording.stats.rhs_evals
+        num(duration),
+        wall_time_s * 1e3,
+        duration / wall_time_s.max(1e-12),
+        st.steps,
+        st.rejected_steps,
+        st.rhs_evals
     )
 }
 
-/// timeseries.csv: `t` then every channel.
-pub fn timeseries_csv(rec: &Recording) -> String {
-    let mut header = vec!["t".to_string()];
-    header.extend(rec.channels.iter().map(|c| c.name.clone()));
-    let mut cols: Vec<Vec<Option<f64>>> = vec![rec.t.iter().map(|v| Some(*v)).collect()];
-    cols.extend(
-        rec.data
-            .iter()
-            .map(|c| c.iter().map(|v| Some(*v)).collect()),
-    );
-    csv(&header, &cols)
+/// channels.json: `t`, then the channels the time-series files hold, in their order.
+pub fn channels_json(channels: &[Channel], selection: &OutputSelection) -> serde_json::Value {
+    let mut v = vec![json!({"name": "t", "unit": "s", "description": "time"})];
+    v.extend(selection.columns.iter().map(|&j| {
+        let c = &channels[j];
+        json!({"name": c.name, "unit": c.unit, "description": c.description})
+    }));
+    serde_json::Value::Array(v)
 }
 
-pub fn channels_json(rec: &Recording) -> serde_json::Value {
-    let mut v = vec![json!({"name": "t", "unit": "s", "description": "time"})];
-    v.extend(
-        rec.channels
-            .iter()
-            .map(|c| json!({"name": c.name, "unit": c.unit, "description": c.description})),
+/// The size of the time-series files of `format` (an upper estimate, bytes).
+fn timeseries_bytes(s: &Scenario, format: TimeseriesFormat) -> CliResult<f64> {
+    let samples = ridelab::sim::runner::output_samples(&s.settings)
+        .map_err(|e| CliError::new(&s.name, e.within("simulation")))?;
+    let values = s.output.written_samples(samples) as f64 * (s.output.columns.len() + 1) as f64;
+    let mut per_value = 0.0;
+    if format.csv() {
+        per_value += CSV_BYTES_PER_VALUE;
+    }
+    if format.parquet() {
+        per_value += PARQUET_BYTES_PER_VALUE;
+    }
+    Ok(values * per_value)
+}
+
+/// Refuses, before anything is written, files larger than `output.max_bytes` or than
+/// the free space of the disk that will hold `out`.
+fn check_size(s: &Scenario, file: &str, format: TimeseriesFormat, out: &Path) -> CliResult<()> {
+    let bytes = timeseries_bytes(s, format)?;
+    let what = format!(
+        "{} s at {} Hz writes {} samples of {} columns (decimation {}), about {} of time series (an upper estimate)",
+        num(s.settings.duration),
+        num(s.settings.output_rate),
+        s.output.written_samples(
+            ridelab::sim::runner::output_samples(&s.settings).unwrap_or(0)
+        ),
+        s.output.columns.len() + 1,
+        s.output.decimation,
+        human_bytes(bytes)
     );
-    serde_json::Value::Array(v)
+    let advice = "lower simulation.duration or simulation.output_rate, write fewer channels or fewer samples ([output] channels, decimation), or write Parquet only (--format parquet)";
+    if let Some(limit) = s.spec.output.max_bytes {
+        if bytes > limit {
+            return Err(CliError::new(
+                file,
+                ridelab::Error::invalid(
+                    "output.max_bytes",
+                    format!(
+                        "{what}; allowed: at most {} (output.max_bytes): {advice}",
+                        human_bytes(limit)
+                    ),
+                ),
+            ));
+        }
+    }
+    // The output is staged beside `out` and renamed into place: its parent's disk.
+    let dir = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    if let Some(free) = available_bytes(dir) {
+        if bytes > free as f64 {
+            return Err(CliError::new(
+                file,
+                ridelab::Error::invalid(
+                    "simulation.duration",
+                    format!(
+                        "{what}; the disk holding {} has {} free: {advice}",
+                        out.display(),
+                        human_bytes(free as f64)
+                    ),
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The time-series writers of one run, streaming into the staging directory.
+struct Writers {
+    csv: Option<TimeseriesCsv<BufWriter<std::fs::File>>>,
+    parquet: Option<TimeseriesParquet<BufWriter<std::fs::File>>>,
+}
+
+impl Writers {
+    fn open(s: &Scenario, stage: &Staging, format: TimeseriesFormat) -> CliResult<Self> {
+        let channels = ridelab::sim::Plant::channels(&s.model);
+        let create = |name: &str| -> CliResult<BufWriter<std::fs::File>> {
+            let p = stage.path(name)?;
+            std::fs::File::create(&p)
+                .map(|f| BufWriter::with_capacity(1 << 20, f))
+                .map_err(|e| CliError::io(&p, e))
+        };
+        let csv = if format.csv() {
+            Some(
+                TimeseriesCsv::new(
+                    create("timeseries.csv")?,
+                    channels,
+                    &s.output,
+                    "timeseries.csv",
+                )
+                .map_err(CliError::from)?,
+            )
+        } else {
+            None
+        };
+        let parquet = if format.parquet() {
+            let meta = vec![
+                (
+                    "ridelab_version".to_string(),
+                    env!("CARGO_PKG_VERSION").to_string(),
+                ),
+                ("scenario".to_string(), s.name.clone()),
+                ("output_rate_hz".to_string(), num(s.settings.output_rate)),
+                ("decimation".to_string(), s.output.decimation.to_string()),
+            ];
+            Some(
+                TimeseriesParquet::new(
+                    create("timeseries.parquet")?,
+                    channels,
+                    &s.output,
+                    &meta,
+                    "timeseries.parquet",
+                )
+                .map_err(CliError::from)?,
+            )
+        } else {
+            None
+        };
+        Ok(Writers { csv, parquet })
+    }
+
+    fn sinks(&mut self) -> Vec<&mut dyn SampleSink> {
+        let mut v: Vec<&mut dyn SampleSink> = Vec::new();
+        if let Some(c) = &mut self.csv {
+            v.push(c);
+        }
+        if let Some(p) = &mut self.parquet {
+            v.push(p);
+        }
+        v
+    }
+
+    /// Flushes both files (the Parquet footer too).
+    fn finish(self) -> CliResult<()> {
+        if let Some(c) = self.csv {
+            c.finish()
+                .and_then(|w| {
+                    w.into_inner().map(drop).map_err(|e| ridelab::Error::Io {
+                        path: "timeseries.csv".into(),
+                        message: e.error().to_string(),
+                    })
+                })
+                .map_err(CliError::from)?;
+        }
+        if let Some(p) = self.parquet {
+            p.finish()
+                .and_then(|w| {
+                    w.into_inner().map(drop).map_err(|e| ridelab::Error::Io {
+                        path: "timeseries.parquet".into(),
+                        message: e.error().to_string(),
+                    })
+                })
+                .map_err(CliError::from)?;
+        }
+        Ok(())
+    }
 }
 
 /// Metrics as report table rows: channel, rms, peak, crest.
@@ -143,16 +314,32 @@ pub fn iso8601(secs: u64) -> String {
     )
 }
 
-pub fn cmd(file: &Path, out: &OutDir, overrides: &[(String, toml::Value)]) -> CliResult<()> {
+pub fn cmd(
+    file: &Path,
+    out: &OutDir,
+    overrides: &[(String, toml::Value)],
+    format: TimeseriesFormat,
+) -> CliResult<()> {
     let f = file.display().to_string();
     let s = Scenario::from_file(file, overrides).map_err(|e| CliError::new(&f, e))?;
+    check_size(&s, &f, format, &out.path)?;
     let stage = Staging::new(out)?;
-    let r = execute(&s, &f)?;
-    stage.write("timeseries.csv", timeseries_csv(&r.recording))?;
-    stage.write("channels.json", json(&channels_json(&r.recording)))?;
+    let channels = ridelab::sim::Plant::channels(&s.model);
+    let samples = ridelab::sim::runner::output_samples(&s.settings)
+        .map_err(|e| CliError::new(&f, e.within("simulation")))?;
+    let mut plots = PlotBuffer::new(channels, samples);
+    let mut writers = Writers::open(&s, &stage, format)?;
+    let r = {
+        let mut sinks = writers.sinks();
+        sinks.push(&mut plots);
+        ridelab::study::execute_into(&s, &mut Fanout(sinks)).map_err(|e| CliError::new(&f, e))?
+    };
+    writers.finish()?;
+    let recording = plots.into_recording(r.duration);
+    stage.write("channels.json", json(&channels_json(channels, &s.output)))?;
     stage.write("metrics.json", json(&metrics_json(&s, &r)))?;
     stage.write("scenario.toml", s.as_run_toml())?;
-    let plots = figures::standard_plots(&stage, &[(s.name.clone(), &r.recording)])?;
+    let plots = figures::standard_plots(&stage, &[(s.name.clone(), &recording)])?;
     let mut blocks = vec![
         Block::Paragraph(s.spec.description.clone().unwrap_or_default()),
         Block::KeyValues(vec![
@@ -167,10 +354,7 @@ pub fn cmd(file: &Path, out: &OutDir, overrides: &[(String, toml::Value)]) -> Cl
                     "none (no random input)".into()
                 },
             ),
-            (
-                "simulated time".into(),
-                format!("{} s", num(r.recording.duration)),
-            ),
+            ("simulated time".into(), format!("{} s", num(r.duration))),
             ("wall time".into(), format!("{:.3} ms", r.wall_time_s * 1e3)),
             (
                 "real-time factor".into(),
@@ -180,10 +364,7 @@ pub fn cmd(file: &Path, out: &OutDir, overrides: &[(String, toml::Value)]) -> Cl
                 "solver".into(),
                 format!(
                     "{} steps, {} rejected, {} rhs evaluations, {} events",
-                    r.recording.stats.steps,
-                    r.recording.stats.rejected_steps,
-                    r.recording.stats.rhs_evals,
-                    r.recording.stats.events
+                    r.stats.steps, r.stats.rejected_steps, r.stats.rhs_evals, r.stats.events
                 ),
             ),
             ("generated".into(), timestamp()),
@@ -203,7 +384,7 @@ pub fn cmd(file: &Path, out: &OutDir, overrides: &[(String, toml::Value)]) -> Cl
             "peak".into(),
             "crest".into(),
         ],
-        rows: metric_rows(&r.recording, &r.metrics),
+        rows: metric_rows(&recording, &r.metrics),
     });
     blocks.push(Block::Heading("Scenario as run".into()));
     blocks.push(Block::Pre(s.as_run_toml()));
@@ -212,7 +393,10 @@ pub fn cmd(file: &Path, out: &OutDir, overrides: &[(String, toml::Value)]) -> Cl
         render_html(&format!("ridelab run: {}", s.name), &blocks),
     )?;
     let dir = stage.commit()?;
-    eprintln!("{}", summary_line(&s.name, &r));
+    eprintln!(
+        "{}",
+        summary_line(&s.name, r.duration, r.wall_time_s, &r.stats)
+    );
     eprintln!("wrote {}", dir.display());
     Ok(())
 }

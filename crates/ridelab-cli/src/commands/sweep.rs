@@ -1,7 +1,7 @@
 //! `ridelab sweep SWEEP.toml --out DIR`: parameter variations in parallel, one table row
 //! per run, overlay plots.
 
-use crate::error::CliResult;
+use crate::error::{CliError, CliResult};
 use crate::figures::{overlay, write_plot};
 use crate::output::{num, OutDir, Staging};
 use crate::report::plot::{Axis, PlotSpec, Series};
@@ -81,13 +81,35 @@ pub fn cmd(file: &Path, out: &OutDir) -> CliResult<()> {
         .iter()
         .filter(|m| channels.iter().any(|c| m.starts_with(&format!("{c}."))))
         .collect();
+    let extra: &[String] = spec.plots.as_ref().map_or(&[], |p| p.metrics.as_slice());
+    for (i, m) in extra.iter().enumerate() {
+        if !metrics.contains(m) {
+            return Err(CliError::new(
+                &f,
+                ridelab::Error::invalid(
+                    format!("plots.metrics[{i}]"),
+                    format!("no run has the metric `{m}` (names as in metrics.json)"),
+                ),
+            ));
+        }
+    }
+    let marks: &[ridelab::study::sweep::MarkSpec] =
+        spec.plots.as_ref().map_or(&[], |p| p.mark.as_slice());
+    let plotted: Vec<&String> = key
+        .iter()
+        .copied()
+        .filter(|m| m.ends_with(".rms") || m.ends_with(".wk_rms") || m.ends_with(".peak"))
+        .chain(extra.iter().filter(|m| !key.contains(m)))
+        .collect();
     blocks.push(Block::Heading("Metrics against each parameter".into()));
     for (k, axis) in axes.iter().enumerate() {
-        for m in key
+        let axis_marks: Vec<(f64, &str)> = marks
             .iter()
-            .filter(|m| m.ends_with(".rms") || m.ends_with(".wk_rms") || m.ends_with(".peak"))
-        {
-            if let Some(spec) = metric_against(plan, results, k, m) {
+            .filter(|m| m.parameter.as_deref().unwrap_or(&axes[0].path) == axis.path)
+            .map(|m| (m.value, m.label.as_str()))
+            .collect();
+        for m in &plotted {
+            if let Some(spec) = metric_against(plan, results, k, m, &axis_marks) {
                 let name = format!(
                     "metric_{}_vs_{}",
                     m.replace('.', "_"),
@@ -135,12 +157,14 @@ pub fn cmd(file: &Path, out: &OutDir) -> CliResult<()> {
 
 /// `metric` against parameter `k`: one line per combination of the other parameters'
 /// values (at most eight; one line in a one-at-a-time sweep), the base scenario's value
-/// marked by a vertical line, a log x axis where the values span more than a decade.
+/// and the `[[plots.mark]]` values of this parameter marked by vertical lines, a log x
+/// axis where the values span more than a decade.
 fn metric_against(
     plan: &ridelab::study::SweepPlan,
     results: &[(ridelab::scenario::Scenario, ridelab::study::RunResult)],
     k: usize,
     metric: &str,
+    marks: &[(f64, &str)],
 ) -> Option<PlotSpec> {
     use std::collections::BTreeMap;
     let axes = &plan.axes;
@@ -214,6 +238,15 @@ fn metric_against(
             vec![b, b],
             vec![ylo, yhi],
         ));
+    }
+    for &(v, label) in marks {
+        if v >= lo && v <= hi && (!log || v > 0.0) {
+            spec = spec.with_series(Series::new(
+                format!("{label} ({})", num(v)),
+                vec![v, v],
+                vec![ylo, yhi],
+            ));
+        }
     }
     Some(spec)
 }

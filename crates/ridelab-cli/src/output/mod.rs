@@ -10,11 +10,13 @@
 //!   the end; the old output is moved aside first and removed only after the rename;
 //! - [`cleanup`]: staging directories are removed on SIGINT, SIGTERM and SIGHUP, and
 //!   stale ones (a killed run's) are removed by the next run on the same target;
-//! - [`format`]: deterministic CSV and JSON text.
+//! - [`format`]: deterministic CSV and JSON text;
+//! - [`space`]: free disk space, checked before a long run writes its files.
 
 pub mod cleanup;
 pub mod format;
 pub mod lock;
+pub mod space;
 pub mod staging;
 pub mod target;
 

@@ -522,6 +522,56 @@ impl WeightingFilter {
     }
 }
 
+/// The state of a [`WeightingFilter`] fed one sample at a time: the streaming form of
+/// [`WeightingFilter::apply`], for runs whose samples are never all in memory.
+///
+/// `apply` computes y_k = C x_k + D u_k and then x_{k+1} = Φ x_k + Γ₀ u_k + Γ₁ (u_{k+1} − u_k);
+/// here the update to x_{k+1} waits until u_{k+1} arrives. The operations and their order
+/// are the same, so the weighted samples are the same bits (tested).
+#[derive(Debug, Clone)]
+pub struct FilterState {
+    x: Vec<f64>,
+    next: Vec<f64>,
+    /// The previous input sample, once there is one.
+    last: Option<f64>,
+}
+
+impl FilterState {
+    /// A zero initial state for `filter`.
+    pub fn new(filter: &WeightingFilter) -> Self {
+        let n = filter.c.len();
+        FilterState {
+            x: vec![0.0; n],
+            next: vec![0.0; n],
+            last: None,
+        }
+    }
+
+    /// Feeds the next input sample u (uniformly spaced by the filter's dt) and returns the
+    /// weighted sample at the same instant, in the input's unit. Non-finite input gives
+    /// non-finite output; the caller checks (metrics refuse a non-finite result).
+    pub fn push(&mut self, f: &WeightingFilter, u: f64) -> f64 {
+        let n = self.x.len();
+        if let Some(prev) = self.last {
+            let du = u - prev;
+            for (i, xn) in self.next.iter_mut().enumerate() {
+                let mut acc = f.gamma0[i] * prev + f.gamma1[i] * du;
+                for (p, xj) in f.phi[i * n..(i + 1) * n].iter().zip(&self.x) {
+                    acc += p * xj;
+                }
+                *xn = acc;
+            }
+            std::mem::swap(&mut self.x, &mut self.next);
+        }
+        self.last = Some(u);
+        let mut y = f.d * u;
+        for (ci, xi) in f.c.iter().zip(&self.x) {
+            y += ci * xi;
+        }
+        y
+    }
+}
+
 fn weighting_name(w: Weighting) -> &'static str {
     match w {
         Weighting::Wk => "Wk",

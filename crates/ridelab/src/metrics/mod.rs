@@ -2,7 +2,9 @@
 
 pub mod iso2631;
 pub mod metric;
+pub mod online;
 pub mod psd;
 pub mod summary;
 
 pub use metric::{Metric, Metrics};
+pub use online::OnlineMetrics;

@@ -1,7 +1,7 @@
 //! The metrics of one run (docs/outputs.md, `metrics.json`).
 
-use super::iso2631::{vdv, Weighting, WeightingFilter};
 use super::metric::Metrics;
+use super::online::OnlineMetrics;
 use crate::error::{Error, Result};
 use crate::sim::Recording;
 
@@ -42,7 +42,6 @@ pub const WEIGHTED_CHANNELS: [&str; 2] = ["body.heave_acc", "seat.heave_acc"];
 ///
 /// `static_loads` pairs corner ids with static tyre loads (N), in corner order.
 pub fn summarize(rec: &Recording, static_loads: &[(String, f64)]) -> Result<Metrics> {
-    let mut m = Metrics::default();
     if rec.t.len() < 2 {
         return Err(Error::invalid(
             "simulation",
@@ -50,83 +49,13 @@ pub fn summarize(rec: &Recording, static_loads: &[(String, f64)]) -> Result<Metr
         ));
     }
     let dt = rec.t[1] - rec.t[0];
-    let mut wk: Option<WeightingFilter> = None;
-    for (ch, x) in rec.channels.iter().zip(&rec.data) {
-        let r = rms(x);
-        let p = peak(x);
-        let unit = ch.unit.as_str();
-        m.insert(format!("{}.rms", ch.name), unit, r);
-        m.insert(format!("{}.peak", ch.name), unit, p);
-        if r > 0.0 {
-            m.insert(format!("{}.crest", ch.name), "1", p / r);
-        }
-        if ch.name.ends_with(".actuator_power") {
-            // Net mechanical energy delivered (J, trapezoidal) and the mean power (W).
-            let e: f64 = x.windows(2).map(|w| 0.5 * (w[0] + w[1]) * dt).sum();
-            m.insert(format!("{}.energy", ch.name), "J", e);
-            m.insert(format!("{}.mean", ch.name), "W", e / rec.duration);
-        }
-        if WEIGHTED_CHANNELS.contains(&ch.name.as_str()) || ch.name.ends_with(".body_acc") {
-            // One filter for the run (same dt), one pass per channel for both metrics.
-            if wk.is_none() {
-                wk = Some(WeightingFilter::new(Weighting::Wk, dt)?);
-            }
-            if let Some(f) = &wk {
-                let w = f.apply(x)?;
-                m.insert(
-                    format!("{}.wk_rms", ch.name),
-                    unit,
-                    super::iso2631::trapezoid_rms(&w),
-                );
-                m.insert(format!("{}.vdv", ch.name), "m/s^1.75", vdv(&w, dt));
-            }
-        }
+    // The streaming sums fed a channel at a time: one definition of every metric, for
+    // recordings in memory and for runs that never hold their samples.
+    let mut online = OnlineMetrics::new(&rec.channels, static_loads, dt, rec.duration)?;
+    for (j, x) in rec.data.iter().enumerate() {
+        online.push_column(j, x);
     }
-    for (id, w) in static_loads {
-        if let Some(f) = rec.channel(&format!("{id}.tire_force")) {
-            m.insert(format!("{id}.tire_force.rel_rms"), "1", rms(f) / w);
-            let off = f.iter().filter(|v| *w + **v <= 0.0).count();
-            m.insert(
-                format!("{id}.lift_off_fraction"),
-                "1",
-                off as f64 / f.len() as f64,
-            );
-        }
-    }
-    // Averages over the corners (models with more than one): `corner_mean.<stat>` is the
-    // mean of `<c>.<stat>` over every corner that has it — present only if all do.
-    if static_loads.len() > 1 {
-        let first = &static_loads[0].0;
-        let rests: Vec<(String, String)> = m
-            .iter()
-            .filter_map(|k| {
-                k.name
-                    .strip_prefix(&format!("{first}."))
-                    .map(|r| (r.to_string(), k.unit.clone()))
-            })
-            .collect();
-        for (rest, unit) in rests {
-            let vals: Vec<f64> = static_loads
-                .iter()
-                .filter_map(|(id, _)| m.get(&format!("{id}.{rest}")))
-                .collect();
-            if vals.len() == static_loads.len() {
-                m.insert(
-                    format!("corner_mean.{rest}"),
-                    unit,
-                    vals.iter().sum::<f64>() / vals.len() as f64,
-                );
-            }
-        }
-    }
-    if let Some(k) = m.iter().find(|k| !k.value.is_finite()) {
-        return Err(Error::Diverged {
-            t: rec.duration,
-            state: format!("metric {}", k.name),
-            value: k.value,
-        });
-    }
-    Ok(m)
+    online.finish()
 }
 
 #[cfg(test)]

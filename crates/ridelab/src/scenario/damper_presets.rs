@@ -9,7 +9,7 @@ pub fn preset(name: &str) -> Option<&'static str> {
     Some(match name {
         // Spencer, Dyke, Sain & Carlson, "Phenomenological model for magnetorheological
         // dampers", J. Eng. Mech. 123(3):230–238, 1997: the identified parameters as widely
-        // reproduced (shared/reference §2.2), converted from N, cm, s to SI (N·s/cm × 100
+        // reproduced (e.g. Dyke, Spencer, Sain & Carlson 1996, Smart Mater. Struct. 5:565), converted from N, cm, s to SI (N·s/cm × 100
         // = N·s/m, N/cm × 100 = N/m, cm⁻² × 10⁴ = m⁻², cm × 0.01 = m). Command: voltage
         // 0–2.25 V (Dyke et al. 1996 used V_max = 2.25 V), filter η = 190 s⁻¹.
         "spencer1997" => {

@@ -17,7 +17,7 @@ pub use designs::lqr_design;
 
 use crate::control::Controller;
 use crate::error::{Error, Result};
-use crate::sim::{Recording, RunSettings, Runner};
+use crate::sim::{OutputSelection, Recording, RunSettings, Runner, SampleSink, SolverStats};
 use crate::vehicle::VehicleModel;
 use schema::{CornerPartial, CornerSpec, ScenarioSpec, SCHEMA_VERSION};
 use std::path::{Path, PathBuf};
@@ -46,6 +46,8 @@ pub struct Scenario {
     pub design: Option<crate::design::Design>,
     /// Directory that relative file names (CSV roads) resolve against.
     pub base_dir: PathBuf,
+    /// What the time-series files hold (`[output]`: channels and decimation).
+    pub output: OutputSelection,
 }
 
 /// Parses TOML text into a tree; syntax errors become `Invalid` at path "(syntax)".
@@ -515,14 +517,12 @@ impl Scenario {
             .map_err(|e| rename_err(e, &renames))?;
         let loads = build::loads(&spec.loads)?;
         let model = VehicleModel::new(vehicle, road, loads)?;
-        // The recording's size is known now: refuse a run that could not hold it, or one
-        // too short for its metrics (which used to fail only after the run, and in a
-        // compare only after the other configurations had run).
-        let samples = crate::sim::runner::recorded_samples(
-            &settings,
-            crate::sim::Plant::channels(&model).len(),
-        )
-        .map_err(|e| e.within("simulation"))?;
+        // The number of output samples is known now: refuse a run too short for its
+        // metrics (which used to fail only after the run, and in a compare only after the
+        // other configurations had run). Whether the samples fit in memory matters only
+        // where they are held ([`Scenario::recorded_samples`]); `ridelab run` streams.
+        let samples =
+            crate::sim::runner::output_samples(&settings).map_err(|e| e.within("simulation"))?;
         if samples < 2 {
             return Err(Error::invalid(
                 "simulation.duration",
@@ -531,6 +531,14 @@ impl Scenario {
                     settings.duration, settings.output_rate
                 ),
             ));
+        }
+        let output = OutputSelection::new(
+            crate::sim::Plant::channels(&model),
+            spec.output.channels.as_deref(),
+            spec.output.decimation,
+        )?;
+        if let Some(b) = spec.output.max_bytes {
+            crate::error::require_positive("output.max_bytes", b)?;
         }
         let design = designs::controller_design(&spec, &model)?;
         // Build and bind the controller once now, so that bad input (unknown channels,
@@ -563,7 +571,20 @@ impl Scenario {
             seed_given,
             design,
             base_dir: base_dir.to_path_buf(),
+            output,
         })
+    }
+
+    /// The number of output samples a run of this scenario records in memory, refused
+    /// (path `simulation.duration`) beyond what a recording may hold
+    /// ([`crate::sim::runner::MAX_RECORDED_SAMPLES`], [`crate::sim::runner::MAX_RECORDED_VALUES`]).
+    /// Studies that hold their runs (compare, sweep, batch) check it before any run.
+    pub fn recorded_samples(&self) -> Result<usize> {
+        crate::sim::runner::recorded_samples(
+            &self.settings,
+            crate::sim::Plant::channels(&self.model).len(),
+        )
+        .map_err(|e| e.within("simulation"))
     }
 
     /// The LQR design of the scenario's controller (LQR or LQG), with its state and
@@ -590,9 +611,19 @@ impl Scenario {
 
     /// Runs the scenario once and returns what the controller reports about its run.
     pub fn run_with_report(&self) -> Result<(Recording, Vec<(String, f64)>)> {
+        self.recorded_samples()?;
         let mut c = self.controller()?;
         let rec = Runner::run(&self.model, c.as_mut(), &self.settings)?;
         Ok((rec, c.report()))
+    }
+
+    /// Runs the scenario once, handing every output sample to `sink` as it is produced
+    /// (nothing held in memory); returns the solver statistics and what the controller
+    /// reports.
+    pub fn run_into(&self, sink: &mut dyn SampleSink) -> Result<(SolverStats, Vec<(String, f64)>)> {
+        let mut c = self.controller()?;
+        let stats = Runner::run_into(&self.model, c.as_mut(), &self.settings, sink)?;
+        Ok((stats, c.report()))
     }
 
     /// The scenario as run, as TOML text.

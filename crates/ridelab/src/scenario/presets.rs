@@ -76,11 +76,12 @@ spring = { stiffness = 80000.0 }
 damper = { type = "linear", coefficient = 350.0 }
 "#
         .to_string(),
-        // Hong, Jeon & Sohn (MED'99) planar McPherson quarter car, as restated in
-        // shared/reference §3.4: m_s 453 kg, m_u 71 kg, strut spring 17 658 N/m and damper
+        // Hong, Jeon & Sohn, "A new modeling of the Macpherson suspension system and its
+        // optimal pole-placement control", MED'99 (the set source study 002 ch. 6 uses;
+        // docs/models.md §13): m_s 453 kg, m_u 71 kg, strut spring 17 658 N/m and damper
         // 1950 N·s/m, tyre 183 887 N/m, α = 75°, L12 = 0.66 m, L23 = L24 = 0.35 m.
         "hong1999-mcpherson-quarter" => r#"topology = "quarter"
-source = "Hong, Jeon and Sohn, MED'99 planar McPherson quarter car (shared/reference section 3.4)"
+source = "Hong, Jeon and Sohn, A new modeling of the Macpherson suspension system and its optimal pole-placement control, MED'99 (docs/models.md section 13)"
 [body]
 mass = 453.0
 [corner_defaults]

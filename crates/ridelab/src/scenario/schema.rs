@@ -28,6 +28,28 @@ pub struct ScenarioSpec {
     /// Controller design settings (`ridelab design lqr`, `control.type = "lqr"`).
     #[serde(default)]
     pub design: Option<DesignSpec>,
+    /// What `ridelab run` writes to its time-series files (`sim::OutputSelection`).
+    #[serde(default)]
+    pub output: OutputSpec,
+}
+
+/// `[output]`: which channels the time-series files hold and how densely. The metrics
+/// always use every channel at every output sample (`simulation.output_rate`).
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSpec {
+    /// Channel name patterns, `*` matching any run of characters (`body.*`,
+    /// `*.tire_force`, `fl.*`); the files hold the channels any pattern matches, in the
+    /// model's channel order. Default: every channel.
+    #[serde(default)]
+    pub channels: Option<Vec<String>>,
+    /// Write every n-th output sample (integer ≥ 1; default 1, every sample).
+    #[serde(default)]
+    pub decimation: Option<i64>,
+    /// The most bytes the time-series files may take (default: no limit besides the free
+    /// disk space); a run whose files would be larger is refused before it starts.
+    #[serde(default)]
+    pub max_bytes: Option<f64>,
 }
 
 #[derive(Debug, Clone, Default, Deserialize, Serialize)]

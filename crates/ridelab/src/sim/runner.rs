@@ -3,6 +3,7 @@
 
 use super::dopri5::{Dopri5, Dopri5Settings};
 use super::rk4::Rk4;
+use super::sink::{Columns, SampleSink};
 use super::stepper::Stepper;
 use super::{Plant, Recording, SolverStats};
 use crate::control::{Controller, Measurement};
@@ -68,19 +69,15 @@ pub fn stepper_for(method: Method, n: usize) -> Box<dyn Stepper> {
     }
 }
 
-/// Output sampler: the fixed output grid and the recorded columns, each allocated once
-/// at its final length and filled sample by sample (no row buffer to transpose: a batch
-/// runs thousands of these, and the second megabyte-sized buffer per run cost more in
-/// allocator traffic than the copies).
-struct Sampler {
+/// Output sampler: the fixed output grid t_k = k / rate, k < n, and where the samples go.
+struct Sampler<'s> {
     rate: f64,
     n: usize,
     k: usize,
-    t: Vec<f64>,
-    columns: Vec<Vec<f64>>,
+    sink: &'s mut dyn SampleSink,
 }
 
-impl Sampler {
+impl Sampler<'_> {
     fn time(&self, k: usize) -> f64 {
         k as f64 / self.rate
     }
@@ -92,10 +89,7 @@ impl Sampler {
                 value: y[j],
             });
         }
-        for (c, v) in self.columns.iter_mut().zip(y) {
-            c.push(*v);
-        }
-        self.t.push(t);
+        self.sink.sample(t, y)?;
         self.k += 1;
         Ok(())
     }
@@ -283,7 +277,11 @@ impl<'a> Runner<'a> {
         self.advance_sampled(target, &mut None)
     }
 
-    fn advance_sampled(&mut self, target: f64, sampler: &mut Option<&mut Sampler>) -> Result<()> {
+    fn advance_sampled(
+        &mut self,
+        target: f64,
+        sampler: &mut Option<&mut Sampler<'_>>,
+    ) -> Result<()> {
         while !same(self.t, target) && self.t < target {
             let end = self.segment_end(target);
             // An input jumps at the end of this segment (an abrupt road edge): integrate to
@@ -323,7 +321,11 @@ impl<'a> Runner<'a> {
     }
 
     /// Integrates one smooth segment [t, end]: no breakpoint or sample inside.
-    fn integrate_segment(&mut self, end: f64, sampler: &mut Option<&mut Sampler>) -> Result<()> {
+    fn integrate_segment(
+        &mut self,
+        end: f64,
+        sampler: &mut Option<&mut Sampler<'_>>,
+    ) -> Result<()> {
         let plant = self.plant;
         let mut t = self.t;
         self.stepper
@@ -446,7 +448,8 @@ impl<'a> Runner<'a> {
     }
 
     /// Runs from t = 0 to `settings.duration` and records every channel at
-    /// `settings.output_rate`.
+    /// `settings.output_rate` in memory (refused beyond [`MAX_RECORDED_SAMPLES`] or
+    /// [`MAX_RECORDED_VALUES`]; [`Runner::run_into`] streams instead).
     pub fn run(
         plant: &'a dyn Plant,
         controller: &'a mut dyn Controller,
@@ -455,13 +458,34 @@ impl<'a> Runner<'a> {
         validate_settings(settings)?;
         let n_ch = plant.channels().len();
         let n_out = recorded_samples(settings, n_ch)?;
+        let mut columns = Columns::with_capacity(n_ch, n_out);
+        let stats = Self::run_into(plant, controller, settings, &mut columns)?;
+        Ok(Recording {
+            channels: plant.channels().to_vec(),
+            t: columns.t,
+            data: columns.columns,
+            stats,
+            duration: settings.duration,
+        })
+    }
+
+    /// Runs from t = 0 to `settings.duration` and hands every output sample (all
+    /// channels at `settings.output_rate`, t = 0 included) to `sink` as it is produced:
+    /// memory does not grow with the duration. Returns the solver statistics.
+    pub fn run_into(
+        plant: &'a dyn Plant,
+        controller: &'a mut dyn Controller,
+        settings: &RunSettings,
+        sink: &mut dyn SampleSink,
+    ) -> Result<SolverStats> {
+        validate_settings(settings)?;
+        let n_out = output_samples(settings)?;
         let mut r = Runner::new(plant, controller, settings.method, settings.duration)?;
         let mut sampler = Sampler {
             rate: settings.output_rate,
             n: n_out,
             k: 0,
-            t: Vec::with_capacity(n_out),
-            columns: (0..n_ch).map(|_| Vec::with_capacity(n_out)).collect(),
+            sink,
         };
         plant.outputs(0.0, &r.x, &r.u, &mut r.y);
         r.stats.rhs_evals += 1;
@@ -471,14 +495,31 @@ impl<'a> Runner<'a> {
         if last < settings.duration && !same(last, settings.duration) {
             r.advance(settings.duration)?;
         }
-        Ok(Recording {
-            channels: plant.channels().to_vec(),
-            t: sampler.t,
-            data: sampler.columns,
-            stats: r.stats,
-            duration: settings.duration,
-        })
+        Ok(r.stats)
     }
+}
+
+/// The most output samples a streamed run may produce (each is an output evaluation):
+/// 10¹¹, about three years of driving at 1 kHz. Beyond that the count itself stops being
+/// exact in f64 arithmetic of the sample times.
+pub const MAX_OUTPUT_SAMPLES: f64 = 1e11;
+
+/// The number of output samples of a run, t = 0 and t = duration included when on the
+/// grid: floor(duration · output_rate) + 1. Refused (path `duration`) beyond
+/// [`MAX_OUTPUT_SAMPLES`].
+pub fn output_samples(s: &RunSettings) -> Result<usize> {
+    let n = (s.duration * s.output_rate + 1e-9).floor() + 1.0;
+    if n.is_nan() || n > MAX_OUTPUT_SAMPLES {
+        return Err(Error::invalid(
+            "duration",
+            format!(
+                "{} s at {} Hz is {n:.3e} output samples; allowed: at most {MAX_OUTPUT_SAMPLES:.0e}: lower output_rate or duration",
+                compact(s.duration),
+                compact(s.output_rate),
+            ),
+        ));
+    }
+    Ok(n as usize)
 }
 
 /// The most samples (times) a recording holds, and the most values (samples × channels):
@@ -491,7 +532,7 @@ pub const MAX_RECORDED_VALUES: f64 = 5e8;
 /// [`RunSettings`]; a scenario adds `simulation.`) when the recording would exceed
 /// [`MAX_RECORDED_SAMPLES`] or [`MAX_RECORDED_VALUES`].
 pub fn recorded_samples(s: &RunSettings, n_channels: usize) -> Result<usize> {
-    let n = (s.duration * s.output_rate + 1e-9).floor() + 1.0;
+    let n = output_samples(s)? as f64;
     let values = n * n_channels as f64;
     if !(n <= MAX_RECORDED_SAMPLES && values <= MAX_RECORDED_VALUES) {
         return Err(Error::invalid(

@@ -24,7 +24,7 @@ pub mod ts_synthesize;
 
 pub use compare::{ComparePlan, CompareSpec, Comparison};
 pub use plan::{run_all, RunPlan};
-pub use run::{execute, RunResult};
+pub use run::{execute, execute_into, static_loads, RunResult, StreamedRun};
 pub use sweep::{Sweep, SweepPlan, SweepSpec};
 
 use crate::error::{Error, Result};

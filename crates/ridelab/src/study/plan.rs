@@ -36,7 +36,9 @@ impl RunPlan {
             .file_stem()
             .map(|s| s.to_string_lossy().to_string())
             .unwrap_or_default();
+        // Every study run is held in memory: refuse one too long to hold before any runs.
         Scenario::from_tree(tree, &base, &stem, &self.overrides, 0)
+            .and_then(|s| s.recorded_samples().map(|_| s))
             .map_err(|e| e.in_file(&self.place()))
     }
 }

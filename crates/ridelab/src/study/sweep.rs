@@ -32,7 +32,37 @@ pub struct SweepSpec {
     pub set: BTreeMap<String, toml::Value>,
     pub parameter: Vec<ParameterSpec>,
     #[serde(default)]
-    pub plots: Option<super::compare::PlotsSpec>,
+    pub plots: Option<SweepPlotsSpec>,
+}
+
+/// `[plots]` of a sweep.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepPlotsSpec {
+    /// Channels overlaid over all runs, one plot each; their `rms`, `wk_rms` and `peak`
+    /// are also plotted against each parameter.
+    #[serde(default)]
+    pub channels: Vec<String>,
+    /// More metrics plotted against each parameter, by name (e.g.
+    /// `corner_mean.body_vel.rms`).
+    #[serde(default)]
+    pub metrics: Vec<String>,
+    /// Values marked by vertical lines on the plots against a parameter (named designs,
+    /// baselines), besides the base scenario's value.
+    #[serde(default)]
+    pub mark: Vec<MarkSpec>,
+}
+
+/// `[[plots.mark]]`: a labelled value of one swept parameter.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MarkSpec {
+    /// The swept parameter's path (default: the first `[[parameter]]`).
+    #[serde(default)]
+    pub parameter: Option<String>,
+    /// The value, in the parameter's SI unit.
+    pub value: f64,
+    pub label: String,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -130,6 +160,24 @@ impl SweepPlan {
                 values,
                 base,
             });
+        }
+        for (i, m) in spec.plots.iter().flat_map(|p| p.mark.iter()).enumerate() {
+            let at = format!("plots.mark[{i}]");
+            if let Some(p) = &m.parameter {
+                if !axes.iter().any(|a| &a.path == p) {
+                    let swept: Vec<&str> = axes.iter().map(|a| a.path.as_str()).collect();
+                    return Err(err(
+                        format!("{at}.parameter"),
+                        format!("`{p}` is not swept; allowed: {}", swept.join(", ")),
+                    ));
+                }
+            }
+            if !m.value.is_finite() {
+                return Err(err(format!("{at}.value"), "must be a finite number".into()));
+            }
+            if m.label.trim().is_empty() {
+                return Err(err(format!("{at}.label"), "must not be empty".into()));
+            }
         }
         let mut rows: Vec<Vec<(usize, f64)>> = Vec::new();
         match spec.mode.as_deref().unwrap_or("grid") {

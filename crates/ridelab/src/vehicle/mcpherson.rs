@@ -1,6 +1,7 @@
 //! Planar McPherson corner kinematics (source study 002 ch. 6, after Hong, Jeon & Sohn,
 //! "A new modeling of the Macpherson suspension system and its optimal pole-placement
-//! control", MED'99; geometry as restated in shared/reference §3.4).
+//! control", MED'99; Hong, Sohn & Hedrick, ASME J. Dyn. Syst. Meas. Control 124, 2002;
+//! geometry and parameters in docs/models.md §13).
 
 use crate::error::{require_positive, Error, Result};
 
@@ -100,7 +101,7 @@ mod tests {
             let p1 = (g.l12 * g.alpha.cos(), g.l12 * g.alpha.sin());
             assert!(((p1.0 - p3.0).hypot(p1.1 - p3.1) - s).abs() < 1e-14);
         }
-        // Hong's set: s0 ≈ 0.662 m, φ0 ≈ 15.7° (shared/reference §3.4).
+        // Hong's set (MED'99): s0 ≈ 0.662 m, φ0 ≈ 15.7° (docs/models.md §13).
         assert!((g.s(0.0) - 0.662).abs() < 1e-3);
         assert!((g.strut_angle(0.0).to_degrees() - 15.7).abs() < 0.1);
     }

@@ -412,6 +412,7 @@ impl BatchPlan {
             &overrides,
             stream,
         )
+        .and_then(|s| s.recorded_samples().map(|_| s))
         .map_err(|e| {
             e.in_file(&format!(
                 "{} ({label}: {})",

@@ -74,7 +74,7 @@ pub fn to_csv(b: &BatchResult) -> String {
 
 /// The unit of every column, for the Parquet metadata: parameters take the unit the
 /// caller knows (docs/scenarios.md gives each path's), `1` for counts.
-fn field_with_unit(
+pub(crate) fn field_with_unit(
     name: &str,
     kind: arrow_schema::DataType,
     nullable: bool,

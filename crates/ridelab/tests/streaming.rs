@@ -1,0 +1,135 @@
+//! Streamed runs (issue 11, part 1): the online metrics equal the metrics of the whole
+//! recording on every shipped scenario, bit for bit, and the time-series writers hold
+//! exactly the selected, decimated samples.
+
+mod common;
+
+use ridelab::metrics::summary::summarize;
+use ridelab::metrics::OnlineMetrics;
+use ridelab::scenario::Scenario;
+use ridelab::sim::timeseries::TimeseriesCsv;
+use ridelab::sim::{Fanout, OutputSelection, Plant, SampleSink};
+use std::path::{Path, PathBuf};
+
+/// Every `.toml` under `dir`, recursively, in name order.
+fn tomls(dir: &Path, out: &mut Vec<PathBuf>) {
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
+        .expect("studies/")
+        .map(|e| e.expect("entry").path())
+        .collect();
+    entries.sort();
+    for p in entries {
+        if p.is_dir() {
+            tomls(&p, out);
+        } else if p.extension().is_some_and(|e| e == "toml") {
+            out.push(p);
+        }
+    }
+}
+
+/// Records the samples in memory (the recording `summarize` reads).
+#[derive(Default)]
+struct Keep {
+    t: Vec<f64>,
+    rows: Vec<Vec<f64>>,
+}
+
+impl SampleSink for Keep {
+    fn sample(&mut self, t: f64, y: &[f64]) -> ridelab::Result<()> {
+        self.t.push(t);
+        self.rows.push(y.to_vec());
+        Ok(())
+    }
+}
+
+/// One simulation per shipped scenario (the first 0.6 s), its samples fed both to the
+/// online sums and to a recording: the metrics must be the same bits. Files that are not
+/// single scenarios (compare, sweep, batch, study files) do not build as one and are
+/// skipped; at least 20 scenarios must be checked.
+#[test]
+fn online_metrics_are_the_recordings_metrics_on_every_shipped_scenario() {
+    let mut files = Vec::new();
+    tomls(&common::repo_root().join("studies"), &mut files);
+    let set = [("simulation.duration".to_string(), toml::Value::Float(0.6))];
+    let mut checked = Vec::new();
+    for f in &files {
+        let Ok(s) = Scenario::from_file(f, &set) else {
+            continue;
+        };
+        let loads = ridelab::study::static_loads(&s);
+        let channels = s.model.channels().to_vec();
+        let dt = 1.0 / s.settings.output_rate;
+        let mut online =
+            OnlineMetrics::new(&channels, &loads, dt, s.settings.duration).expect("sums");
+        let mut keep = Keep::default();
+        s.run_into(&mut Fanout(vec![&mut online, &mut keep]))
+            .unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+        let rec = ridelab::sim::Recording {
+            data: (0..channels.len())
+                .map(|j| keep.rows.iter().map(|r| r[j]).collect())
+                .collect(),
+            channels,
+            t: keep.t,
+            stats: Default::default(),
+            duration: s.settings.duration,
+        };
+        let whole = summarize(&rec, &loads).expect("metrics");
+        let streamed = online.finish().expect("metrics");
+        assert_eq!(
+            whole.names().collect::<Vec<_>>(),
+            streamed.names().collect::<Vec<_>>(),
+            "{}",
+            f.display()
+        );
+        for m in whole.iter() {
+            let v = streamed.get(&m.name).expect("same names");
+            assert!(
+                v.to_bits() == m.value.to_bits() || v == m.value,
+                "{}: {} streamed {v:e}, whole {:e}",
+                f.display(),
+                m.name,
+                m.value
+            );
+        }
+        checked.push(f.display().to_string());
+    }
+    assert!(
+        checked.len() >= 20,
+        "only {} scenarios: {checked:?}",
+        checked.len()
+    );
+}
+
+/// The in-memory run and the streamed run are the same simulation: the CSV writer's rows
+/// are the recording's samples at the kept indices, in the selected columns.
+#[test]
+fn the_csv_writer_holds_the_selected_decimated_samples_of_the_recording() {
+    let f = common::repo_root().join("studies/model-comparison/quarter-bump-hole.toml");
+    let s = Scenario::from_file(&f, &[]).expect("scenario");
+    let rec = s.run().expect("recording");
+    let patterns = vec!["*.tire_force".to_string(), "body.heave*".to_string()];
+    let sel = OutputSelection::new(s.model.channels(), Some(&patterns), Some(7)).expect("sel");
+    let mut csv = TimeseriesCsv::new(Vec::new(), s.model.channels(), &sel, "t.csv").expect("csv");
+    s.run_into(&mut csv).expect("run");
+    let text = String::from_utf8(csv.finish().expect("bytes")).expect("utf8");
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let names: Vec<&str> = sel
+        .columns
+        .iter()
+        .map(|&j| rec.channels[j].name.as_str())
+        .collect();
+    assert_eq!(header[0], "t");
+    assert_eq!(&header[1..], names.as_slice());
+    assert!(names.contains(&"wheel.tire_force") && names.contains(&"body.heave_acc"));
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), rec.t.len().div_ceil(7));
+    for (i, row) in rows.iter().enumerate() {
+        let k = 7 * i;
+        let v: Vec<f64> = row.split(',').map(|x| x.parse().expect("number")).collect();
+        assert_eq!(v[0], rec.t[k]);
+        for (c, &j) in sel.columns.iter().enumerate() {
+            assert_eq!(v[c + 1], rec.data[j][k], "row {i} column {}", names[c]);
+        }
+    }
+}
