@@ -172,8 +172,10 @@ pub fn synthesize(f: &str, spec: &TsStudySpec, out: &OutDir) -> CliResult<()> {
     let v = &spec.validation;
     let mut doc = Map::new();
     let mut rows = Vec::new();
+    let mut figures = Vec::new();
     for (case, x0) in &tests {
         let mut per = Map::new();
+        let mut recs = Vec::new();
         let ts_f = |x: &[f64]| {
             let u = law(x);
             ts.rhs(&model.premise_values(x, &u), x, &u, &w)
@@ -197,14 +199,28 @@ pub fn synthesize(f: &str, spec: &TsStudySpec, out: &OutDir) -> CliResult<()> {
                 format!("{vt:.4e}"),
                 format!("{ratio:.6}"),
             ]);
+            recs.push(rec);
         }
         doc.insert(case.clone(), Value::Object(per));
+        if let [on_ts, on_nl] = recs.as_slice() {
+            let fig = states_figure(
+                &format!("{case}: the PDC loop on the T-S and on the nonlinear model"),
+                &on_ts.t,
+                &model.states(),
+                &[
+                    ("PDC on T-S", &on_ts.data),
+                    ("PDC on nonlinear", &on_nl.data),
+                ],
+            );
+            let svg = write_figure(&stage, &format!("closed-loop-{case}"), &fig)?;
+            figures.push((case.clone(), svg));
+        }
     }
     doc.insert("gamma".into(), json!(d.gamma));
     doc.insert("decay_rate".into(), json!(alpha));
     stage.write("closed_loop.json", json(&Value::Object(doc)))?;
     let title = spec.name.clone().unwrap_or_else(|| f.to_string());
-    let blocks = vec![
+    let mut blocks = vec![
         Block::Paragraph(spec.description.clone().unwrap_or_default()),
         Block::KeyValues(vec![
             (
@@ -236,6 +252,10 @@ pub fn synthesize(f: &str, spec: &TsStudySpec, out: &OutDir) -> CliResult<()> {
             rows: rows.clone(),
         },
     ];
+    for (case, svg) in figures {
+        blocks.push(Block::Heading(format!("Case {case}")));
+        blocks.push(Block::Svg(svg));
+    }
     stage.write(
         "report.html",
         render_html(&format!("ridelab ts synthesize: {title}"), &blocks),

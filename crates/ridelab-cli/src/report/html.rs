@@ -82,7 +82,8 @@ main {
 h1 { font-size: 1.9rem; margin: 0 0 1.2rem; padding-bottom: 0.4rem; border-bottom: 3px solid #1f77b4; }
 h2 { font-size: 1.35rem; margin: 2.2rem 0 0.8rem; padding-bottom: 0.2rem; border-bottom: 1px solid #dee2e6; }
 p { margin: 0.6rem 0; }
-table { border-collapse: collapse; margin: 0.8rem 0 1.2rem; font-size: 0.92rem; }
+.table-wrap { max-width: 100%; overflow-x: auto; margin: 0.8rem 0 1.2rem; }
+table { border-collapse: collapse; margin: 0; font-size: 0.92rem; }
 th, td { padding: 0.35rem 0.8rem; border-bottom: 1px solid #dee2e6; text-align: left; vertical-align: top; }
 thead th { background: #f1f3f5; border-bottom: 2px solid #adb5bd; font-weight: 600; }
 tbody tr:nth-child(even) { background: #fafbfc; }
@@ -101,6 +102,7 @@ footer { margin-top: 3rem; font-size: 0.8rem; color: #868e96; }
   body { background: #fff; }
   main { box-shadow: none; max-width: none; padding: 0; }
   figure.plot, table, pre { break-inside: avoid; }
+  .table-wrap { overflow-x: visible; }
 }
 "#;
 
@@ -148,7 +150,9 @@ fn render_block(out: &mut String, block: &Block) {
             let _ = writeln!(out, "<p>{}</p>", escape_html(text));
         }
         Block::Table { headers, rows } => {
-            out.push_str("<table>\n");
+            // Wide tables (a comparison's metrics) scroll inside their wrapper instead of
+            // running off the page.
+            out.push_str("<div class=\"table-wrap\">\n<table>\n");
             if !headers.is_empty() {
                 out.push_str("<thead><tr>");
                 for h in headers {
@@ -170,7 +174,7 @@ fn render_block(out: &mut String, block: &Block) {
                 }
                 out.push_str("</tr>\n");
             }
-            out.push_str("</tbody>\n</table>\n");
+            out.push_str("</tbody>\n</table>\n</div>\n");
         }
         Block::Svg(svg) => {
             out.push_str("<figure class=\"plot\">\n");
@@ -181,7 +185,7 @@ fn render_block(out: &mut String, block: &Block) {
             let _ = writeln!(out, "<pre>{}</pre>", escape_html(text));
         }
         Block::KeyValues(pairs) => {
-            out.push_str("<table class=\"kv\">\n<tbody>\n");
+            out.push_str("<div class=\"table-wrap\">\n<table class=\"kv\">\n<tbody>\n");
             for (k, v) in pairs {
                 let _ = writeln!(
                     out,
@@ -190,7 +194,7 @@ fn render_block(out: &mut String, block: &Block) {
                     escape_html(v)
                 );
             }
-            out.push_str("</tbody>\n</table>\n");
+            out.push_str("</tbody>\n</table>\n</div>\n");
         }
     }
 }
