@@ -30,9 +30,9 @@ pub fn overlay(
     channels: &[String],
     runs: &[(String, &Recording)],
 ) -> Option<PlotSpec> {
-    let mut series = Vec::new();
+    let mut series: Vec<Series> = Vec::new();
     let mut unit_label = None;
-    for (run, rec) in runs {
+    for (r, (run, rec)) in runs.iter().enumerate() {
         for ch in channels {
             if let Some(y) = rec.channel(ch) {
                 unit_label.get_or_insert_with(|| label(ch, rec));
@@ -41,7 +41,17 @@ pub fn overlay(
                     (_, 1) => run.clone(),
                     _ => format!("{run}: {ch}"),
                 };
-                series.push(Series::new(l, rec.t.clone(), y.to_vec()));
+                let mut s = Series::new(l, rec.t.clone(), y.to_vec());
+                if runs.len() > 1 && channels.len() == 1 {
+                    // One colour per run across every plot of a comparison, also where
+                    // some run lacks the channel.
+                    s = s.with_color(r);
+                }
+                // A curve drawn exactly over an earlier one would be hidden: say so.
+                if let Some(first) = series.iter().find(|p| p.x == s.x && p.y == s.y) {
+                    s.label = format!("{} (coincides with {})", s.label, first.label);
+                }
+                series.push(s);
             }
         }
     }
@@ -169,4 +179,49 @@ pub fn standard_plots(
         }
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ridelab::sim::Channel;
+
+    fn rec(channels: &[&str], y: &[f64]) -> Recording {
+        Recording {
+            channels: channels
+                .iter()
+                .map(|c| Channel::new(*c, "m", "x"))
+                .collect(),
+            t: (0..y.len()).map(|k| k as f64).collect(),
+            data: channels.iter().map(|_| y.to_vec()).collect(),
+            stats: Default::default(),
+            duration: (y.len() - 1) as f64,
+        }
+    }
+
+    /// A run keeps its colour when an earlier run lacks the channel, and a curve drawn
+    /// exactly over another says so.
+    #[test]
+    fn runs_keep_their_colour_and_coinciding_curves_are_named() {
+        let quarter = rec(&["body.heave"], &[0.0, 1.0, 0.5]);
+        let half = rec(&["body.heave", "body.pitch"], &[0.0, 2.0, 1.0]);
+        let full = rec(&["body.heave", "body.pitch"], &[0.0, 2.0, 1.0]);
+        let runs = vec![
+            ("quarter".to_string(), &quarter),
+            ("half".to_string(), &half),
+            ("full".to_string(), &full),
+        ];
+        let pitch = overlay("pitch", &["body.pitch".to_string()], &runs).expect("plot");
+        let colours: Vec<Option<usize>> = pitch.series.iter().map(|s| s.color).collect();
+        assert_eq!(
+            colours,
+            vec![Some(1), Some(2)],
+            "half and full keep indices 1 and 2"
+        );
+        assert_eq!(pitch.series[1].label, "full (coincides with half)");
+        let heave = overlay("heave", &["body.heave".to_string()], &runs).expect("plot");
+        assert_eq!(heave.series[0].label, "quarter");
+        assert_eq!(heave.series[1].label, "half");
+        assert_eq!(heave.series[2].color, Some(2));
+    }
 }

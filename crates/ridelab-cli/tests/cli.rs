@@ -884,8 +884,8 @@ fn sweep_tabulates_every_run() {
 }
 
 /// `[plots].metrics` and `[[plots.mark]]`: any metric against the parameter, with named
-/// values marked; a mark on a parameter that is not swept and an unknown metric are
-/// refused, naming the key.
+/// values marked; a mark on a parameter that is not swept is refused before any run,
+/// naming the key; a metric no run has is reported and skipped.
 #[test]
 fn sweep_plots_chosen_metrics_with_marked_values() {
     let dir = Scratch::new("sweep-marks");
@@ -925,25 +925,45 @@ fn sweep_plots_chosen_metrics_with_marked_values() {
         "marks on every plot of the parameter"
     );
 
-    for (plots, key) in [
-        (
-            "[[plots.mark]]\nparameter = \"vehicle.body.mass\"\nvalue = 1.0\nlabel = \"x\"\n",
-            "plots.mark[0].parameter",
-        ),
-        ("metrics = [\"wheel.nothing.rms\"]\n", "plots.metrics[0]"),
-    ] {
-        let bad = dir.write("bad.toml", &text(plots));
-        let out = dir.join("bad-out");
-        let o = ridelab(&[
-            "sweep",
-            bad.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ]);
-        let line = one_error_line(&o);
-        assert!(line.contains("bad.toml") && line.contains(key), "{line}");
-        assert!(!out.exists());
-    }
+    let bad = dir.write(
+        "bad.toml",
+        &text("[[plots.mark]]\nparameter = \"vehicle.body.mass\"\nvalue = 1.0\nlabel = \"x\"\n"),
+    );
+    let out = dir.join("bad-out");
+    let o = ridelab(&[
+        "sweep",
+        bad.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let line = one_error_line(&o);
+    assert!(
+        line.contains("bad.toml") && line.contains("plots.mark[0].parameter"),
+        "{line}"
+    );
+    assert!(!out.exists());
+    // A metric no run has is known only after the runs: reported, and the sweep kept.
+    // A metric the default filter would drop (vdv) is plotted when asked for.
+    let odd = dir.write(
+        "odd.toml",
+        &text("metrics = [\"wheel.nothing.rms\", \"body.heave_acc.vdv\"]\n"),
+    );
+    let out = dir.join("odd-out");
+    let o = ridelab(&[
+        "sweep",
+        odd.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("plots.metrics[0]") && err.contains("not plotted"),
+        "{err}"
+    );
+    assert!(out
+        .join("plots/metric_body_heave_acc_vdv_vs_vehicle_corner_defaults_damper_coefficient.svg")
+        .is_file());
 }
 
 #[test]

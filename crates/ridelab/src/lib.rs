@@ -22,6 +22,7 @@ pub mod ts;
 pub mod vehicle;
 
 pub use error::{BindingError, Error, Result};
+pub mod number;
 
 // Links Debian's OpenBLAS/LAPACK for Clarabel's PSD cones (feature `lmi` only).
 #[cfg(feature = "lmi")]

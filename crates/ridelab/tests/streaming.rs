@@ -42,10 +42,73 @@ impl SampleSink for Keep {
     }
 }
 
+/// The metrics of docs/outputs.md computed the old way, one pass per statistic over each
+/// whole column with the `summary` and `iso2631` functions: the reference the streamed
+/// sums must equal bit for bit.
+fn whole_record_metrics(
+    rec: &ridelab::sim::Recording,
+    loads: &[(String, f64)],
+) -> std::collections::BTreeMap<String, f64> {
+    use ridelab::metrics::iso2631::{trapezoid_rms, vdv, Weighting, WeightingFilter};
+    use ridelab::metrics::summary::{peak, rms, WEIGHTED_CHANNELS};
+    let dt = rec.t[1] - rec.t[0];
+    let wk = WeightingFilter::new(Weighting::Wk, dt).expect("Wk");
+    let mut m = std::collections::BTreeMap::new();
+    for (ch, x) in rec.channels.iter().zip(&rec.data) {
+        let (r, p) = (rms(x), peak(x));
+        m.insert(format!("{}.rms", ch.name), r);
+        m.insert(format!("{}.peak", ch.name), p);
+        if r > 0.0 {
+            m.insert(format!("{}.crest", ch.name), p / r);
+        }
+        if ch.name.ends_with(".actuator_power") {
+            let e: f64 = x.windows(2).map(|w| 0.5 * (w[0] + w[1]) * dt).sum();
+            m.insert(format!("{}.energy", ch.name), e);
+            m.insert(format!("{}.mean", ch.name), e / rec.duration);
+        }
+        if WEIGHTED_CHANNELS.contains(&ch.name.as_str()) || ch.name.ends_with(".body_acc") {
+            let w = wk.apply(x).expect("weighted");
+            m.insert(format!("{}.wk_rms", ch.name), trapezoid_rms(&w));
+            m.insert(format!("{}.vdv", ch.name), vdv(&w, dt));
+        }
+    }
+    for (id, w) in loads {
+        if let Some(f) = rec.channel(&format!("{id}.tire_force")) {
+            m.insert(format!("{id}.tire_force.rel_rms"), rms(f) / w);
+            let off = f.iter().filter(|v| *w + **v <= 0.0).count();
+            m.insert(
+                format!("{id}.lift_off_fraction"),
+                off as f64 / f.len() as f64,
+            );
+        }
+    }
+    if loads.len() > 1 {
+        let prefix = format!("{}.", loads[0].0);
+        let rests: Vec<String> = m
+            .keys()
+            .filter_map(|k| k.strip_prefix(&prefix).map(str::to_string))
+            .collect();
+        for rest in rests {
+            let vals: Vec<f64> = loads
+                .iter()
+                .filter_map(|(id, _)| m.get(&format!("{id}.{rest}")).copied())
+                .collect();
+            if vals.len() == loads.len() {
+                m.insert(
+                    format!("corner_mean.{rest}"),
+                    vals.iter().sum::<f64>() / vals.len() as f64,
+                );
+            }
+        }
+    }
+    m
+}
+
 /// One simulation per shipped scenario (the first 0.6 s), its samples fed both to the
-/// online sums and to a recording: the metrics must be the same bits. Files that are not
-/// single scenarios (compare, sweep, batch, study files) do not build as one and are
-/// skipped; at least 20 scenarios must be checked.
+/// online sums and to a recording: the streamed metrics must be the same bits as the
+/// whole-record formulas (above) and as `summarize`. Files that are not single scenarios
+/// (compare, sweep, batch, study files) do not build as one and are skipped; at least 20
+/// scenarios must be checked.
 #[test]
 fn online_metrics_are_the_recordings_metrics_on_every_shipped_scenario() {
     let mut files = Vec::new();
@@ -73,24 +136,24 @@ fn online_metrics_are_the_recordings_metrics_on_every_shipped_scenario() {
             stats: Default::default(),
             duration: s.settings.duration,
         };
-        let whole = summarize(&rec, &loads).expect("metrics");
+        let reference = whole_record_metrics(&rec, &loads);
         let streamed = online.finish().expect("metrics");
         assert_eq!(
-            whole.names().collect::<Vec<_>>(),
+            reference.keys().collect::<Vec<_>>(),
             streamed.names().collect::<Vec<_>>(),
             "{}",
             f.display()
         );
-        for m in whole.iter() {
-            let v = streamed.get(&m.name).expect("same names");
-            assert!(
-                v.to_bits() == m.value.to_bits() || v == m.value,
-                "{}: {} streamed {v:e}, whole {:e}",
-                f.display(),
-                m.name,
-                m.value
+        for (name, value) in &reference {
+            let v = streamed.get(name).expect("same names");
+            assert_eq!(
+                v.to_bits(),
+                value.to_bits(),
+                "{}: {name} streamed {v:e}, whole record {value:e}",
+                f.display()
             );
         }
+        assert_eq!(summarize(&rec, &loads).expect("metrics"), streamed);
         checked.push(f.display().to_string());
     }
     assert!(

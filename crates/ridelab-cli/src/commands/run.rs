@@ -130,11 +130,18 @@ fn check_size(s: &Scenario, file: &str, format: TimeseriesFormat, out: &Path) ->
             ));
         }
     }
-    // The output is staged beside `out` and renamed into place: its parent's disk.
-    let dir = match out.parent() {
+    // The output is staged beside `out` and renamed into place: the disk of its parent,
+    // or of the nearest ancestor that exists (the parents are created with the output).
+    let mut dir = match out.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
+    while !dir.exists() {
+        dir = match dir.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        };
+    }
     if let Some(free) = available_bytes(dir) {
         if bytes > free as f64 {
             return Err(CliError::new(

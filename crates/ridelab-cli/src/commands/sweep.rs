@@ -1,7 +1,7 @@
 //! `ridelab sweep SWEEP.toml --out DIR`: parameter variations in parallel, one table row
 //! per run, overlay plots.
 
-use crate::error::{CliError, CliResult};
+use crate::error::CliResult;
 use crate::figures::{overlay, write_plot};
 use crate::output::{num, OutDir, Staging};
 use crate::report::plot::{Axis, PlotSpec, Series};
@@ -81,26 +81,25 @@ pub fn cmd(file: &Path, out: &OutDir) -> CliResult<()> {
         .iter()
         .filter(|m| channels.iter().any(|c| m.starts_with(&format!("{c}."))))
         .collect();
+    // Metric names are known only once the runs are done: a name no run has is reported
+    // and skipped rather than thrown away with the whole sweep.
     let extra: &[String] = spec.plots.as_ref().map_or(&[], |p| p.metrics.as_slice());
+    let mut plotted: Vec<&String> = key
+        .iter()
+        .copied()
+        .filter(|m| m.ends_with(".rms") || m.ends_with(".wk_rms") || m.ends_with(".peak"))
+        .collect();
     for (i, m) in extra.iter().enumerate() {
         if !metrics.contains(m) {
-            return Err(CliError::new(
-                &f,
-                ridelab::Error::invalid(
-                    format!("plots.metrics[{i}]"),
-                    format!("no run has the metric `{m}` (names as in metrics.json)"),
-                ),
-            ));
+            eprintln!(
+                "warning: {f}: plots.metrics[{i}]: no run has the metric `{m}` (names as in metrics.json); not plotted"
+            );
+        } else if !plotted.contains(&m) {
+            plotted.push(m);
         }
     }
     let marks: &[ridelab::study::sweep::MarkSpec] =
         spec.plots.as_ref().map_or(&[], |p| p.mark.as_slice());
-    let plotted: Vec<&String> = key
-        .iter()
-        .copied()
-        .filter(|m| m.ends_with(".rms") || m.ends_with(".wk_rms") || m.ends_with(".peak"))
-        .chain(extra.iter().filter(|m| !key.contains(m)))
-        .collect();
     blocks.push(Block::Heading("Metrics against each parameter".into()));
     for (k, axis) in axes.iter().enumerate() {
         let axis_marks: Vec<(f64, &str)> = marks

@@ -104,7 +104,10 @@ fn load_cases(file: &Path, cases: &[CaseSpec]) -> CliResult<Vec<Scenario>> {
         let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
         let set: Vec<(String, toml::Value)> =
             c.set.iter().map(|(k, v)| (k.clone(), v.clone())).collect();
+        // Every candidate runs each case in memory: refuse a case too long to hold now,
+        // not as a "diverged" candidate later.
         let s = Scenario::from_tree(tree, &base, &format!("case{k}"), &set, 0)
+            .and_then(|s| s.recorded_samples().map(|_| s))
             .map_err(|e| CliError::new(format!("{} (case {k})", path.display()), e))?;
         out.push(s);
     }

@@ -2,13 +2,10 @@
 
 use std::fmt::Write as _;
 
-/// Formats a number for CSV/JSON text: shortest round-trip representation, `-0` as `0`.
+/// Formats a number for CSV text and messages ([`ridelab::number::format`]): shortest
+/// round-trip text, `0` for ±0, exponent form for tiny and huge magnitudes.
 pub fn num(v: f64) -> String {
-    if v == 0.0 {
-        "0".into()
-    } else {
-        format!("{v}")
-    }
+    ridelab::number::format(v)
 }
 
 /// CSV text from a header and columns of equal length. Cells that are `None` stay empty.

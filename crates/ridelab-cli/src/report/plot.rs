@@ -7,8 +7,10 @@
 //!
 //! # What the renderer does
 //!
-//! * **Colours** come from a fixed 10-colour palette (Tableau 10) in series order, cycling after
-//!   ten series, so the same spec always gets the same colours.
+//! * **Colours** come from a fixed 20-colour palette (Tableau 10, then ten related hues)
+//!   in series order, or by the index a series asks for ([`Series::with_color`]: a
+//!   comparison's runs keep one colour across every plot), cycling after twenty, so the same
+//!   spec always gets the same colours.
 //! * **Legend**: drawn only when a panel has more than one series. It goes in whichever plot
 //!   corner hides the fewest drawn line pixels (ties: upper right, upper left, lower right,
 //!   lower left) on a translucent white box.
@@ -72,6 +74,9 @@ pub struct Series {
     /// Drawn as separate markers (a scatter plot: evaluations of an optimiser) rather
     /// than as a line.
     pub markers: bool,
+    /// Palette index (default: the series' position in its panel). Comparisons give each
+    /// run its own index, so a run has the same colour in every panel and plot.
+    pub color: Option<usize>,
 }
 
 impl Series {
@@ -81,7 +86,14 @@ impl Series {
             x,
             y,
             markers: false,
+            color: None,
         }
+    }
+
+    /// The same series drawn in palette colour `index` (cycling past the palette).
+    pub fn with_color(mut self, index: usize) -> Self {
+        self.color = Some(index);
+        self
     }
 
     /// A series of unconnected points.
@@ -322,8 +334,10 @@ fn ensure_font() -> Result<(), PlotError> {
 // ---------------------------------------------------------------------------------------------
 // Style
 
-/// Tableau 10: distinct, colour-blind-friendlier than the primaries, and fixed.
-const PALETTE: [RGBColor; 10] = [
+/// Tableau 10 (distinct, colour-blind-friendlier than the primaries, fixed), then ten
+/// further colours of related hues, each dark enough to read on white, so that up to
+/// twenty series stay distinct.
+const PALETTE: [RGBColor; 20] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
@@ -334,6 +348,16 @@ const PALETTE: [RGBColor; 10] = [
     RGBColor(127, 127, 127),
     RGBColor(188, 189, 34),
     RGBColor(23, 190, 207),
+    RGBColor(107, 174, 214),
+    RGBColor(204, 102, 0),
+    RGBColor(116, 196, 118),
+    RGBColor(140, 20, 30),
+    RGBColor(84, 39, 143),
+    RGBColor(196, 156, 148),
+    RGBColor(158, 1, 112),
+    RGBColor(60, 60, 60),
+    RGBColor(122, 122, 20),
+    RGBColor(16, 110, 120),
 ];
 
 const INK: RGBColor = RGBColor(33, 37, 41);
@@ -389,8 +413,9 @@ struct PanelJob<'a> {
     legend: Option<Corner>,
 }
 
-/// A series as drawn: its label, its points in axis space, and whether they are markers.
-type DrawnSeries<'a> = (&'a str, Vec<(f64, f64)>, bool);
+/// A series as drawn: its label, its points in axis space, whether they are markers, and
+/// its palette index.
+type DrawnSeries<'a> = (&'a str, Vec<(f64, f64)>, bool, usize);
 
 fn prepare_single(spec: &PlotSpec, size: (u32, u32)) -> Result<Job<'_>, PlotError> {
     prepare(
@@ -588,19 +613,20 @@ fn prepare<'a>(
             .series
             .iter()
             .zip(lines)
-            .map(|(s, pts)| {
+            .enumerate()
+            .map(|(i, (s, pts))| {
                 let pts = if pts.len() > DECIMATE_ABOVE && !s.markers {
                     scale::decimate(&pts, x_span, plot_width)
                 } else {
                     pts
                 };
-                (s.label.as_str(), pts, s.markers)
+                (s.label.as_str(), pts, s.markers, s.color.unwrap_or(i))
             })
             .collect();
 
         let legend = if lines.len() > 1 {
             let mut text_w = 0;
-            for (label, _, _) in &lines {
+            for (label, _, _, _) in &lines {
                 text_w = text_w.max(text_size(LEGEND_PT, label)?.0);
             }
             let (_, line_h) = text_size(LEGEND_PT, "Xg")?;
@@ -610,7 +636,7 @@ fn prepare<'a>(
                 + f64::from(2 * LEGEND_MARGIN + 5);
             let approx_plot_h = f64::from(panel_height.saturating_sub(80).max(50));
             let polylines: Vec<&[(f64, f64)]> =
-                lines.iter().map(|(_, p, _)| p.as_slice()).collect();
+                lines.iter().map(|(_, p, _, _)| p.as_slice()).collect();
             Some(scale::pick_legend_corner(
                 &polylines,
                 x_span,
@@ -831,8 +857,8 @@ where
         .map_err(render_err)?;
 
     let with_legend = panel.legend.is_some();
-    for (i, (label, points, markers)) in panel.lines.iter().enumerate() {
-        let color = PALETTE[i % PALETTE.len()];
+    for (label, points, markers, index) in &panel.lines {
+        let color = PALETTE[index % PALETTE.len()];
         let style = color.stroke_width(LINE_WIDTH);
         if *markers {
             let anno = chart
@@ -1195,7 +1221,7 @@ mod tests {
         // Generous bound for an unoptimised build on a busy machine.
         assert!(elapsed.as_secs_f64() < 20.0, "took {elapsed:?}");
         let job = prepare_single(&spec, DEFAULT_SIZE).expect("prepare");
-        for (_, pts, _) in &job.panels[0].lines {
+        for (_, pts, _, _) in &job.panels[0].lines {
             assert!(
                 pts.len() < 4 * 1000 && pts.len() < n as usize,
                 "{}",

@@ -140,13 +140,9 @@ pub struct Surface {
     pub values: Vec<Vec<f64>>,
 }
 
-/// Number text for CSV: shortest round-trip form, `-0` written `0` (as the CLI writes).
+/// Number text for CSV ([`crate::number::format`], as the CLI writes).
 fn num(v: f64) -> String {
-    if v == 0.0 {
-        "0".into()
-    } else {
-        format!("{v}")
-    }
+    crate::number::format(v)
 }
 
 impl Surface {

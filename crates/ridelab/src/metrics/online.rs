@@ -108,6 +108,8 @@ impl ChannelSums {
 /// the sums of one channel do not depend on the others).
 #[derive(Debug, Clone)]
 pub struct OnlineMetrics {
+    /// Samples seen (by `push_sample`; `push_column` counts the longest column).
+    samples: u64,
     channels: Vec<Channel>,
     sums: Vec<ChannelSums>,
     wk: Option<WeightingFilter>,
@@ -151,6 +153,7 @@ impl OnlineMetrics {
             })
             .collect();
         Ok(OnlineMetrics {
+            samples: 0,
             channels: channels.to_vec(),
             sums,
             wk,
@@ -162,6 +165,7 @@ impl OnlineMetrics {
 
     /// Adds one output sample: a value per channel, in channel order.
     pub fn push_sample(&mut self, y: &[f64]) {
+        self.samples += 1;
         for (s, &x) in self.sums.iter_mut().zip(y) {
             s.push(x, self.wk.as_ref(), self.dt);
         }
@@ -173,6 +177,7 @@ impl OnlineMetrics {
             for &x in xs {
                 s.push(x, self.wk.as_ref(), self.dt);
             }
+            self.samples = self.samples.max(s.n);
         }
     }
 
@@ -181,7 +186,7 @@ impl OnlineMetrics {
     /// ([`Error::Diverged`]).
     pub fn finish(&self) -> Result<Metrics> {
         let mut m = Metrics::default();
-        if self.sums.first().map_or(0, |s| s.n) < 2 {
+        if self.samples < 2 {
             return Err(Error::invalid(
                 "simulation",
                 "a run needs at least 2 output samples for metrics",

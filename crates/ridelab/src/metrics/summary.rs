@@ -48,6 +48,9 @@ pub fn summarize(rec: &Recording, static_loads: &[(String, f64)]) -> Result<Metr
             "a run needs at least 2 output samples for metrics",
         ));
     }
+    if rec.channels.is_empty() {
+        return Ok(Metrics::default());
+    }
     let dt = rec.t[1] - rec.t[0];
     // The streaming sums fed a channel at a time: one definition of every metric, for
     // recordings in memory and for runs that never hold their samples.

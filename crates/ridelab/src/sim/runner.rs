@@ -111,28 +111,51 @@ impl<'a> Runner<'a> {
         if let Some(ts) = sample_time {
             controller_samples(ts, horizon)?;
         }
-        let mut r = Self {
+        let mut r = Self::assemble(
             plant,
             controller,
             stepper,
-            t: 0.0,
-            x: plant.initial_state(),
-            u: vec![0.0; plant.n_commands()],
+            (0.0, plant.initial_state(), vec![0.0; plant.n_commands()]),
+            sample_time,
+            plant.breakpoints(0.0, horizon),
+            // A jump exactly at the horizon is landed on like any other.
+            plant.jumps(0.0, horizon + SAME_TIME * horizon.abs().max(1.0)),
+        );
+        r.sample_controller()?;
+        Ok(r)
+    }
+
+    /// A runner at time t with state x and commands u (`start`), its breakpoints and
+    /// jumps still ahead, statistics at zero and scratch sized for the plant.
+    fn assemble(
+        plant: &'a dyn Plant,
+        controller: &'a mut dyn Controller,
+        stepper: Box<dyn Stepper>,
+        start: (f64, Vec<f64>, Vec<f64>),
+        sample_time: Option<f64>,
+        breakpoints: Vec<f64>,
+        jumps: Vec<f64>,
+    ) -> Self {
+        let (t, x, u) = start;
+        Self {
+            plant,
+            controller,
+            stepper,
+            t,
+            xs: vec![0.0; x.len()],
+            x,
+            u,
             stats: SolverStats::default(),
             sample_time,
             next_sample: 0,
-            breakpoints: plant.breakpoints(0.0, horizon),
+            breakpoints,
             next_break: 0,
-            // A jump exactly at the horizon is landed on like any other.
-            jumps: plant.jumps(0.0, horizon + SAME_TIME * horizon.abs().max(1.0)),
+            jumps,
             next_jump: 0,
             g_old: vec![0.0; plant.n_events()],
             g_new: vec![0.0; plant.n_events()],
             y: vec![0.0; plant.channels().len()],
-            xs: vec![0.0; n],
-        };
-        r.sample_controller()?;
-        Ok(r)
+        }
     }
 
     /// A runner that continues from time `t` and state `x` with the commands `u` held and
@@ -178,33 +201,24 @@ impl<'a> Runner<'a> {
             ));
         }
         let w = |s: f64| SAME_TIME * s.abs().max(1.0);
-        Ok(Self {
+        // From before t, so that a group of crossings within one instant is seen from its
+        // first member: a group that begins within the instant of t began in the call
+        // that reached t, which applied all of it.
+        let jumps = plant
+            .jumps(t - 2.0 * w(t), until + w(until))
+            .into_iter()
+            .filter(|&j| j > t + w(t))
+            .collect();
+        Ok(Self::assemble(
             plant,
             // Passive is a zero-sized type: leaking its box allocates nothing.
-            controller: Box::leak(Box::new(crate::control::Passive)),
+            Box::leak(Box::new(crate::control::Passive)),
             stepper,
-            t,
-            x,
-            u,
-            stats: SolverStats::default(),
-            sample_time: None,
-            next_sample: 0,
-            breakpoints: plant.breakpoints(t, until),
-            next_break: 0,
-            // From before t, so that a group of crossings within one instant is seen from
-            // its first member: a group that begins within the instant of t began in the
-            // call that reached t, which applied all of it.
-            jumps: plant
-                .jumps(t - 2.0 * w(t), until + w(until))
-                .into_iter()
-                .filter(|&j| j > t + w(t))
-                .collect(),
-            next_jump: 0,
-            g_old: vec![0.0; plant.n_events()],
-            g_new: vec![0.0; plant.n_events()],
-            y: vec![0.0; plant.channels().len()],
-            xs: vec![0.0; n],
-        })
+            (t, x, u),
+            None,
+            plant.breakpoints(t, until),
+            jumps,
+        ))
     }
 
     /// The state reached and the stepper (for the next [`Runner::continue_with`] or

@@ -5,7 +5,6 @@
 use super::selection::OutputSelection;
 use super::{Channel, SampleSink};
 use crate::error::{Error, Result};
-use std::fmt::Write as _;
 use std::io::Write;
 use std::sync::Arc;
 
@@ -13,8 +12,8 @@ use std::sync::Arc;
 /// do not depend on anything but the samples. 16 384 rows of 60 channels are 8 MB.
 pub const PARQUET_ROW_GROUP_ROWS: usize = 16_384;
 
-/// `timeseries.csv`: a header `t,<channel>,…` then one row per kept sample; numbers in
-/// their shortest round-trip form, `0` for ±0 (the form of every ridelab CSV).
+/// `timeseries.csv`: a header `t,<channel>,…` then one row per kept sample; numbers as
+/// every ridelab CSV writes them ([`crate::number`]).
 pub struct TimeseriesCsv<W: Write> {
     out: W,
     columns: Vec<usize>,
@@ -31,14 +30,7 @@ fn io_error(label: &str, e: impl std::fmt::Display) -> Error {
     }
 }
 
-/// A number as every ridelab CSV writes it.
-fn push_number(s: &mut String, v: f64) {
-    if v == 0.0 {
-        s.push('0');
-    } else {
-        let _ = write!(s, "{v}");
-    }
-}
+use crate::number::push as push_number;
 
 impl<W: Write> TimeseriesCsv<W> {
     /// Writes the header to `out` (buffer it: rows are written one by one). `label`
@@ -214,14 +206,15 @@ impl<W: Write + Send> SampleSink for TimeseriesParquet<W> {
     }
 }
 
-/// Bytes per value used to estimate a CSV file's size before a run: the longest
-/// shortest-round-trip form of an f64 (`-1.2345678901234567e-123`, 24 characters) and
-/// its separator. An upper bound, so that a refused run would really not have fit.
+/// Bytes per value used to estimate a CSV file's size before a run: the longest text
+/// [`crate::number`] writes (`-1.2345678901234567e-308`, 24 characters) and its
+/// separator. An upper bound, so that an accepted run fits.
 pub const CSV_BYTES_PER_VALUE: f64 = 25.0;
 
-/// Bytes per value of the Parquet file before compression (8-byte doubles, no
-/// dictionary); snappy only makes it smaller.
-pub const PARQUET_BYTES_PER_VALUE: f64 = 8.0;
+/// Bytes per value of the Parquet file: 8-byte doubles (no dictionary), plus 1 for page
+/// headers, column statistics, the footer and snappy's worst-case growth on data it
+/// cannot compress (n/6 + 32 bytes per block).
+pub const PARQUET_BYTES_PER_VALUE: f64 = 9.5;
 
 #[cfg(test)]
 mod tests {

@@ -65,12 +65,7 @@ pub fn beside(file: &Path, rel: &str) -> PathBuf {
     file.parent().unwrap_or(Path::new(".")).join(rel)
 }
 
-/// A number as study tables and labels write it: the shortest text that reads back as
-/// the same f64, and `0` for ±0.
+/// A number as study tables and labels write it ([`crate::number::format`]).
 pub fn format_number(v: f64) -> String {
-    if v == 0.0 {
-        "0".into()
-    } else {
-        format!("{v}")
-    }
+    crate::number::format(v)
 }

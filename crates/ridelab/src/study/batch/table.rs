@@ -15,9 +15,9 @@ use std::sync::Arc;
 /// produced.
 pub const ROW_GROUP_ROWS: usize = 65_536;
 
-/// A number as the CSV writes it: shortest round-trip text, `0` for ±0.
+/// A number as the CSV writes it ([`crate::number::format`]).
 fn num(v: f64) -> String {
-    crate::study::format_number(v)
+    crate::number::format(v)
 }
 
 /// A CSV field, quoted where it holds a comma, a quote or a line break (RFC 4180).
