@@ -1239,6 +1239,30 @@ fn tune_pid_improves_or_keeps_its_objective() {
     let (h, rows) = read_csv(&out.join("tuning.csv"));
     let best = column(&h, &rows, "best_objective");
     assert!(best.windows(2).all(|w| w[1] <= w[0] + 1e-15));
+    // tuned.toml runs the tuned controller as it is.
+    let tuned = std::fs::read_to_string(out.join("tuned.toml")).unwrap();
+    let table: toml::Table = tuned.parse().unwrap();
+    let control = table["control"].as_table().unwrap();
+    assert_eq!(control["type"].as_str(), Some("pid"));
+    for k in ["kp", "ki", "kd"] {
+        assert_eq!(control[k].as_float(), j[k].as_f64(), "{k}");
+    }
+    let run = dir.join("run");
+    ok(
+        &ridelab(&[
+            "run",
+            out.join("tuned.toml").to_str().unwrap(),
+            "--out",
+            run.to_str().unwrap(),
+        ]),
+        "run tuned.toml",
+    );
+    assert!(
+        read_json(&run.join("metrics.json"))["metrics"]["wheel.actuator_force.rms"]
+            .as_f64()
+            .unwrap()
+            > 0.0
+    );
 }
 
 /// Issue 9, item 6: `network.hidden = [0]` used to panic (index out of bounds); sizes that

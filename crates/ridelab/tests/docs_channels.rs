@@ -7,22 +7,7 @@ mod common;
 use ridelab::scenario::Scenario;
 use ridelab::sim::Plant;
 use std::collections::BTreeSet;
-use std::path::{Path, PathBuf};
-
-fn tomls(dir: &Path, out: &mut Vec<PathBuf>) {
-    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
-        .expect("studies/")
-        .map(|e| e.expect("entry").path())
-        .collect();
-    entries.sort();
-    for p in entries {
-        if p.is_dir() {
-            tomls(&p, out);
-        } else if p.extension().is_some_and(|e| e == "toml") {
-            out.push(p);
-        }
-    }
-}
+use std::path::Path;
 
 /// The names in the first column of the "Body and seat channels" and "Per-corner
 /// channels" tables: every backticked name in that cell.
@@ -70,7 +55,7 @@ fn every_recorded_channel_is_documented_and_every_documented_channel_is_recorded
         "{docs:?}"
     );
     let mut files = Vec::new();
-    tomls(&common::repo_root().join("studies"), &mut files);
+    common::tomls(&common::repo_root().join("studies"), &mut files);
     let mut recorded = BTreeSet::new();
     let mut scenarios = 0;
     for f in &files {

@@ -9,23 +9,6 @@ use ridelab::metrics::OnlineMetrics;
 use ridelab::scenario::Scenario;
 use ridelab::sim::timeseries::TimeseriesCsv;
 use ridelab::sim::{Fanout, OutputSelection, Plant, SampleSink};
-use std::path::{Path, PathBuf};
-
-/// Every `.toml` under `dir`, recursively, in name order.
-fn tomls(dir: &Path, out: &mut Vec<PathBuf>) {
-    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
-        .expect("studies/")
-        .map(|e| e.expect("entry").path())
-        .collect();
-    entries.sort();
-    for p in entries {
-        if p.is_dir() {
-            tomls(&p, out);
-        } else if p.extension().is_some_and(|e| e == "toml") {
-            out.push(p);
-        }
-    }
-}
 
 /// Records the samples in memory (the recording `summarize` reads).
 #[derive(Default)]
@@ -112,7 +95,7 @@ fn whole_record_metrics(
 #[test]
 fn online_metrics_are_the_recordings_metrics_on_every_shipped_scenario() {
     let mut files = Vec::new();
-    tomls(&common::repo_root().join("studies"), &mut files);
+    common::tomls(&common::repo_root().join("studies"), &mut files);
     let set = [("simulation.duration".to_string(), toml::Value::Float(0.6))];
     let mut checked = Vec::new();
     for f in &files {

@@ -85,11 +85,10 @@ pub fn channels_json(channels: &[Channel], selection: &OutputSelection) -> serde
     serde_json::Value::Array(v)
 }
 
-/// The size of the time-series files of `format` (an upper estimate, bytes).
-fn timeseries_bytes(s: &Scenario, format: TimeseriesFormat) -> CliResult<f64> {
-    let samples = ridelab::sim::runner::output_samples(&s.settings)
-        .map_err(|e| CliError::new(&s.name, e.within("simulation")))?;
-    let values = s.output.written_samples(samples) as f64 * (s.output.columns.len() + 1) as f64;
+/// The size of the time-series files of `format` holding `written` samples (an upper
+/// estimate, bytes).
+fn timeseries_bytes(s: &Scenario, written: usize, format: TimeseriesFormat) -> f64 {
+    let values = written as f64 * (s.output.columns.len() + 1) as f64;
     let mut per_value = 0.0;
     if format.csv() {
         per_value += CSV_BYTES_PER_VALUE;
@@ -97,20 +96,25 @@ fn timeseries_bytes(s: &Scenario, format: TimeseriesFormat) -> CliResult<f64> {
     if format.parquet() {
         per_value += PARQUET_BYTES_PER_VALUE;
     }
-    Ok(values * per_value)
+    values * per_value
 }
 
 /// Refuses, before anything is written, files larger than `output.max_bytes` or than
-/// the free space of the disk that will hold `out`.
-fn check_size(s: &Scenario, file: &str, format: TimeseriesFormat, out: &Path) -> CliResult<()> {
-    let bytes = timeseries_bytes(s, format)?;
+/// the free space of the disk that will hold `out`; `samples` is the run's number of
+/// output samples.
+fn check_size(
+    s: &Scenario,
+    file: &str,
+    format: TimeseriesFormat,
+    samples: usize,
+    out: &Path,
+) -> CliResult<()> {
+    let written = s.output.written_samples(samples);
+    let bytes = timeseries_bytes(s, written, format);
     let what = format!(
-        "{} s at {} Hz writes {} samples of {} columns (decimation {}), about {} of time series (an upper estimate)",
+        "{} s at {} Hz writes {written} samples of {} columns (decimation {}), about {} of time series (an upper estimate)",
         num(s.settings.duration),
         num(s.settings.output_rate),
-        s.output.written_samples(
-            ridelab::sim::runner::output_samples(&s.settings).unwrap_or(0)
-        ),
         s.output.columns.len() + 1,
         s.output.decimation,
         human_bytes(bytes)
@@ -227,25 +231,17 @@ impl Writers {
 
     /// Flushes both files (the Parquet footer too).
     fn finish(self) -> CliResult<()> {
+        fn flush(w: BufWriter<std::fs::File>, name: &str) -> ridelab::Result<()> {
+            w.into_inner().map(drop).map_err(|e| ridelab::Error::Io {
+                path: name.into(),
+                message: e.error().to_string(),
+            })
+        }
         if let Some(c) = self.csv {
-            c.finish()
-                .and_then(|w| {
-                    w.into_inner().map(drop).map_err(|e| ridelab::Error::Io {
-                        path: "timeseries.csv".into(),
-                        message: e.error().to_string(),
-                    })
-                })
-                .map_err(CliError::from)?;
+            c.finish().and_then(|w| flush(w, "timeseries.csv"))?;
         }
         if let Some(p) = self.parquet {
-            p.finish()
-                .and_then(|w| {
-                    w.into_inner().map(drop).map_err(|e| ridelab::Error::Io {
-                        path: "timeseries.parquet".into(),
-                        message: e.error().to_string(),
-                    })
-                })
-                .map_err(CliError::from)?;
+            p.finish().and_then(|w| flush(w, "timeseries.parquet"))?;
         }
         Ok(())
     }
@@ -329,11 +325,11 @@ pub fn cmd(
 ) -> CliResult<()> {
     let f = file.display().to_string();
     let s = Scenario::from_file(file, overrides).map_err(|e| CliError::new(&f, e))?;
-    check_size(&s, &f, format, &out.path)?;
-    let stage = Staging::new(out)?;
-    let channels = ridelab::sim::Plant::channels(&s.model);
     let samples = ridelab::sim::runner::output_samples(&s.settings)
         .map_err(|e| CliError::new(&f, e.within("simulation")))?;
+    check_size(&s, &f, format, samples, &out.path)?;
+    let stage = Staging::new(out)?;
+    let channels = ridelab::sim::Plant::channels(&s.model);
     let mut plots = PlotBuffer::new(channels, samples);
     let mut writers = Writers::open(&s, &stage, format)?;
     let r = {

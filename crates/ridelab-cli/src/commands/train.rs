@@ -114,6 +114,32 @@ fn load_cases(file: &Path, cases: &[CaseSpec]) -> CliResult<Vec<Scenario>> {
     Ok(out)
 }
 
+/// `tuned.toml`: the first case's scenario as run with the tuned PID as its `[control]`,
+/// checked by building it, so that `ridelab run tuned.toml` runs the tuned controller.
+fn tuned_scenario(case: &Scenario, p: &PidStart, gains: [f64; 3]) -> ridelab::Result<String> {
+    let mut control = toml::map::Map::new();
+    control.insert("type".into(), "pid".into());
+    control.insert("sample_time".into(), p.sample_time.into());
+    control.insert("measured".into(), p.measured.clone().into());
+    control.insert("setpoint".into(), p.setpoint.into());
+    control.insert("kp".into(), gains[0].into());
+    control.insert("ki".into(), gains[1].into());
+    control.insert("kd".into(), gains[2].into());
+    if let Some(n) = p.derivative_filter {
+        control.insert("derivative_filter".into(), n.into());
+    }
+    control.insert("max_force".into(), p.max_force.into());
+    control.insert("anti_windup".into(), true.into());
+    let mut tree = case.tree.clone();
+    ridelab::scenario::apply_override(&mut tree, "control", toml::Value::Table(control))?;
+    Scenario::from_tree(tree.clone(), &case.base_dir, &case.name, &[], 0)?;
+    let text =
+        toml::to_string(&tree).map_err(|e| ridelab::Error::invalid("control", e.to_string()))?;
+    Ok(format!(
+        "# The first case's scenario with the PID tuned by `ridelab tune pid` (pid.json).\n# Run: ridelab run tuned.toml --out DIR (relative file names resolve from this file's folder).\n{text}"
+    ))
+}
+
 /// rms(channel), rms(actuator force) and rms(tyre force)/static load of one run of `s`
 /// under controller `c`; None if the run fails (diverges).
 fn case_metrics(
@@ -324,6 +350,8 @@ pub fn pid(file: &Path, out: &OutDir) -> CliResult<()> {
         "objective_start": history[0], "objective": best.1,
     });
     stage.write("pid.json", json(&doc))?;
+    let tuned = tuned_scenario(&cases[0], p, gains).map_err(|e| CliError::new(&f, e))?;
+    stage.write("tuned.toml", &tuned)?;
     let svg = write_history(&stage, "tuning", &history)?;
     let blocks = vec![
         Block::Paragraph(format!(
@@ -335,6 +363,8 @@ pub fn pid(file: &Path, out: &OutDir) -> CliResult<()> {
             ("tuned".into(), format!("kp {:.6e} ki {:.6e} kd {:.6e} (objective {:.6})", gains[0], gains[1], gains[2], best.1)),
         ]),
         Block::Svg(svg),
+        Block::Heading("tuned.toml: the first case with the tuned PID (ridelab run tuned.toml)".into()),
+        Block::Pre(tuned),
     ];
     stage.write(
         "report.html",

@@ -16,7 +16,6 @@ pub const PARQUET_ROW_GROUP_ROWS: usize = 16_384;
 /// every ridelab CSV writes them ([`crate::number`]).
 pub struct TimeseriesCsv<W: Write> {
     out: W,
-    columns: Vec<usize>,
     selection: OutputSelection,
     k: u64,
     line: String,
@@ -51,7 +50,6 @@ impl<W: Write> TimeseriesCsv<W> {
             .map_err(|e| io_error(label, e))?;
         Ok(TimeseriesCsv {
             out,
-            columns: selection.columns.clone(),
             selection: selection.clone(),
             k: 0,
             line: String::new(),
@@ -75,7 +73,7 @@ impl<W: Write> SampleSink for TimeseriesCsv<W> {
         }
         self.line.clear();
         push_number(&mut self.line, t);
-        for &j in &self.columns {
+        for &j in &self.selection.columns {
             self.line.push(',');
             push_number(&mut self.line, y[j]);
         }

@@ -69,3 +69,19 @@ pub fn max_abs_diff_rel_peak(a: &[f64], b: &[f64]) -> f64 {
         d
     }
 }
+
+/// Every `.toml` under `dir`, recursively, in name order (the shipped studies).
+pub fn tomls(dir: &Path, out: &mut Vec<PathBuf>) {
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
+        .expect("studies/")
+        .map(|e| e.expect("entry").path())
+        .collect();
+    entries.sort();
+    for p in entries {
+        if p.is_dir() {
+            tomls(&p, out);
+        } else if p.extension().is_some_and(|e| e == "toml") {
+            out.push(p);
+        }
+    }
+}
