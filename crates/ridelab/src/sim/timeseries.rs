@@ -108,9 +108,6 @@ impl<W: Write + Send> TimeseriesParquet<W> {
         label: &str,
     ) -> Result<Self> {
         use arrow_schema::{DataType, Field, Schema};
-        use parquet::basic::Compression;
-        use parquet::file::metadata::KeyValue;
-        use parquet::file::properties::{EnabledStatistics, WriterProperties};
         use std::collections::HashMap;
 
         let field = |name: &str, unit: &str, description: &str| {
@@ -125,17 +122,9 @@ impl<W: Write + Send> TimeseriesParquet<W> {
             field(&c.name, &c.unit, &c.description)
         }));
         let schema = Arc::new(Schema::new(fields));
-        let props = WriterProperties::builder()
-            .set_compression(Compression::SNAPPY)
+        // Doubles rarely repeat: a dictionary would only cost memory.
+        let props = crate::study::batch::table::writer_properties(PARQUET_ROW_GROUP_ROWS, metadata)
             .set_dictionary_enabled(false)
-            .set_max_row_group_row_count(Some(PARQUET_ROW_GROUP_ROWS))
-            .set_statistics_enabled(EnabledStatistics::Chunk)
-            .set_key_value_metadata(Some(
-                metadata
-                    .iter()
-                    .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
-                    .collect(),
-            ))
             .build();
         let writer = parquet::arrow::ArrowWriter::try_new(out, schema.clone(), Some(props))
             .map_err(|e| io_error(label, e))?;

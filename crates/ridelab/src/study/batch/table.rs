@@ -74,7 +74,7 @@ pub fn to_csv(b: &BatchResult) -> String {
 
 /// The unit of every column, for the Parquet metadata: parameters take the unit the
 /// caller knows (docs/scenarios.md gives each path's), `1` for counts.
-pub(crate) fn field_with_unit(
+fn field_with_unit(
     name: &str,
     kind: arrow_schema::DataType,
     nullable: bool,
@@ -104,15 +104,35 @@ pub fn parquet_metadata(plan: &super::BatchPlan) -> Vec<(String, String)> {
     ]
 }
 
+/// The Parquet settings of every file ridelab writes (`batch.parquet`,
+/// `timeseries.parquet`): snappy compression (pure Rust), row groups of a fixed
+/// `row_group_rows`, column-chunk statistics, and `metadata` as the file's key-value
+/// metadata. Fixed settings, so that equal data give equal bytes.
+pub(crate) fn writer_properties(
+    row_group_rows: usize,
+    metadata: &[(String, String)],
+) -> parquet::file::properties::WriterPropertiesBuilder {
+    use parquet::basic::Compression;
+    use parquet::file::metadata::KeyValue;
+    use parquet::file::properties::{EnabledStatistics, WriterProperties};
+    WriterProperties::builder()
+        .set_compression(Compression::SNAPPY)
+        .set_max_row_group_row_count(Some(row_group_rows))
+        .set_statistics_enabled(EnabledStatistics::Chunk)
+        .set_key_value_metadata(Some(
+            metadata
+                .iter()
+                .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
+                .collect(),
+        ))
+}
+
 /// `batch.parquet`; `metadata` goes into the file's key-value metadata (e.g. the batch
 /// name, seed and ridelab version).
 pub fn to_parquet(b: &BatchResult, metadata: &[(String, String)]) -> Result<Vec<u8>> {
     use arrow_array::{ArrayRef, Float64Array, RecordBatch, StringArray, UInt64Array};
     use arrow_schema::{DataType, Schema};
     use parquet::arrow::ArrowWriter;
-    use parquet::basic::Compression;
-    use parquet::file::metadata::KeyValue;
-    use parquet::file::properties::{EnabledStatistics, WriterProperties};
 
     let err = |e: String| Error::invalid("batch.parquet", e);
     let mut fields = vec![field_with_unit("run", DataType::UInt64, false, Some("1"))];
@@ -159,17 +179,7 @@ pub fn to_parquet(b: &BatchResult, metadata: &[(String, String)]) -> Result<Vec<
     )));
     let schema = Arc::new(Schema::new(fields));
     let batch = RecordBatch::try_new(schema.clone(), columns).map_err(|e| err(e.to_string()))?;
-    let props = WriterProperties::builder()
-        .set_compression(Compression::SNAPPY)
-        .set_max_row_group_row_count(Some(ROW_GROUP_ROWS))
-        .set_statistics_enabled(EnabledStatistics::Chunk)
-        .set_key_value_metadata(Some(
-            metadata
-                .iter()
-                .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
-                .collect(),
-        ))
-        .build();
+    let props = writer_properties(ROW_GROUP_ROWS, metadata).build();
     let mut out = Vec::new();
     let mut w =
         ArrowWriter::try_new(&mut out, schema, Some(props)).map_err(|e| err(e.to_string()))?;
