@@ -54,6 +54,18 @@ enum Command {
         #[arg(long = "set", value_name = "PATH=VALUE")]
         set: Vec<String>,
     },
+    /// Stationary r.m.s. of a passive linear car on its ISO 8608 road, by the Lyapunov
+    /// equation (no simulation): covariance.json.
+    Covariance {
+        scenario: PathBuf,
+        #[command(flatten)]
+        out: OutArgs,
+        /// Padé order of the wheelbase delay (1 to 12).
+        #[arg(long, default_value_t = ridelab::analysis::covariance::DEFAULT_PADE_ORDER)]
+        pade_order: usize,
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        set: Vec<String>,
+    },
     /// Run several configurations of a scenario and compare their metrics.
     Compare {
         study: PathBuf,
@@ -330,6 +342,14 @@ fn main() -> ExitCode {
             set,
         } => parse_sets(&set).and_then(|s| {
             commands::freq::cmd(&scenario, &out.dir(&scenario), from, to, points, &s)
+        }),
+        Command::Covariance {
+            scenario,
+            out,
+            pade_order,
+            set,
+        } => parse_sets(&set).and_then(|s| {
+            commands::covariance::cmd(&scenario, &out.dir(&scenario), pade_order, &s)
         }),
         Command::Compare { study, out } => commands::compare::cmd(&study, &out.dir(&study)),
         Command::Batch {

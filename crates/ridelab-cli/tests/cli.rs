@@ -1416,3 +1416,164 @@ fn late_failures_are_refused_up_front_with_their_key() {
     }
     assert!(!out.exists());
 }
+
+/// `ridelab covariance`: covariance.json follows docs/outputs.md, its metrics are the
+/// library's, twice the same bytes apart from `solve_time_s`, and the CSV holds the same
+/// values; a controlled scenario and a nonlinear car are refused naming file and key, with
+/// no output directory.
+#[test]
+fn covariance_writes_the_stationary_metrics_and_refuses_what_it_cannot_analyse() {
+    let dir = Scratch::new("covariance");
+    let full = "studies/model-comparison/full-random.toml";
+    let out = dir.join("out");
+    ok(
+        &ridelab(&["covariance", full, "--out", out.to_str().unwrap()]),
+        "covariance",
+    );
+    let doc: Json =
+        serde_json::from_str(&std::fs::read_to_string(out.join("covariance.json")).unwrap())
+            .unwrap();
+    for key in [
+        "metrics",
+        "units",
+        "road",
+        "verification",
+        "solve_time_s",
+        "scenario",
+    ] {
+        assert!(doc.get(key).is_some(), "covariance.json lacks {key}");
+    }
+    let s = ridelab::scenario::Scenario::from_file(&root().join(full), &[]).unwrap();
+    let lib = ridelab::study::covariance::covariance(&s, 6).unwrap();
+    for name in [
+        "body.heave_acc.rms",
+        "body.heave_acc.wk_rms",
+        "corner_mean.tire_force.rel_rms",
+        "rl.travel.rms",
+    ] {
+        let v = doc["metrics"][name].as_f64().unwrap();
+        assert_eq!(v, lib.metrics.get(name).unwrap(), "{name}");
+    }
+    assert_eq!(doc["units"]["body.heave_acc.rms"], "m/s^2");
+    assert_eq!(doc["verification"]["pade_order"], 6);
+    assert!(doc["verification"]["pade_change"].as_f64().unwrap() < 1e-3);
+    let delay = doc["road"]["delays"]["rl"].as_f64().unwrap();
+    assert!(delay > 0.0 && doc["road"]["delays"]["fl"].as_f64().unwrap() == 0.0);
+    let csv = std::fs::read_to_string(out.join("covariance.csv")).unwrap();
+    assert!(csv.starts_with("metric,unit,value\n"));
+    let row = csv
+        .lines()
+        .find(|l| l.starts_with("body.heave_acc.wk_rms,"))
+        .unwrap();
+    let v: f64 = row.rsplit(',').next().unwrap().parse().unwrap();
+    assert_eq!(v, lib.metrics.get("body.heave_acc.wk_rms").unwrap());
+    // Deterministic apart from the solve time.
+    let again = dir.join("again");
+    ok(
+        &ridelab(&["covariance", full, "--out", again.to_str().unwrap()]),
+        "covariance again",
+    );
+    let strip = |p: &Path| {
+        let mut d: Json = serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap();
+        d["solve_time_s"] = Json::Null;
+        d
+    };
+    assert_eq!(
+        strip(&out.join("covariance.json")),
+        strip(&again.join("covariance.json"))
+    );
+    // Refusals: a controller and a nonlinear (MR) car.
+    for (file, key) in [
+        ("studies/active-quarter-car/lqr.toml", "control.type"),
+        ("studies/fullcar-mr-fuzzy/sedan-mr.toml", "control.type"),
+    ] {
+        let bad = dir.join("bad");
+        let o = ridelab(&["covariance", file, "--out", bad.to_str().unwrap()]);
+        assert!(!o.status.success(), "{file}");
+        let e = stderr(&o);
+        assert!(e.contains(file) && e.contains(key), "{file}: {e}");
+        assert!(!bad.exists());
+    }
+    let o = ridelab(&[
+        "covariance",
+        BUMP_HOLE,
+        "--out",
+        dir.join("bump").to_str().unwrap(),
+    ]);
+    assert!(stderr(&o).contains("road.profile"), "{}", stderr(&o));
+    let o = ridelab(&[
+        "covariance",
+        RANDOM,
+        "--out",
+        dir.join("p").to_str().unwrap(),
+        "--pade-order",
+        "13",
+    ]);
+    assert!(stderr(&o).contains("pade_order"), "{}", stderr(&o));
+}
+
+/// A random-road run writes `psd.csv` and its figure: the road's PSD follows the ISO 8608
+/// reference it was drawn from (±1.5 dB on average over the band), every density
+/// integrates to about its channel's variance from `timeseries.csv` (Parseval, within
+/// 10 %: the Hann window and the segment means), and a deterministic road writes none.
+#[test]
+fn random_road_runs_write_their_psds() {
+    let dir = Scratch::new("psd");
+    let out = dir.join("out");
+    ok(
+        &ridelab(&["run", RANDOM, "--out", out.to_str().unwrap()]),
+        "run",
+    );
+    let (header, rows) = read_csv(&out.join("psd.csv"));
+    for h in [
+        "f_hz",
+        "wheel.road",
+        "body.heave_acc",
+        "wheel.travel",
+        "wheel.tire_force",
+        "iso8608_road",
+    ] {
+        assert!(
+            header.iter().any(|c| c == h),
+            "psd.csv lacks {h}: {header:?}"
+        );
+    }
+    let f = column(&header, &rows, "f_hz");
+    let df = f[1] - f[0];
+    assert!((df - 1000.0 / 2048.0).abs() < 1e-12, "{df}");
+    let road = column(&header, &rows, "wheel.road");
+    let iso_col = header.iter().position(|c| c == "iso8608_road").unwrap();
+    let (mut sum, mut count) = (0.0, 0);
+    for (k, r) in rows.iter().enumerate() {
+        // 30 m/s: the band 0.011–2.83 cycles/m is 0.33–85 Hz; fit 2–40 Hz.
+        if let Some(g) = r.get(iso_col).and_then(|c| c.parse::<f64>().ok()) {
+            if f[k] >= 2.0 && f[k] <= 40.0 {
+                sum += 10.0 * (road[k] / g).log10();
+                count += 1;
+            }
+        }
+    }
+    assert!(count > 50);
+    assert!(
+        (sum / count as f64).abs() < 1.5,
+        "{} dB",
+        sum / count as f64
+    );
+    let (th, trows) = read_csv(&out.join("timeseries.csv"));
+    for name in ["body.heave_acc", "wheel.travel", "wheel.tire_force"] {
+        let y = column(&th, &trows, name);
+        let mean = y.iter().sum::<f64>() / y.len() as f64;
+        let var = y.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / y.len() as f64;
+        let power: f64 = column(&header, &rows, name).iter().sum::<f64>() * df;
+        assert!((power / var - 1.0).abs() < 0.1, "{name}: {power} vs {var}");
+    }
+    assert!(out.join("plots/psd.svg").exists() && out.join("plots/psd.png").exists());
+    let report = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(report.contains("Power spectral densities"));
+    let bump = dir.join("bump");
+    ok(
+        &ridelab(&["run", BUMP_HOLE, "--out", bump.to_str().unwrap()]),
+        "run bump",
+    );
+    assert!(!bump.join("psd.csv").exists());
+}

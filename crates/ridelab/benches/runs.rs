@@ -166,5 +166,25 @@ fn stream(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, runs, mr, stream);
+/// The covariance analysis of the shipped random-road scenarios (docs/performance.md,
+/// "Covariance analysis"): one solve, Padé order 6 (its p + 2 check included).
+fn covariance(c: &mut Criterion) {
+    let mut g = c.benchmark_group("covariance");
+    g.sample_size(30);
+    for (name, rel) in [
+        (
+            "quarter_random",
+            "studies/model-comparison/quarter-random.toml",
+        ),
+        ("full_random", "studies/model-comparison/full-random.toml"),
+    ] {
+        let s = load(rel);
+        g.bench_function(name, |b| {
+            b.iter(|| black_box(ridelab::study::covariance::covariance(&s, 6).expect("linear")))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, runs, mr, stream, covariance);
 criterion_main!(benches);

@@ -79,6 +79,49 @@ fn quarter_car_lqr_matches_scipy() {
         .all(|l| l.re < 0.0));
 }
 
+/// An output weight keyed by a channel name (it holds a dot) is addressable by a quoted
+/// key in a parameter path: raising the travel weight raises Q and changes the gain, and
+/// the unquoted path is a different (nested) key that the weights table refuses.
+#[test]
+fn lqr_output_weights_are_addressable_by_quoted_path() {
+    let file = repo_root().join("studies/active-quarter-car/lqr.toml");
+    let base = ridelab::scenario::Scenario::from_file(&file, &[]).expect("scenario");
+    let heavy = ridelab::scenario::Scenario::from_file(
+        &file,
+        &[(
+            "design.lqr.outputs.\"wheel.travel\"".to_string(),
+            toml::Value::Float(1.0e7),
+        )],
+    )
+    .expect("quoted path");
+    let lqr = |s: &ridelab::scenario::Scenario| {
+        s.design
+            .as_ref()
+            .and_then(|d| d.lqr())
+            .expect("LQR")
+            .clone()
+    };
+    let (b, h) = (lqr(&base), lqr(&heavy));
+    assert!(
+        h.q.norm() > 10.0 * b.q.norm(),
+        "{} vs {}",
+        h.q.norm(),
+        b.q.norm()
+    );
+    assert!(rel(&h.solution.k, &b.solution.k) > 1e-3);
+    let dotted = ridelab::scenario::Scenario::from_file(
+        &file,
+        &[(
+            "design.lqr.outputs.wheel.travel".to_string(),
+            toml::Value::Float(1.0e7),
+        )],
+    );
+    assert!(
+        dotted.is_err(),
+        "an unquoted path names a nested table, not the channel"
+    );
+}
+
 #[test]
 fn lqr_controller_runs_and_beats_passive_on_body_motion() {
     let active = ridelab::scenario::Scenario::from_file(

@@ -40,7 +40,11 @@ pub fn cmd(file: &Path, out: &OutDir) -> CliResult<()> {
             .chain(&pct)
             .map(|v| v.map_or(String::new(), crate::output::num))
             .collect();
-        text.push_str(&format!("{},{}\n", csv_field(&c.name), cells.join(",")));
+        text.push_str(&format!(
+            "{},{}\n",
+            ridelab::study::batch::table::csv_field(&c.name),
+            cells.join(",")
+        ));
         rows.push((c.name.clone(), vals, pct));
     }
     stage.write("comparison.csv", &text)?;
@@ -160,13 +164,4 @@ pub fn cmd(file: &Path, out: &OutDir) -> CliResult<()> {
     eprintln!("{}", timing_line(results, wall));
     eprintln!("wrote {}", dir.display());
     Ok(())
-}
-
-/// Quotes a CSV field if it needs it.
-pub fn csv_field(s: &str) -> String {
-    if s.contains(',') || s.contains('"') || s.contains('\n') {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
 }

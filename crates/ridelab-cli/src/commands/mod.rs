@@ -3,6 +3,7 @@
 pub mod batch;
 pub mod characterize;
 pub mod compare;
+pub mod covariance;
 pub mod design;
 pub mod fis;
 pub mod fmu;
@@ -10,6 +11,7 @@ pub mod freq;
 pub mod linear;
 pub mod optimize;
 pub mod run;
+pub mod run_psd;
 pub mod sweep;
 pub mod train;
 pub mod ts;

@@ -196,7 +196,7 @@ pub fn cmd(file: &Path, out: &OutDir, threads: Option<usize>) -> CliResult<()> {
     if !single {
         let mut csv = String::from("evaluation");
         for p in &plan.spec.parameter {
-            csv += &format!(",{}", p.path);
+            csv += &format!(",{}", batch::table::csv_field(&p.path));
         }
         for (t, _) in &plan.objectives {
             csv += &format!(",\"{}\"", t.replace('"', "\"\""));

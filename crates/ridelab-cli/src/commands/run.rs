@@ -332,9 +332,14 @@ pub fn cmd(
     let channels = ridelab::sim::Plant::channels(&s.model);
     let mut plots = PlotBuffer::new(channels, samples);
     let mut writers = Writers::open(&s, &stage, format)?;
+    // Random roads: the PSDs, from every output sample as the run streams.
+    let mut psd = super::run_psd::RunPsd::for_scenario(&s, samples);
     let r = {
         let mut sinks = writers.sinks();
         sinks.push(&mut plots);
+        if let Some(p) = psd.as_mut() {
+            sinks.push(&mut p.welch);
+        }
         ridelab::study::execute_into(&s, &mut Fanout(sinks)).map_err(|e| CliError::new(&f, e))?
     };
     writers.finish()?;
@@ -342,7 +347,10 @@ pub fn cmd(
     stage.write("channels.json", json(&channels_json(channels, &s.output)))?;
     stage.write("metrics.json", json(&metrics_json(&s, &r)))?;
     stage.write("scenario.toml", s.as_run_toml())?;
-    let plots = figures::standard_plots(&stage, &[(s.name.clone(), &recording)])?;
+    let mut plots = figures::standard_plots(&stage, &[(s.name.clone(), &recording)])?;
+    if let Some(p) = &psd {
+        plots.extend(p.write(&stage)?);
+    }
     let mut blocks = vec![
         Block::Paragraph(s.spec.description.clone().unwrap_or_default()),
         Block::KeyValues(vec![

@@ -28,7 +28,12 @@ pub fn cmd(file: &Path, out: &OutDir) -> CliResult<()> {
     let mut header = vec!["run".to_string()];
     header.extend(axes.iter().map(|a| a.path.clone()));
     header.extend(metrics.iter().cloned());
-    let mut text = header.join(",") + "\n";
+    let mut text = header
+        .iter()
+        .map(|h| ridelab::study::batch::table::csv_field(h))
+        .collect::<Vec<_>>()
+        .join(",")
+        + "\n";
     for (i, (_, res)) in results.iter().enumerate() {
         let mut cells = vec![i.to_string()];
         for k in 0..axes.len() {

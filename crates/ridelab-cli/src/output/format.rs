@@ -11,7 +11,11 @@ pub fn num(v: f64) -> String {
 /// CSV text from a header and columns of equal length. Cells that are `None` stay empty.
 pub fn csv(header: &[String], columns: &[Vec<Option<f64>>]) -> String {
     let rows = columns.first().map_or(0, |c| c.len());
-    let mut s = header.join(",");
+    let mut s = header
+        .iter()
+        .map(|h| ridelab::study::batch::table::csv_field(h))
+        .collect::<Vec<_>>()
+        .join(",");
     s.push('\n');
     for r in 0..rows {
         for (j, col) in columns.iter().enumerate() {

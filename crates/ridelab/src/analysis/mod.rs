@@ -1,6 +1,7 @@
-//! Linear analysis: linearisation, modes, frequency response.
+//! Linear analysis: linearisation, modes, frequency response, stationary covariance.
 
 pub mod characterize;
+pub mod covariance;
 pub mod linear;
 
 pub use characterize::{characterize, Loop, SineTest};

@@ -3,10 +3,12 @@
 pub mod c2d;
 pub mod care;
 pub mod lyapunov;
+pub mod lyapunov_schur;
 
 pub use c2d::c2d;
 pub use care::{care, CareSolution};
 pub use lyapunov::lyapunov;
+pub use lyapunov_schur::lyapunov_schur;
 
 /// A matrix as its rows (row-major), the layout of every matrix in the JSON outputs
 /// (docs/outputs.md). Adding 0.0 turns −0.0 into 0.0 so that outputs do not depend on the

@@ -317,7 +317,7 @@ impl StateSpace {
 
     /// Series connection `self` then `next` (output of `self` drives `next`):
     /// A = [[A1, 0], [B2 C1, A2]], B = [B1; B2 D1], C = [D2 C1, C2], D = D2 D1.
-    fn series(&self, next: &StateSpace) -> StateSpace {
+    pub fn series(&self, next: &StateSpace) -> StateSpace {
         let n1 = self.order();
         let n2 = next.order();
         let n = n1 + n2;

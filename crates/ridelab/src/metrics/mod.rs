@@ -5,6 +5,7 @@ pub mod metric;
 pub mod online;
 pub mod psd;
 pub mod summary;
+pub mod welch_online;
 
 pub use metric::{Metric, Metrics};
 pub use online::OnlineMetrics;

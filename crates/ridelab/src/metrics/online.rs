@@ -127,9 +127,7 @@ impl OnlineMetrics {
         dt: f64,
         duration: f64,
     ) -> Result<Self> {
-        let weighted = |c: &Channel| {
-            WEIGHTED_CHANNELS.contains(&c.name.as_str()) || c.name.ends_with(".body_acc")
-        };
+        let weighted = |c: &Channel| is_wk_weighted(&c.name);
         let wk = if channels.iter().any(weighted) {
             Some(WeightingFilter::new(Weighting::Wk, dt)?)
         } else {
@@ -230,9 +228,15 @@ impl OnlineMetrics {
     }
 }
 
+/// Whether a channel gets the Wk-weighted metrics (`wk_rms`, `vdv`): `body.heave_acc`,
+/// `seat.heave_acc` and every `<c>.body_acc`.
+pub fn is_wk_weighted(name: &str) -> bool {
+    WEIGHTED_CHANNELS.contains(&name) || name.ends_with(".body_acc")
+}
+
 /// `corner_mean.<stat>`: the mean over the corners of `<c>.<stat>`, for models with more
 /// than one corner, present only where every corner has the statistic.
-fn corner_means(m: &mut Metrics, static_loads: &[(String, f64)]) {
+pub(crate) fn corner_means(m: &mut Metrics, static_loads: &[(String, f64)]) {
     if static_loads.len() < 2 {
         return;
     }

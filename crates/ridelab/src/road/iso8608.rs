@@ -128,8 +128,40 @@ impl RoadClass {
     }
 }
 
+/// The shape of the displacement PSD a profile is synthesised with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Spectrum {
+    /// The ISO 8608 law G_d(n) = G_d(n0)(n/n0)^(−w) on [n_min, n_max], zero outside
+    /// (sharp band edges): the road of ISO 8608 Annex C and of every shipped study.
+    #[default]
+    Band,
+    /// The PSD of the shaping filter of the covariance analysis (`analysis::covariance`),
+    /// G_d(n) = G_d(n0) n0² / ((n² + n_min²)(1 + (n/n_max)²)): the w = 2 law between the
+    /// corners n_min and n_max, flat below n_min, falling as n⁻⁴ above n_max (a first-order
+    /// road filter followed by a first-order low-pass, so that the road rate has a finite
+    /// variance). Synthesised on (0, 20 n_max]. Only with w = 2. A road the covariance
+    /// analysis describes exactly, for checking it against Monte Carlo runs.
+    Filter,
+}
+
+/// The [`Spectrum::Filter`] road is synthesised up to this multiple of n_max: beyond it
+/// the remaining road-rate variance is 3 % of the total and the height variance 0.003 %
+/// (tails of n⁻² and n⁻⁴ spectra).
+pub const FILTER_SYNTHESIS_SPAN: f64 = 20.0;
+
+impl Spectrum {
+    /// The scenario spelling: `band` or `filter`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Spectrum::Band => "band",
+            Spectrum::Filter => "filter",
+        }
+    }
+}
+
 /// Parameters of an ISO 8608 profile: G_d(n) = gd_n0 · (n/n0)^(−waviness) on
-/// [n_min, n_max], n0 = 0.1 cycles/m.
+/// [n_min, n_max], n0 = 0.1 cycles/m (or the shaping filter's, see [`Spectrum`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Iso8608Settings {
     /// G_d(n0) in m³ (finite, > 0).
@@ -140,6 +172,9 @@ pub struct Iso8608Settings {
     pub n_min: f64,
     /// Upper spatial-frequency limit (cycles/m, finite, > n_min).
     pub n_max: f64,
+    /// PSD shape: the ISO band (default) or the covariance analysis' shaping filter's.
+    #[serde(default)]
+    pub spectrum: Spectrum,
 }
 
 impl Iso8608Settings {
@@ -151,6 +186,7 @@ impl Iso8608Settings {
             waviness: DEFAULT_WAVINESS,
             n_min: DEFAULT_N_MIN,
             n_max: DEFAULT_N_MAX,
+            spectrum: Spectrum::Band,
         }
     }
 
@@ -161,6 +197,7 @@ impl Iso8608Settings {
             waviness,
             n_min,
             n_max,
+            spectrum: Spectrum::Band,
         };
         s.validate()?;
         Ok(s)
@@ -173,6 +210,15 @@ impl Iso8608Settings {
         require_positive("waviness", self.waviness)?;
         require_positive("n_min", self.n_min)?;
         require_finite("n_max", self.n_max)?;
+        if self.spectrum == Spectrum::Filter && !(self.waviness > 0.0 && self.waviness < 4.0) {
+            return Err(Error::invalid(
+                "waviness",
+                format!(
+                    "spectrum = \"filter\" models waviness in (0, 4) (a rational shaping filter); got {}",
+                    self.waviness
+                ),
+            ));
+        }
         if self.n_max <= self.n_min {
             return Err(Error::invalid(
                 "n_max",
@@ -186,15 +232,53 @@ impl Iso8608Settings {
     }
 
     /// Displacement PSD G_d(n) = gd_n0·(n/n0)^(−w) in m³ at n cycles/m (ISO 8608 eq. (3)),
-    /// for any n > 0 (the band limits are not applied here).
+    /// for any n > 0 (the band limits are not applied here); for [`Spectrum::Filter`]
+    /// gd_n0·n0²/((n² + n_min²)(1 + (n/n_max)²)).
     pub fn displacement_psd(&self, n: f64) -> f64 {
-        self.gd_n0 * (n / N0).powf(-self.waviness)
+        match self.spectrum {
+            Spectrum::Band => self.gd_n0 * (n / N0).powf(-self.waviness),
+            Spectrum::Filter => super::shaping::ShapingFilter::new(self).psd(n),
+        }
+    }
+
+    /// The band the cosines are placed on (cycles/m): [n_min, n_max] for the ISO band,
+    /// [0, 20 n_max] for the filter's shape (its PSD is finite at n = 0).
+    pub fn synthesis_band(&self) -> (f64, f64) {
+        match self.spectrum {
+            Spectrum::Band => (self.n_min, self.n_max),
+            Spectrum::Filter => (0.0, FILTER_SYNTHESIS_SPAN * self.n_max),
+        }
     }
 
     /// Band variance ∫_{n_min}^{n_max} G_d(n) dn in m²:
     /// gd_n0·n0^w·(n_max^(1−w) − n_min^(1−w))/(1 − w), or gd_n0·n0·ln(n_max/n_min) for
     /// w = 1. For w = 2 this is gd_n0·n0²·(1/n_min − 1/n_max).
+    /// For [`Spectrum::Filter`] with w = 2, by partial fractions with a = n_min, c = n_max
+    /// and N = 20 n_max: ∫_0^N = gd_n0 n0² c²/(c² − a²)·(atan(N/a)/a − atan(N/c)/c); for
+    /// other w by Simpson's rule in ln n over [10⁻⁶ n_min, N] (4 000 intervals) plus the
+    /// flat part below.
     pub fn band_variance(&self) -> f64 {
+        if self.spectrum == Spectrum::Filter && self.waviness != 2.0 {
+            let f = super::shaping::ShapingFilter::new(self);
+            let (lo, hi) = (1e-6 * self.n_min, self.synthesis_band().1);
+            let steps = 4000;
+            let h = (hi / lo).ln() / steps as f64;
+            let g = |k: usize| {
+                let n = lo * (k as f64 * h).exp();
+                f.psd(n) * n
+            };
+            let mut sum = g(0) + g(steps);
+            for k in 1..steps {
+                sum += if k % 2 == 1 { 4.0 } else { 2.0 } * g(k);
+            }
+            return sum * h / 3.0 + f.psd(0.0) * lo;
+        }
+        if self.spectrum == Spectrum::Filter {
+            let (a, c) = (self.n_min, self.n_max);
+            let top = self.synthesis_band().1;
+            return self.gd_n0 * N0 * N0 * c * c / (c * c - a * a)
+                * ((top / a).atan() / a - (top / c).atan() / c);
+        }
         let w = self.waviness;
         if (w - 1.0).abs() < 1e-12 {
             self.gd_n0 * N0 * (self.n_max / self.n_min).ln()
@@ -296,20 +380,18 @@ impl Iso8608Profile {
         s_max: f64,
         rng: &mut ChaCha8Rng,
     ) -> Result<Self> {
-        settings.validate()?;
-        require_finite("s_min", s_min)?;
-        require_finite("s_max", s_max)?;
+        Self::check(settings, s_min, s_max)?;
+        Ok(Self::synthesize(settings, s_min, s_max, rng))
+    }
+
+    /// The checks of [`Iso8608Profile::generate`] without the synthesis: valid settings,
+    /// a finite range with s_max > s_min, and a synthesis grid within
+    /// [`MAX_GRID_POINTS`]. The grid grows with s_max − s_min, so a range that passes
+    /// makes every shorter range with the same settings pass too.
+    pub fn check(settings: &Iso8608Settings, s_min: f64, s_max: f64) -> Result<()> {
+        Self::check_range(settings, s_min, s_max)?;
         let length = s_max - s_min;
-        if !(length.is_finite() && length > 0.0) {
-            return Err(Error::invalid(
-                "s_max",
-                format!("must be greater than s_min = {s_min} m, got {s_max}"),
-            ));
-        }
-        let band = settings.n_max - settings.n_min;
-        let n_comp_f = (band * length).ceil().max(1.0);
-        // M ≥ 20 n_max / Δn = 20 n_max · N / band.
-        let m_target = (20.0 * settings.n_max * n_comp_f / band).ceil();
+        let m_target = Self::grid_target(settings, length);
         if !(m_target.is_finite() && m_target <= MAX_GRID_POINTS as f64) {
             return Err(Error::invalid(
                 "s_max",
@@ -320,16 +402,63 @@ impl Iso8608Profile {
                 ),
             ));
         }
+        Ok(())
+    }
+
+    /// The checks of [`Iso8608Profile::check`] without the grid limit: valid settings
+    /// and a finite range with s_max > s_min (the chunked profile's whole range).
+    pub fn check_range(settings: &Iso8608Settings, s_min: f64, s_max: f64) -> Result<()> {
+        settings.validate()?;
+        require_finite("s_min", s_min)?;
+        require_finite("s_max", s_max)?;
+        let length = s_max - s_min;
+        if !(length.is_finite() && length > 0.0) {
+            return Err(Error::invalid(
+                "s_max",
+                format!("must be greater than s_min = {s_min} m, got {s_max}"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Number of components N = ⌈(n_max − n_min)·length⌉ (at least 1) and the grid size
+    /// target M ≥ 20 n_top / Δn = 20 n_top · N / (n_top − n_low), both as floats, over the
+    /// synthesis band [n_low, n_top].
+    /// The top is the synthesis band's (n_max for the ISO band, 20 n_max for the
+    /// filter's shape), so that every synthesised wavelength gets 20 grid points.
+    fn components_and_grid(settings: &Iso8608Settings, length: f64) -> (f64, f64) {
+        let (lo, hi) = settings.synthesis_band();
+        let band = hi - lo;
+        let n_comp = (band * length).ceil().max(1.0);
+        (n_comp, (20.0 * hi * n_comp / band).ceil())
+    }
+
+    fn grid_target(settings: &Iso8608Settings, length: f64) -> f64 {
+        Self::components_and_grid(settings, length).1
+    }
+
+    /// The synthesis of [`Iso8608Profile::generate`] for arguments that passed
+    /// [`Iso8608Profile::check`].
+    pub(crate) fn synthesize(
+        settings: &Iso8608Settings,
+        s_min: f64,
+        s_max: f64,
+        rng: &mut ChaCha8Rng,
+    ) -> Self {
+        let length = s_max - s_min;
+        let (lo, hi) = settings.synthesis_band();
+        let band = hi - lo;
+        let (n_comp_f, m_target) = Self::components_and_grid(settings, length);
         let n_comp = n_comp_f as usize;
         let m = next_smooth(m_target as usize);
         let delta_n = band / n_comp as f64;
         let ds = 1.0 / (m as f64 * delta_n);
-        let n_c = settings.n_min + 0.5 * delta_n;
+        let n_c = lo + 0.5 * delta_n;
 
         // The transform buffers are per-thread scratch, reused from road to road: a batch
         // generates thousands of roads, and fresh megabyte buffers each time cost more in
         // page faults (the allocator returns them to the system) than the FFT itself.
-        SCRATCH.with(|cell| -> Result<Self> {
+        SCRATCH.with(|cell| -> Self {
             let mut guard = cell.borrow_mut();
             let (hbuf, dbuf, scratch) = &mut *guard;
             for b in [&mut *hbuf, &mut *dbuf] {
@@ -389,7 +518,7 @@ impl Iso8608Profile {
             if m > KEEP_SCRATCH_POINTS {
                 *guard = (Vec::new(), Vec::new(), Vec::new());
             }
-            Ok(profile)
+            profile
         })
     }
 
@@ -442,7 +571,7 @@ impl Iso8608Profile {
         let s = &self.settings;
         (0..self.n_components)
             .map(|i| {
-                let n_i = s.n_min + (i as f64 + 0.5) * self.delta_n;
+                let n_i = s.synthesis_band().0 + (i as f64 + 0.5) * self.delta_n;
                 s.displacement_psd(n_i) * self.delta_n
             })
             .sum::<f64>()
@@ -560,6 +689,71 @@ mod tests {
             let db = 10.0 * (fit / class.gd_n0()).log10();
             assert!(db.abs() < 1.0, "class {class:?}: {db:+.2} dB");
         }
+    }
+
+    /// The filter's shape: variance equal to the closed form of `band_variance` (checked
+    /// here against a midpoint sum) within 2 %, and the Welch PSD over G_d(n) within ±1 dB
+    /// on average, including below n_min where the ISO band would be empty and above n_max;
+    /// waviness other than 2 is refused.
+    #[test]
+    fn filter_spectrum_has_the_filter_psd() {
+        let settings = Iso8608Settings {
+            n_min: 0.05,
+            n_max: 0.5,
+            spectrum: Spectrum::Filter,
+            ..Iso8608Settings::from_class(RoadClass::C)
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(12);
+        let p = Iso8608Profile::generate(&settings, 0.0, 4000.0, &mut rng).expect("valid");
+        let top = settings.synthesis_band().1;
+        let steps = 2_000_000;
+        let h = top / steps as f64;
+        let midpoint: f64 = (0..steps)
+            .map(|k| settings.displacement_psd((k as f64 + 0.5) * h) * h)
+            .sum();
+        assert!((settings.band_variance() / midpoint - 1.0).abs() < 1e-6);
+        let dx = 0.05;
+        let z: Vec<f64> = (0..80_000).map(|k| p.height(k as f64 * dx)).collect();
+        let mean = z.iter().sum::<f64>() / z.len() as f64;
+        let var = z.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / z.len() as f64;
+        let expected = settings.band_variance();
+        assert!((var / expected - 1.0).abs() < 0.02, "{var} vs {expected}");
+        let psd = welch(&z, dx, 4096, 0.5).expect("valid");
+        let (mut sum, mut count) = (0.0, 0);
+        for (&n, &d) in psd.frequency.iter().zip(&psd.density) {
+            if (0.02..=2.0).contains(&n) {
+                sum += (d / settings.displacement_psd(n)).log10();
+                count += 1;
+            }
+        }
+        let db = 10.0 * sum / count as f64;
+        assert!(db.abs() < 1.0, "{db:+.2} dB");
+        let bad = Iso8608Settings {
+            waviness: 4.5,
+            ..settings
+        };
+        assert!(matches!(bad.validate(), Err(Error::Invalid { path, .. }) if path == "waviness"));
+        // w = 2.5: the rational model's PSD and its numerically integrated variance.
+        let w25 = Iso8608Settings {
+            waviness: 2.5,
+            ..settings
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(13);
+        let p = Iso8608Profile::generate(&w25, 0.0, 4000.0, &mut rng).expect("valid");
+        let z: Vec<f64> = (0..80_000).map(|k| p.height(k as f64 * dx)).collect();
+        let mean = z.iter().sum::<f64>() / z.len() as f64;
+        let var = z.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / z.len() as f64;
+        let expected = w25.band_variance();
+        assert!((var / expected - 1.0).abs() < 0.03, "{var} vs {expected}");
+        let psd = welch(&z, dx, 4096, 0.5).expect("valid");
+        let (mut sum, mut count) = (0.0, 0);
+        for (&n, &d) in psd.frequency.iter().zip(&psd.density) {
+            if (0.02..=2.0).contains(&n) {
+                sum += (d / w25.displacement_psd(n)).log10();
+                count += 1;
+            }
+        }
+        assert!((10.0 * sum / count as f64).abs() < 1.0);
     }
 
     #[test]

@@ -21,8 +21,10 @@ pub const MAX_SEGMENTS: usize = 64;
 /// The longest parameter path accepted, in bytes.
 pub const MAX_PATH_BYTES: usize = 4096;
 
-/// Parses `a.b[2].c` into segments. Keys are non-empty runs of `[A-Za-z0-9_-]`; at most
-/// [`MAX_SEGMENTS`] keys and [`MAX_PATH_BYTES`] bytes.
+/// Parses `a.b[2].c` into segments. Keys are non-empty runs of `[A-Za-z0-9_-]`, or any
+/// text in double quotes as in TOML (`design.lqr.outputs."body.heave_acc"`: a key that
+/// holds dots, such as a channel name), without `"`, `\\` or control characters inside;
+/// at most [`MAX_SEGMENTS`] keys and [`MAX_PATH_BYTES`] bytes.
 pub fn parse(path: &str) -> Result<Vec<Segment>> {
     if path.len() > MAX_PATH_BYTES || path.split('.').count() > MAX_SEGMENTS {
         let shown: String = path.chars().take(60).collect();
@@ -34,36 +36,55 @@ pub fn parse(path: &str) -> Result<Vec<Segment>> {
     let bad = |why: &str| {
         Error::invalid(
             path,
-            format!("not a parameter path ({why}); allowed: keys of letters, digits, '_' or '-' joined by '.', with optional [N] indices, e.g. road.profile[0].height"),
+            format!("not a parameter path ({why}); allowed: keys of letters, digits, '_' or '-' (or any text in double quotes) joined by '.', with optional [N] indices, e.g. road.profile[0].height or design.lqr.outputs.\"body.heave_acc\""),
         )
     };
+    let bare = |c: char| c.is_ascii_alphanumeric() || c == '_' || c == '-';
     let mut out = Vec::new();
-    for part in path.split('.') {
-        let (key, mut rest) = match part.find('[') {
-            Some(i) => (&part[..i], &part[i..]),
-            None => (part, ""),
-        };
-        if key.is_empty()
-            || !key
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
-        {
-            return Err(bad("empty or invalid key"));
+    let mut rest = path;
+    loop {
+        // One key, bare or quoted.
+        let key;
+        if let Some(q) = rest.strip_prefix('"') {
+            let close = q.find('"').ok_or_else(|| bad("unclosed \""))?;
+            key = &q[..close];
+            if key.is_empty() || key.chars().any(|c| c == '\\' || c.is_control()) {
+                return Err(bad(
+                    "empty quoted key, or one with \\ or a control character",
+                ));
+            }
+            rest = &q[close + 1..];
+        } else {
+            let end = rest.find(|c: char| !bare(c)).unwrap_or(rest.len());
+            key = &rest[..end];
+            if key.is_empty() {
+                return Err(bad("empty or invalid key"));
+            }
+            rest = &rest[end..];
         }
         out.push(Segment::Key(key.to_string()));
-        while !rest.is_empty() {
-            let close = rest.find(']').ok_or_else(|| bad("unclosed ["))?;
-            let idx: usize = rest[1..close]
+        // Its indices.
+        while let Some(r) = rest.strip_prefix('[') {
+            let close = r.find(']').ok_or_else(|| bad("unclosed ["))?;
+            let idx: usize = r[..close]
                 .parse()
                 .map_err(|_| bad("index is not a whole number"))?;
             out.push(Segment::Index(idx));
-            rest = &rest[close + 1..];
-            if !rest.is_empty() && !rest.starts_with('[') {
-                return Err(bad("text after ]"));
-            }
+            rest = &r[close + 1..];
         }
+        if rest.is_empty() {
+            return Ok(out);
+        }
+        rest = rest.strip_prefix('.').ok_or_else(|| {
+            bad(
+                if out.last().is_some_and(|s| matches!(s, Segment::Index(_))) {
+                    "text after ]"
+                } else {
+                    "empty or invalid key"
+                },
+            )
+        })?;
     }
-    Ok(out)
 }
 
 /// Formats segments back into the canonical path text.
@@ -75,7 +96,16 @@ pub fn format(segments: &[Segment]) -> String {
                 if !s.is_empty() {
                     s.push('.');
                 }
-                s.push_str(k);
+                if !k.is_empty()
+                    && k.chars()
+                        .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+                {
+                    s.push_str(k);
+                } else {
+                    s.push('"');
+                    s.push_str(k);
+                    s.push('"');
+                }
             }
             Segment::Index(i) => s.push_str(&format!("[{i}]")),
         }
@@ -210,9 +240,42 @@ mod tests {
             ]
         );
         assert_eq!(format(&p), "road.profile[0].height");
-        for bad in ["", "a..b", "a[", "a[x]", "a]b", "a.b c", "a[0]x"] {
+        for bad in [
+            "",
+            "a..b",
+            "a[",
+            "a[x]",
+            "a]b",
+            "a.b c",
+            "a[0]x",
+            "a.",
+            ".a",
+            "a.\"b",
+            "a.\"\"",
+            "a.\"b\"c",
+            "a.\"b\\c\"",
+            "a.\"b\nc\"",
+        ] {
             assert!(parse(bad).is_err(), "{bad}");
         }
+        // Quoted keys hold dots (channel names) and round-trip through `format`.
+        let q = parse("design.lqr.outputs.\"body.heave_acc\"").expect("valid");
+        assert_eq!(q[3], Segment::Key("body.heave_acc".into()));
+        assert_eq!(q.len(), 4);
+        assert_eq!(format(&q), "design.lqr.outputs.\"body.heave_acc\"");
+        let q = parse("\"a b\"[2].c").expect("valid");
+        assert_eq!(
+            q,
+            vec![
+                Segment::Key("a b".into()),
+                Segment::Index(2),
+                Segment::Key("c".into())
+            ]
+        );
+        let mut v: Value = toml::from_str("[o]\n\"x.y\" = 1.0\n").expect("toml");
+        set(&mut v, "o.\"x.y\"", Value::Float(2.0)).expect("set");
+        assert_eq!(get(&v, "o.\"x.y\"").expect("ok"), Some(&Value::Float(2.0)));
+        assert_eq!(get(&v, "o.x").expect("ok"), None);
     }
 
     #[test]

@@ -393,6 +393,10 @@ pub enum ProfileSpec {
         n_min: Option<f64>,
         #[serde(default)]
         n_max: Option<f64>,
+        /// PSD shape: `band` (the ISO law on [n_min, n_max], default) or `filter` (the
+        /// covariance analysis' shaping filter, road/iso8608.rs `Spectrum`).
+        #[serde(default)]
+        spectrum: Option<String>,
         /// Distance (m) from `road.start` over which the profile fades in from 0
         /// (half-cosine window); default 10 m, 0 to disable.
         #[serde(default)]

@@ -9,12 +9,15 @@
 //! - [`batch`]: many runs with drawn parameters (Monte Carlo), each on its own random
 //!   stream, journaled so that an interrupted batch resumes, tabulated as CSV and Parquet;
 //! - [`compare`]: configurations side by side against a baseline;
+//! - [`covariance`]: the stationary r.m.s. of a linear car on its random road, by the
+//!   Lyapunov equation instead of simulation;
 //! - [`sweep`]: parameter variations on a grid or one at a time;
 //! - [`ts_synthesize`]: a PDC design by LMIs on a vehicle's T-S model, with its closed
 //!   loops on the vehicle and on the T-S model.
 
 pub mod batch;
 pub mod compare;
+pub mod covariance;
 pub mod optimize;
 pub mod plan;
 pub mod run;

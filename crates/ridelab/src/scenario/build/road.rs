@@ -2,7 +2,8 @@
 
 use crate::error::{require_finite, require_non_negative, require_positive, Error, Result};
 use crate::road::fade::FadeIn;
-use crate::road::iso8608::{Iso8608Profile, Iso8608Settings, RoadClass};
+use crate::road::iso8608::{Iso8608Profile, Iso8608Settings, RoadClass, Spectrum};
+use crate::road::iso8608_chunked::{ChunkedIso8608Profile, CHUNKED_ABOVE};
 use crate::road::{
     Bump, BumpHole, Chirp, Flat, Motion, Profile, Road, Sine, Step, SumProfile, TableProfile,
 };
@@ -68,6 +69,43 @@ pub fn read_csv_road(file: &Path, path: &str) -> Result<(Vec<f64>, Vec<f64>, Vec
         }
     }
     Ok((s, l, r))
+}
+
+/// The settings of an `iso8608` profile part at `path`: the class letter, the optional
+/// `[gd_n0, waviness, n_min, n_max]` (class defaults where absent) and `spectrum`
+/// (`band` or `filter`), validated; errors name `path.<field>`.
+pub fn iso8608_settings(
+    class: &str,
+    given: [Option<f64>; 4],
+    spectrum: Option<&str>,
+    path: &str,
+) -> Result<Iso8608Settings> {
+    let c = RoadClass::from_letter(class).ok_or_else(|| {
+        Error::invalid(
+            format!("{path}.class"),
+            format!("unknown ISO 8608 class `{class}`; allowed: A, B, C, D, E, F, G, H"),
+        )
+    })?;
+    let d = Iso8608Settings::from_class(c);
+    let [gd_n0, waviness, n_min, n_max] = given;
+    let set = Iso8608Settings {
+        gd_n0: gd_n0.unwrap_or(d.gd_n0),
+        waviness: waviness.unwrap_or(d.waviness),
+        n_min: n_min.unwrap_or(d.n_min),
+        n_max: n_max.unwrap_or(d.n_max),
+        spectrum: match spectrum {
+            None | Some("band") => Spectrum::Band,
+            Some("filter") => Spectrum::Filter,
+            Some(other) => {
+                return Err(Error::invalid(
+                    format!("{path}.spectrum"),
+                    format!("unknown spectrum `{other}`; allowed: band, filter"),
+                ))
+            }
+        },
+    };
+    set.validate().map_err(|e| e.within(path))?;
+    Ok(set)
 }
 
 /// Default fade-in length of random profiles (m).
@@ -192,27 +230,29 @@ fn profile(
             waviness,
             n_min,
             n_max,
+            spectrum,
             fade_in,
         } => {
-            let c = RoadClass::from_letter(class).ok_or_else(|| {
-                Error::invalid(
-                    format!("{path}.class"),
-                    format!("unknown ISO 8608 class `{class}`; allowed: A, B, C, D, E, F, G, H"),
-                )
-            })?;
-            let d = Iso8608Settings::from_class(c);
-            let set = Iso8608Settings {
-                gd_n0: gd_n0.unwrap_or(d.gd_n0),
-                waviness: waviness.unwrap_or(d.waviness),
-                n_min: n_min.unwrap_or(d.n_min),
-                n_max: n_max.unwrap_or(d.n_max),
-            };
-            set.validate().map_err(|e| e.within(path))?;
+            let set = iso8608_settings(
+                class,
+                [*gd_n0, *waviness, *n_min, *n_max],
+                spectrum.as_deref(),
+                path,
+            )?;
             let fade = nonneg("fade_in", fade_in.unwrap_or(DEFAULT_FADE_IN))?;
-            let inner = Box::new(
-                Iso8608Profile::generate(&set, range.0, range.1, rng)
-                    .map_err(|e| e.within(path))?,
-            );
+            // Long roads in lazily synthesised chunks, so memory does not grow with the
+            // distance driven; shorter ones in one exact piece.
+            let inner: Box<dyn Profile> = if range.1 - range.0 > CHUNKED_ABOVE {
+                Box::new(
+                    ChunkedIso8608Profile::generate(&set, range.0, range.1, rng)
+                        .map_err(|e| e.within(path))?,
+                )
+            } else {
+                Box::new(
+                    Iso8608Profile::generate(&set, range.0, range.1, rng)
+                        .map_err(|e| e.within(path))?,
+                )
+            };
             if fade > 0.0 {
                 Box::new(FadeIn {
                     inner,

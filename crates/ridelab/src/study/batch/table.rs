@@ -20,8 +20,10 @@ fn num(v: f64) -> String {
     crate::number::format(v)
 }
 
-/// A CSV field, quoted where it holds a comma, a quote or a line break (RFC 4180).
-fn field(s: &str) -> String {
+/// A CSV field, quoted where it holds a comma, a quote or a line break (RFC 4180): the
+/// one quoting rule of every CSV ridelab writes (a parameter path with a quoted key,
+/// `design.lqr.outputs."wheel.travel"`, is such a field).
+pub fn csv_field(s: &str) -> String {
     if s.contains([',', '"', '\n', '\r']) {
         format!("\"{}\"", s.replace('"', "\"\""))
     } else {
@@ -43,7 +45,7 @@ pub fn header(b: &BatchResult) -> Vec<String> {
 pub fn to_csv(b: &BatchResult) -> String {
     let mut s = header(b)
         .iter()
-        .map(|h| field(h))
+        .map(|h| csv_field(h))
         .collect::<Vec<_>>()
         .join(",");
     s.push('\n');
@@ -61,7 +63,7 @@ pub fn to_csv(b: &BatchResult) -> String {
         }
         match &r.error {
             Some(e) => {
-                let _ = write!(s, ",,,{}", field(e));
+                let _ = write!(s, ",,,{}", csv_field(e));
             }
             None => {
                 let _ = write!(s, ",{},{},", r.steps, r.rejected_steps);
