@@ -10,7 +10,7 @@
 use crate::error::{CliError, CliResult};
 use crate::figures::write_plot;
 use crate::output::{json, OutDir, Staging};
-use crate::report::{render_html, Block, PlotSpec, Series};
+use crate::report::{render_html, Block, HeatMap, PlotSpec, Series};
 use ridelab::fuzzy::{grid, Fis, Membership, Surface, Variable, MAX_SURFACE_POINTS};
 use ridelab::Error;
 use std::collections::BTreeMap;
@@ -285,6 +285,21 @@ pub fn surface(file: &Path, out: &OutDir, points: usize) -> CliResult<()> {
     for (o, var) in fis.outputs().iter().enumerate() {
         let name = file_part(&var.name);
         blocks.push(Block::Heading(format!("Control surface: {}", var.name)));
+        // The whole surface at a glance (study 001's Figure 15 draws it in 3-D).
+        let map = HeatMap {
+            title: format!("{} over {} and {}", var.name, a.name, b.name),
+            x_label: a.label(),
+            y_label: b.label(),
+            z_label: var.label(),
+            x: s.x.clone(),
+            y: s.y.clone(),
+            z: (0..s.x.len())
+                .map(|i| (0..s.y.len()).map(|j| s.at(o, i, j)).collect())
+                .collect(),
+        };
+        map.write_svg(&stage.path(&format!("plots/surface_{name}_map.svg"))?)?;
+        map.write_png(&stage.path(&format!("plots/surface_{name}_map.png"))?)?;
+        blocks.push(Block::Svg(map.svg_string()?));
         for (along_first, x) in [(false, b), (true, a)] {
             let spec = family(&fis, &s, o, along_first);
             let svg = write_plot(
@@ -415,6 +430,7 @@ mod tests {
         for name in [
             "surface_force_vs_velocity",
             "surface_force_vs_deflection",
+            "surface_force_map",
             "terms_deflection",
             "terms_velocity",
             "terms_force",

@@ -26,10 +26,12 @@
 //! # }
 //! ```
 
+pub mod heatmap;
 pub mod html;
 pub mod plot;
 mod scale;
 
+pub use heatmap::HeatMap;
 pub use html::{escape_html, render_html, strip_xml_prolog, Block};
 pub use plot::{
     figure_svg_string, figure_svg_string_sized, svg_string, svg_string_sized, write_figure_png,

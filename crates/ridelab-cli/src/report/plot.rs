@@ -320,7 +320,7 @@ static FONT_BYTES: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 const FAMILY: &str = "sans-serif";
 
 /// Register the embedded font with plotters exactly once per process.
-fn ensure_font() -> Result<(), PlotError> {
+pub(super) fn ensure_font() -> Result<(), PlotError> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     let ok =
         *REGISTERED.get_or_init(|| register_font(FAMILY, FontStyle::Normal, FONT_BYTES).is_ok());
@@ -360,7 +360,7 @@ const PALETTE: [RGBColor; 20] = [
     RGBColor(16, 110, 120),
 ];
 
-const INK: RGBColor = RGBColor(33, 37, 41);
+pub(super) const INK: RGBColor = RGBColor(33, 37, 41);
 const TITLE_PT: f64 = 24.0;
 const CAPTION_PT: f64 = 18.0;
 const AXIS_LABEL_PT: f64 = 17.0;
@@ -376,7 +376,7 @@ const MARGIN_BOTTOM: u32 = 6;
 const LEGEND_MARKER_W: u32 = 30;
 const LEGEND_MARGIN: u32 = 10;
 
-fn font(size: f64) -> FontDesc<'static> {
+pub(super) fn font(size: f64) -> FontDesc<'static> {
     FontDesc::new(FontFamily::Name(FAMILY), size, FontStyle::Normal)
 }
 
