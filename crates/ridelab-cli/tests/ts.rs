@@ -368,6 +368,13 @@ fn ts_synthesize_returns_a_verified_controller() {
         "case,controller,plant,rms.body.heave_acc,rms.body.pitch_acc,rms.front.travel,rms.rear.travel,attenuation,clip_fraction,outside_sectors"
     );
     assert_eq!(csv.lines().count(), 1 + 2 * 5);
+    // Full precision: every r.m.s. in the CSV is closed_loop.json's number, bit for bit.
+    for line in csv.lines().skip(1) {
+        let cells: Vec<&str> = line.split(',').collect();
+        let key = format!("{}@{}", cells[1], cells[2]);
+        let json_v = cl[cells[0]][&key]["rms.body.heave_acc"].as_f64().unwrap();
+        assert_eq!(cells[3].parse::<f64>().unwrap(), json_v, "{line}");
+    }
 }
 
 const AFFINE: &str = "studies/ts-affine-example/model.toml";

@@ -55,7 +55,7 @@ pub fn build(file: &Path, out: &OutDir, sets: &Overrides) -> CliResult<()> {
     let stage = Staging::new(out)?;
     stage.write("ts_model.json", json(&ts.to_json()))?;
     let dir = stage.commit()?;
-    println!(
+    eprintln!(
         "{} rules over {} premises; wrote {}",
         ts.rules.len(),
         ts.premises.len(),
@@ -150,12 +150,12 @@ impl ValidationOutputs {
         )?;
         let dir = stage.commit()?;
         for r in &self.rows {
-            println!(
+            eprintln!(
                 "{}: largest error / peak {}; outside sectors: {}",
                 r[0], r[1], r[2]
             );
         }
-        println!("wrote {}", dir.display());
+        eprintln!("wrote {}", dir.display());
         Ok(())
     }
 }

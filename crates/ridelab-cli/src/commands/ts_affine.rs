@@ -261,15 +261,16 @@ pub fn synthesize(f: &str, spec: &TsStudySpec, out: &OutDir) -> CliResult<()> {
         render_html(&format!("ridelab ts synthesize: {title}"), &blocks),
     )?;
     let dir = stage.commit()?;
-    println!(
+    eprintln!(
         "{}: {} LMIs, largest eigenvalue {:.3e}",
         d.status.as_str(),
         d.n_lmis,
         worst
     );
-    for r in &rows {
-        println!("{}", r.join("  "));
-    }
-    println!("wrote {}", dir.display());
+    let headers: Vec<String> = ["case", "run", "V(0)", "V(end)", "largest V / bound (≤ 1)"]
+        .map(String::from)
+        .to_vec();
+    eprint!("{}", super::ts_synthesize::aligned(&headers, &rows));
+    eprintln!("wrote {}", dir.display());
     Ok(())
 }

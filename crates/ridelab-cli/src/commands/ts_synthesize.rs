@@ -21,8 +21,18 @@ pub fn synthesize(file: &Path, out: &OutDir, sets: &Overrides) -> CliResult<()> 
     super::ts_affine::synthesize(&f, &spec, out)
 }
 
+/// A closed-loop table: its headers, its rows as shown (report, terminal: r.m.s. to 5
+/// decimals, fractions to 3), the same rows at full precision (closed_loop.csv) and the
+/// closed_loop.json document.
+type ClosedLoopTable = (
+    Vec<String>,
+    Vec<Vec<String>>,
+    Vec<Vec<String>>,
+    Map<String, Value>,
+);
+
 /// The closed-loop table: one row per (case, controller, plant).
-fn closed_loop_table(s: &TsSynthesis) -> (Vec<String>, Vec<Vec<String>>, Map<String, Value>) {
+fn closed_loop_table(s: &TsSynthesis) -> ClosedLoopTable {
     let mut headers: Vec<String> = vec!["case".into(), "controller".into(), "plant".into()];
     headers.extend(
         s.spec
@@ -32,15 +42,18 @@ fn closed_loop_table(s: &TsSynthesis) -> (Vec<String>, Vec<Vec<String>>, Map<Str
     );
     headers.extend(["attenuation", "clip_fraction", "outside_sectors"].map(String::from));
     let mut rows = Vec::new();
+    let mut full_rows = Vec::new();
     let mut doc = Map::new();
     for (case, runs) in &s.closed_loops {
         let mut per = Map::new();
         for r in runs {
             let mut entry = Map::new();
             let mut row = vec![case.clone(), r.controller.clone(), r.plant.as_str().into()];
+            let mut full = row.clone();
             for (name, v) in &r.rms {
                 entry.insert(format!("rms.{name}"), json!(v));
                 row.push(format!("{v:.5}"));
+                full.push(num(*v));
             }
             entry.insert("attenuation".into(), json!(r.attenuation));
             entry.insert("clip_fraction".into(), json!(r.clip_fraction));
@@ -57,6 +70,10 @@ fn closed_loop_table(s: &TsSynthesis) -> (Vec<String>, Vec<Vec<String>>, Map<Str
             row.push(r.attenuation.map_or(String::new(), |a| format!("{a:.2}")));
             row.push(r.clip_fraction.map_or(String::new(), |c| format!("{c:.3}")));
             row.push(format!("{:.3}", r.outside_fraction));
+            full.push(r.attenuation.map_or(String::new(), num));
+            full.push(r.clip_fraction.map_or(String::new(), num));
+            full.push(num(r.outside_fraction));
+            full_rows.push(full);
             per.insert(
                 format!("{}@{}", r.controller, r.plant.as_str()),
                 Value::Object(entry),
@@ -65,7 +82,7 @@ fn closed_loop_table(s: &TsSynthesis) -> (Vec<String>, Vec<Vec<String>>, Map<Str
         }
         doc.insert(case.clone(), Value::Object(per));
     }
-    (headers, rows, doc)
+    (headers, rows, full_rows, doc)
 }
 
 fn vehicle(f: &str, study: &VehicleTsStudy, out: &OutDir) -> CliResult<()> {
@@ -75,11 +92,13 @@ fn vehicle(f: &str, study: &VehicleTsStudy, out: &OutDir) -> CliResult<()> {
     let worst = d.largest_lmi_eigenvalue().unwrap_or(f64::NAN);
     let controller = controller_json(&s.system, d, &s.spec, s.input_limit);
     let stage = write_controller(Staging::new(out)?, f, &controller, d)?;
-    let (headers, table, mut doc) = closed_loop_table(&s);
+    let (headers, table, full_table, mut doc) = closed_loop_table(&s);
     doc.insert("gamma".into(), json!(d.gamma));
-    let mut csv_text = headers.join(",") + "\n";
-    for r in &table {
-        csv_text.push_str(&r.join(","));
+    let field = ridelab::study::batch::table::csv_field;
+    let line = |r: &[String]| r.iter().map(|c| field(c)).collect::<Vec<_>>().join(",");
+    let mut csv_text = line(&headers) + "\n";
+    for r in &full_table {
+        csv_text.push_str(&line(r));
         csv_text.push('\n');
     }
     stage.write("closed_loop.csv", csv_text)?;
@@ -134,16 +153,40 @@ fn vehicle(f: &str, study: &VehicleTsStudy, out: &OutDir) -> CliResult<()> {
         ),
     )?;
     let dir = stage.commit()?;
-    println!(
+    eprintln!(
         "{}: γ = {}, {} LMIs, largest eigenvalue {:.3e}",
         d.status.as_str(),
         gamma.map_or("—".into(), num),
         d.n_lmis,
         worst
     );
-    for r in &table {
-        println!("{}", r.join("  "));
-    }
-    println!("wrote {}", dir.display());
+    eprint!("{}", aligned(&headers, &table));
+    eprintln!("wrote {}", dir.display());
     Ok(())
+}
+
+/// A table for the terminal: the header and the rows, each column padded to its widest
+/// cell, two spaces apart.
+pub fn aligned(headers: &[String], rows: &[Vec<String>]) -> String {
+    let cols = headers.len();
+    let width = |j: usize| {
+        rows.iter()
+            .filter_map(|r| r.get(j))
+            .chain(std::iter::once(&headers[j]))
+            .map(|c| c.chars().count())
+            .max()
+            .unwrap_or(0)
+    };
+    let widths: Vec<usize> = (0..cols).map(width).collect();
+    let mut out = String::new();
+    for r in std::iter::once(headers).chain(rows.iter().map(Vec::as_slice)) {
+        let cells: Vec<String> = r
+            .iter()
+            .zip(&widths)
+            .map(|(c, w)| format!("{c:<w$}"))
+            .collect();
+        out.push_str(cells.join("  ").trim_end());
+        out.push('\n');
+    }
+    out
 }

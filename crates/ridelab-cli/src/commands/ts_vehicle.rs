@@ -21,7 +21,7 @@ pub fn build(f: &str, file: &Path, tree: toml::Value, out: &OutDir) -> CliResult
     let stage = Staging::new(out)?;
     stage.write("ts_model.json", json(&study.system.to_json()))?;
     let dir = stage.commit()?;
-    println!(
+    eprintln!(
         "{} rules over {} premises; wrote {}",
         study.system.rules.len(),
         study.system.premises.len(),
