@@ -375,6 +375,15 @@ fn ts_synthesize_returns_a_verified_controller() {
         let json_v = cl[cells[0]][&key]["rms.body.heave_acc"].as_f64().unwrap();
         assert_eq!(cells[3].parse::<f64>().unwrap(), json_v, "{line}");
     }
+    // The report shows each test's closed loops.
+    let report = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    for case in cl.as_object().unwrap().keys().filter(|k| *k != "gamma") {
+        for ext in ["svg", "png"] {
+            let p = dir.join(format!("plots/closed-loop-{case}.{ext}"));
+            assert!(p.exists(), "{}", p.display());
+        }
+        assert!(report.contains(&format!("Case {case}")), "{case}");
+    }
 }
 
 const AFFINE: &str = "studies/ts-affine-example/model.toml";

@@ -142,6 +142,33 @@ fn vehicle(f: &str, study: &VehicleTsStudy, out: &OutDir) -> CliResult<()> {
             rows: table.clone(),
         },
     ];
+    let mut blocks = blocks;
+    // Each test's closed loops, every controller on every plant, one panel per
+    // performance output (plots/closed-loop-<case>.{svg,png}).
+    let outputs: Vec<&str> = s
+        .spec
+        .performance
+        .iter()
+        .map(|p| p.output.as_str())
+        .collect();
+    for (case, loops) in &s.closed_loops {
+        let runs: Vec<(String, &ridelab::sim::Recording)> = loops
+            .iter()
+            .map(|l| {
+                (
+                    format!("{}@{}", l.controller, l.plant.as_str()),
+                    &l.recording,
+                )
+            })
+            .collect();
+        if let Some(fig) =
+            crate::figures::panels(&format!("Closed loops on {case}"), &outputs, &runs)
+        {
+            let svg = crate::figures::write_figure(&stage, &format!("closed-loop-{case}"), &fig)?;
+            blocks.push(Block::Heading(format!("Case {case}")));
+            blocks.push(Block::Svg(svg));
+        }
+    }
     stage.write(
         "report.html",
         render_html(
