@@ -109,3 +109,46 @@ proptest! {
         }
     }
 }
+
+fn damper_of(table: &str) -> std::sync::Arc<dyn ridelab::element::DamperElement> {
+    use ridelab::scenario::{build, deserialize_located, expand_damper_table};
+    let mut v = parse_text(table).expect("toml");
+    expand_damper_table(&mut v, "damper").expect("preset");
+    let spec: ridelab::scenario::schema::DamperSpec = deserialize_located(v).expect("valid");
+    build::damper(&spec, "damper").expect("valid damper")
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 16, ..ProptestConfig::default() })]
+
+    /// Every damper model dissipates over a closed cycle: the force loop under a sine
+    /// stroke of any frequency (0.3–10 Hz), amplitude (1 mm–5 cm) and command in the
+    /// damper's range encloses a positive area (the work done on the damper).
+    #[test]
+    fn every_damper_dissipates_over_a_cycle(
+        f in 0.3f64..10.0,
+        x in 1e-3f64..0.05,
+        u in 0.0f64..1.0,
+    ) {
+        use ridelab::analysis::{characterize, SineTest};
+        let models = [
+            ("linear", "type = \"linear\"\ncoefficient = 1500.0\n", 0.0, 0.0),
+            ("bilinear", "type = \"bilinear\"\nbump = 800.0\nrebound = 2400.0\n", 0.0, 0.0),
+            ("spencer1997", "preset = \"spencer1997\"\n", 0.0, 2.25),
+            ("study001", "preset = \"study001\"\n", 0.0, 2.0),
+        ];
+        for (name, table, lo, hi) in models {
+            let d = damper_of(table);
+            let test = SineTest { frequency: f, amplitude: x, cycles: 2.0, sample_rate: 400.0 * f };
+            let command = lo + u * (hi - lo);
+            let loops = characterize(
+                d.as_ref(),
+                &test,
+                &[command],
+                ridelab::sim::Method::Dopri5(ridelab::sim::Dopri5Settings { rtol: 1e-9, atol: 1e-12, max_step: 1e-3 }),
+            )
+            .expect("run");
+            prop_assert!(loops[0].loop_area > 0.0, "{name} at {f} Hz, {x} m, command {command}: {} J", loops[0].loop_area);
+        }
+    }
+}
