@@ -16,7 +16,12 @@ pub const LIFT_OFF_WARNING: f64 = 0.01;
 /// The covariance.json document (docs/outputs.md).
 pub fn covariance_json(s: &Scenario, c: &Covariance, solve_time_s: f64) -> serde_json::Value {
     // The filters were solved once already inside the analysis: these cannot fail.
-    let rms = |v: ridelab::Result<f64>| v.map_or(serde_json::Value::Null, |x| json!(x.sqrt()));
+    let rms = |f: &ridelab::analysis::covariance::RoadFilter| {
+        f.variances()
+            .map_or((serde_json::Value::Null, serde_json::Value::Null), |v| {
+                (json!(v.height.sqrt()), json!(v.rate.sqrt()))
+            })
+    };
     json!({
         "ridelab_version": env!("CARGO_PKG_VERSION"),
         "scenario": s.name,
@@ -24,13 +29,13 @@ pub fn covariance_json(s: &Scenario, c: &Covariance, solve_time_s: f64) -> serde
         "units": c.metrics.iter().map(|k| (k.name, json!(k.unit))).collect::<serde_json::Map<String, serde_json::Value>>(),
         "road": {
             "speed": c.speed,
-            "tracks": c.filters.iter().map(|f| json!({
+            "tracks": c.filters.iter().map(|f| (f, rms(f))).map(|(f, (height_rms, rate_rms))| json!({
                 "alpha": f.alpha,
                 "gamma": f.gamma,
                 "beta": f.beta,
                 "states": f.system.order(),
-                "height_rms": rms(f.height_variance()),
-                "rate_rms": rms(f.rate_variance()),
+                "height_rms": height_rms,
+                "rate_rms": rate_rms,
                 "fit_error_db": f.fit_error_db,
             })).collect::<Vec<_>>(),
             "delays": c.delays.iter().map(|(k, v)| (k.clone(), json!(v))).collect::<serde_json::Map<String, serde_json::Value>>(),

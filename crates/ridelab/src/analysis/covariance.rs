@@ -75,6 +75,22 @@ pub struct RoadFilter {
     pub fit_error_db: f64,
 }
 
+/// Refuses settings the rational road model cannot describe: waviness outside (0, 4)
+/// (path `waviness`).
+pub fn check_rational(settings: &Iso8608Settings) -> Result<()> {
+    if settings.waviness > 0.0 && settings.waviness < 4.0 {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            "waviness",
+            format!(
+                "the covariance analysis models waviness in (0, 4) by a rational shaping filter; got {}",
+                settings.waviness
+            ),
+        ))
+    }
+}
+
 impl RoadFilter {
     /// The filter of `settings` at `speed` (m/s, > 0): the first stage β/(s + α), for
     /// w ≠ 2 the sections (s + 2πV z_k)/(s + 2πV p_k) of the spatial model's F (times its
@@ -82,15 +98,7 @@ impl RoadFilter {
     /// settings (their field), speed not positive (`speed`).
     pub fn new(settings: &Iso8608Settings, speed: f64) -> Result<Self> {
         settings.validate()?;
-        if !(settings.waviness > 0.0 && settings.waviness < 4.0) {
-            return Err(Error::invalid(
-                "waviness",
-                format!(
-                    "the covariance analysis models waviness in (0, 4) by a rational shaping filter; got {}",
-                    settings.waviness
-                ),
-            ));
-        }
+        check_rational(settings)?;
         if !(speed.is_finite() && speed > 0.0) {
             return Err(Error::invalid(
                 "speed",
@@ -122,25 +130,27 @@ impl RoadFilter {
         })
     }
 
-    /// Stationary covariance of the filter's states (Lyapunov).
-    fn state_covariance(&self) -> Result<DMatrix<f64>> {
+    /// Stationary height variance C P Cᵀ (m²) and road-rate variance (C A) P (C A)ᵀ
+    /// (m²/s²; C B = 0: no white part) from one Lyapunov solve A P + P Aᵀ + B Bᵀ = 0.
+    /// For w = 2: β²γ / (2α(α + γ)) and β²γ² / (2(α + γ)).
+    pub fn variances(&self) -> Result<RoadVariances> {
         let b = DMatrix::from_column_slice(self.system.order(), 1, self.system.b.as_slice());
-        Ok(lyapunov_schur(&self.system.a, &(&b * b.transpose()))?.0)
-    }
-
-    /// Stationary height variance C P Cᵀ in m² (for w = 2: β²γ / (2α(α + γ))).
-    pub fn height_variance(&self) -> Result<f64> {
-        let p = self.state_covariance()?;
-        Ok((&self.system.c * p * self.system.c.transpose())[0])
-    }
-
-    /// Stationary road-rate variance (C A) P (C A)ᵀ in m²/s² (C B = 0: no white part; for
-    /// w = 2: β²γ² / (2(α + γ))).
-    pub fn rate_variance(&self) -> Result<f64> {
-        let p = self.state_covariance()?;
+        let p = lyapunov_schur(&self.system.a, &(&b * b.transpose()))?.0;
         let ca = &self.system.c * &self.system.a;
-        Ok((&ca * p * ca.transpose())[0])
+        Ok(RoadVariances {
+            height: (&self.system.c * &p * self.system.c.transpose())[0],
+            rate: (&ca * &p * ca.transpose())[0],
+        })
     }
+}
+
+/// The stationary variances of a [`RoadFilter`]'s output.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RoadVariances {
+    /// Height variance (m²).
+    pub height: f64,
+    /// Road-rate variance (m²/s²).
+    pub rate: f64,
 }
 
 /// A random road for the analysis: constant speed and the ISO 8608 parameters of each
@@ -282,6 +292,22 @@ fn track_of(side: Side, independent: bool) -> usize {
     }
 }
 
+/// Each wheel's delay (s) behind the first wheel on its track: (lag − min lag)/V, with
+/// `wheels` as (lag behind the front axle in m, side).
+fn wheel_delays(wheels: &[(f64, Side)], independent: bool, speed: f64) -> Vec<f64> {
+    let first_lag = |t: usize| {
+        wheels
+            .iter()
+            .filter(|(_, s)| track_of(*s, independent) == t)
+            .map(|(l, _)| *l)
+            .fold(f64::INFINITY, f64::min)
+    };
+    wheels
+        .iter()
+        .map(|(lag, side)| (lag - first_lag(track_of(*side, independent))) / speed)
+        .collect()
+}
+
 /// Ā, B̄ and the car's channels as rows of X, for Padé order `p`.
 fn assemble(
     lin: &LinearModel,
@@ -301,18 +327,10 @@ fn assemble(
         acc += f.system.order();
     }
     // Delay groups: (track, lag) pairs behind the first wheel of their track.
-    let first_lag = |t: usize| {
-        wheels
-            .iter()
-            .filter(|(_, s)| track_of(*s, independent) == t)
-            .map(|(l, _)| *l)
-            .fold(f64::INFINITY, f64::min)
-    };
     let mut groups: Vec<(usize, f64, StateSpace)> = Vec::new();
     let mut corner_group = Vec::with_capacity(wheels.len());
-    for (lag, side) in wheels {
+    for ((_, side), tau) in wheels.iter().zip(wheel_delays(wheels, independent, speed)) {
         let t = track_of(*side, independent);
-        let tau = (lag - first_lag(t)) / speed;
         if tau <= 0.0 {
             corner_group.push(None);
             continue;
@@ -571,24 +589,12 @@ pub fn covariance(
     let independent = independent && uses_right;
     let (metrics, states, residual) =
         solve(model, &lin, &filters, independent, road.speed, pade_order)?;
-    let first_lag = |t: usize| {
-        wheels
-            .iter()
-            .filter(|(_, s)| track_of(*s, independent) == t)
-            .map(|(l, _)| *l)
-            .fold(f64::INFINITY, f64::min)
-    };
     let delays: Vec<(String, f64)> = model
         .vehicle
         .corners
         .iter()
-        .zip(wheels)
-        .map(|(c, (lag, side))| {
-            (
-                c.id.clone(),
-                (lag - first_lag(track_of(*side, independent))) / road.speed,
-            )
-        })
+        .map(|c| c.id.clone())
+        .zip(wheel_delays(wheels, independent, road.speed))
         .collect();
     // The change to order p + 2, or from p − 2 where p + 2 is beyond the highest order.
     let other_order = if pade_order + 2 <= MAX_PADE_ORDER {
@@ -686,8 +692,9 @@ mod tests {
         let (al, ga, be) = (f.alpha, f.gamma, f.beta);
         let hv = be * be * ga / (2.0 * al * (al + ga));
         let rv = be * be * ga * ga / (2.0 * (al + ga));
-        assert!((f.height_variance().expect("stable") / hv - 1.0).abs() < 1e-12);
-        assert!((f.rate_variance().expect("stable") / rv - 1.0).abs() < 1e-10);
+        let v = f.variances().expect("stable");
+        assert!((v.height / hv - 1.0).abs() < 1e-12);
+        assert!((v.rate / rv - 1.0).abs() < 1e-10);
         let spatial = PI * s.gd_n0 * N0 * N0 * s.n_max / (2.0 * s.n_min * (s.n_min + s.n_max));
         assert!((hv / spatial - 1.0).abs() < 1e-12);
         // w = 2.5: the realisation's spatial PSD 2V|H(j2πnV)|² is the road model's.

@@ -71,19 +71,7 @@ impl Psd {
 /// than the signal (`segment_len`); `overlap` outside [0, 1) (`overlap`); a non-finite
 /// sample (`signal[i]`).
 pub fn welch(signal: &[f64], d: f64, segment_len: usize, overlap: f64) -> Result<Psd> {
-    require_positive("d", d)?;
-    if !(overlap.is_finite() && (0.0..1.0).contains(&overlap)) {
-        return Err(Error::invalid(
-            "overlap",
-            format!("must be a fraction in [0, 1), got {overlap}"),
-        ));
-    }
-    if segment_len < 8 {
-        return Err(Error::invalid(
-            "segment_len",
-            format!("must be at least 8 samples, got {segment_len}"),
-        ));
-    }
+    let mut plan = WelchPlan::new(d, segment_len, overlap)?;
     if segment_len > signal.len() {
         return Err(Error::invalid(
             "segment_len",
@@ -99,51 +87,111 @@ pub fn welch(signal: &[f64], d: f64, segment_len: usize, overlap: f64) -> Result
             format!("must be a finite number, got {}", signal[i]),
         ));
     }
-
-    let l = segment_len;
-    // ⌊overlap·L⌋ ≤ L − 1 because overlap < 1, so the step is at least 1.
-    let n_overlap = ((overlap * l as f64).floor() as usize).min(l - 1);
-    let step = l - n_overlap;
+    let (l, step) = (plan.len, plan.hop);
     let n_segments = (signal.len() - l) / step + 1;
-
-    let window: Vec<f64> = (0..l)
-        .map(|n| 0.5 - 0.5 * (2.0 * PI * n as f64 / l as f64).cos())
-        .collect();
-    let window_power: f64 = window.iter().map(|w| w * w).sum();
-
-    let fft = FftPlanner::<f64>::new().plan_fft_forward(l);
-    let mut buffer = vec![Complex64::new(0.0, 0.0); l];
-    let mut scratch = vec![Complex64::new(0.0, 0.0); fft.get_inplace_scratch_len()];
-    let n_bins = l / 2 + 1;
-    let mut acc = vec![0.0; n_bins];
-
+    let mut acc = vec![0.0; plan.bins()];
     for seg in 0..n_segments {
         let x = &signal[seg * step..seg * step + l];
-        let mean = x.iter().sum::<f64>() / l as f64;
-        for ((b, &v), &w) in buffer.iter_mut().zip(x).zip(&window) {
-            *b = Complex64::new((v - mean) * w, 0.0);
+        plan.add_segment(|n| x[n], &mut acc);
+    }
+    Ok(plan.density(&acc, n_segments))
+}
+
+/// The parts of a Welch estimate ([`welch`]) that do not depend on the signal: segment
+/// length L, hop H = L − ⌊overlap·L⌋, the periodic Hann window and the FFT plan. Shared
+/// by [`welch`] (a whole record) and [`super::welch_online::OnlineWelch`] (a stream), so
+/// both segment, window and scale alike.
+pub(crate) struct WelchPlan {
+    /// Segment length L (samples).
+    pub len: usize,
+    /// Hop H between segment starts (samples, ≥ 1).
+    pub hop: usize,
+    /// Sample spacing d (s or m).
+    pub d: f64,
+    window: Vec<f64>,
+    fft: std::sync::Arc<dyn rustfft::Fft<f64>>,
+    buffer: Vec<Complex64>,
+    scratch: Vec<Complex64>,
+}
+
+impl WelchPlan {
+    /// The plan for spacing `d` (> 0), `segment_len` (≥ 8) and `overlap` in [0, 1).
+    /// Errors name `d`, `segment_len` or `overlap`.
+    pub fn new(d: f64, segment_len: usize, overlap: f64) -> Result<Self> {
+        require_positive("d", d)?;
+        if !(overlap.is_finite() && (0.0..1.0).contains(&overlap)) {
+            return Err(Error::invalid(
+                "overlap",
+                format!("must be a fraction in [0, 1), got {overlap}"),
+            ));
         }
-        fft.process_with_scratch(&mut buffer, &mut scratch);
-        for (a, b) in acc.iter_mut().zip(&buffer) {
+        if segment_len < 8 {
+            return Err(Error::invalid(
+                "segment_len",
+                format!("must be at least 8 samples, got {segment_len}"),
+            ));
+        }
+        let l = segment_len;
+        // ⌊overlap·L⌋ ≤ L − 1 because overlap < 1, so the hop is at least 1.
+        let n_overlap = ((overlap * l as f64).floor() as usize).min(l - 1);
+        let window = (0..l)
+            .map(|n| 0.5 - 0.5 * (2.0 * PI * n as f64 / l as f64).cos())
+            .collect();
+        let fft = FftPlanner::<f64>::new().plan_fft_forward(l);
+        let scratch = vec![Complex64::new(0.0, 0.0); fft.get_inplace_scratch_len()];
+        Ok(WelchPlan {
+            len: l,
+            hop: l - n_overlap,
+            d,
+            window,
+            fft,
+            buffer: vec![Complex64::new(0.0, 0.0); l],
+            scratch,
+        })
+    }
+
+    /// Number of one-sided bins, ⌊L/2⌋ + 1.
+    pub fn bins(&self) -> usize {
+        self.len / 2 + 1
+    }
+
+    /// Adds |X_k|² of one segment (sample n of it is `x(n)`, n = 0 … L − 1; mean
+    /// removed, windowed) to `acc` (length [`WelchPlan::bins`]).
+    pub fn add_segment(&mut self, x: impl Fn(usize) -> f64, acc: &mut [f64]) {
+        let l = self.len;
+        let mean = (0..l).map(&x).sum::<f64>() / l as f64;
+        for (n, (b, &w)) in self.buffer.iter_mut().zip(&self.window).enumerate() {
+            *b = Complex64::new((x(n) - mean) * w, 0.0);
+        }
+        self.fft
+            .process_with_scratch(&mut self.buffer, &mut self.scratch);
+        for (a, b) in acc.iter_mut().zip(&self.buffer) {
             *a += b.norm_sqr();
         }
     }
 
-    let scale = d / (window_power * n_segments as f64);
-    let density = acc
-        .iter()
-        .enumerate()
-        .map(|(k, a)| {
-            let one_sided = if k == 0 || (l.is_multiple_of(2) && k == l / 2) {
-                1.0
-            } else {
-                2.0
-            };
-            one_sided * scale * a
-        })
-        .collect();
-    let frequency = (0..n_bins).map(|k| k as f64 / (l as f64 * d)).collect();
-    Ok(Psd { frequency, density })
+    /// The density P_k = c_k · d · (acc_k / segments) / ∑ w_n² of [`welch`].
+    pub fn density(&self, acc: &[f64], segments: usize) -> Psd {
+        let l = self.len;
+        let window_power: f64 = self.window.iter().map(|w| w * w).sum();
+        let scale = self.d / (window_power * segments as f64);
+        let density = acc
+            .iter()
+            .enumerate()
+            .map(|(k, a)| {
+                let one_sided = if k == 0 || (l.is_multiple_of(2) && k == l / 2) {
+                    1.0
+                } else {
+                    2.0
+                };
+                one_sided * scale * a
+            })
+            .collect();
+        let frequency = (0..self.bins())
+            .map(|k| k as f64 / (l as f64 * self.d))
+            .collect();
+        Psd { frequency, density }
+    }
 }
 
 #[cfg(test)]

@@ -8,23 +8,16 @@
 //! the density equals `welch`'s to rounding (bit for bit when the hop divides the ring, as
 //! for 50 % overlap).
 
-use super::psd::Psd;
-use crate::error::{Error, Result};
+use super::psd::{Psd, WelchPlan};
+use crate::error::Result;
 use crate::sim::SampleSink;
-use num_complex::Complex64;
-use rustfft::FftPlanner;
-use std::f64::consts::PI;
-use std::sync::Arc;
 
 /// Streaming Welch estimate of several channels of a sample stream.
 pub struct OnlineWelch {
     /// Indices of the channels (into each sample) to estimate.
     channels: Vec<usize>,
-    /// Segment length L and hop H (samples).
-    len: usize,
-    hop: usize,
-    /// Sample spacing d (s).
-    d: f64,
+    /// Segment length, hop, window and FFT, shared with `welch`.
+    plan: WelchPlan,
     /// The last L samples of each channel, oldest first once full (a ring).
     rings: Vec<Vec<f64>>,
     /// Samples seen.
@@ -32,18 +25,14 @@ pub struct OnlineWelch {
     /// Σ |X_k|² per channel, k = 0 … ⌊L/2⌋.
     sums: Vec<Vec<f64>>,
     segments: usize,
-    window: Vec<f64>,
-    fft: Arc<dyn rustfft::Fft<f64>>,
-    buf: Vec<Complex64>,
-    scratch: Vec<Complex64>,
 }
 
 impl std::fmt::Debug for OnlineWelch {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("OnlineWelch")
             .field("channels", &self.channels)
-            .field("len", &self.len)
-            .field("hop", &self.hop)
+            .field("len", &self.plan.len)
+            .field("hop", &self.plan.hop)
             .field("segments", &self.segments)
             .finish()
     }
@@ -54,71 +43,38 @@ impl OnlineWelch {
     /// `segment_len` (≥ 8) and `overlap` in [0, 1), for samples every `d` s (> 0). Errors
     /// name `segment_len`, `overlap` or `d`.
     pub fn new(channels: Vec<usize>, d: f64, segment_len: usize, overlap: f64) -> Result<Self> {
-        crate::error::require_positive("d", d)?;
-        if !(overlap.is_finite() && (0.0..1.0).contains(&overlap)) {
-            return Err(Error::invalid(
-                "overlap",
-                format!("must be a fraction in [0, 1), got {overlap}"),
-            ));
-        }
-        if segment_len < 8 {
-            return Err(Error::invalid(
-                "segment_len",
-                format!("must be at least 8 samples, got {segment_len}"),
-            ));
-        }
-        let hop = segment_len - (overlap * segment_len as f64).floor() as usize;
-        let window = (0..segment_len)
-            .map(|n| 0.5 - 0.5 * (2.0 * PI * n as f64 / segment_len as f64).cos())
-            .collect();
-        let fft = FftPlanner::new().plan_fft_forward(segment_len);
-        let scratch = vec![Complex64::new(0.0, 0.0); fft.get_inplace_scratch_len()];
+        let plan = WelchPlan::new(d, segment_len, overlap)?;
         let n = channels.len();
         Ok(OnlineWelch {
             channels,
-            len: segment_len,
-            hop: hop.max(1),
-            d,
             rings: vec![vec![0.0; segment_len]; n],
             seen: 0,
-            sums: vec![vec![0.0; segment_len / 2 + 1]; n],
+            sums: vec![vec![0.0; plan.bins()]; n],
             segments: 0,
-            window,
-            fft,
-            buf: vec![Complex64::new(0.0, 0.0); segment_len],
-            scratch,
+            plan,
         })
     }
 
     /// Adds one sample (all channels of the stream; only the selected ones are read).
     pub fn push(&mut self, y: &[f64]) {
-        let slot = self.seen % self.len;
+        let len = self.plan.len;
+        let slot = self.seen % len;
         for (ring, &j) in self.rings.iter_mut().zip(&self.channels) {
             ring[slot] = y[j];
         }
         self.seen += 1;
         // Segment m ends at sample m·H + L − 1.
-        if self.seen >= self.len && (self.seen - self.len).is_multiple_of(self.hop) {
+        if self.seen >= len && (self.seen - len).is_multiple_of(self.plan.hop) {
             self.process();
         }
     }
 
     /// The DFT of the segment that ends at the newest sample, added to the sums.
     fn process(&mut self) {
-        let start = self.seen % self.len; // ring index of the segment's first sample
+        let len = self.plan.len;
+        let start = self.seen % len; // ring index of the segment's first sample
         for (ring, sum) in self.rings.iter().zip(self.sums.iter_mut()) {
-            let mean = (0..self.len)
-                .map(|n| ring[(start + n) % self.len])
-                .sum::<f64>()
-                / self.len as f64;
-            for (n, b) in self.buf.iter_mut().enumerate() {
-                *b = Complex64::new((ring[(start + n) % self.len] - mean) * self.window[n], 0.0);
-            }
-            self.fft
-                .process_with_scratch(&mut self.buf, &mut self.scratch);
-            for (s, x) in sum.iter_mut().zip(&self.buf) {
-                *s += x.norm_sqr();
-            }
+            self.plan.add_segment(|n| ring[(start + n) % len], sum);
         }
         self.segments += 1;
     }
@@ -134,29 +90,10 @@ impl OnlineWelch {
         if self.segments == 0 {
             return None;
         }
-        let l = self.len;
-        let w2: f64 = self.window.iter().map(|w| w * w).sum();
-        let frequency: Vec<f64> = (0..=l / 2)
-            .map(|k| k as f64 / (l as f64 * self.d))
-            .collect();
         Some(
             self.sums
                 .iter()
-                .map(|sum| Psd {
-                    frequency: frequency.clone(),
-                    density: sum
-                        .iter()
-                        .enumerate()
-                        .map(|(k, s)| {
-                            let c = if k == 0 || (l.is_multiple_of(2) && k == l / 2) {
-                                1.0
-                            } else {
-                                2.0
-                            };
-                            c * self.d * (s / self.segments as f64) / w2
-                        })
-                        .collect(),
-                })
+                .map(|sum| self.plan.density(sum, self.segments))
                 .collect(),
         )
     }
@@ -173,6 +110,7 @@ impl SampleSink for OnlineWelch {
 mod tests {
     use super::*;
     use crate::metrics::psd::welch;
+    use std::f64::consts::PI;
 
     /// Against `welch` on the whole record, for 50 % overlap, no overlap and an odd
     /// segment length, on a sine plus a deterministic pseudo-random signal.

@@ -177,6 +177,26 @@ pub struct Iso8608Settings {
     pub spectrum: Spectrum,
 }
 
+/// A displacement PSD law G_d(n) (m³ at n cycles/m), see
+/// [`Iso8608Settings::displacement_psd`].
+#[derive(Debug, Clone, PartialEq)]
+pub enum DisplacementPsd {
+    /// The ISO 8608 power law gd_n0·(n/n0)^(−w).
+    Band { gd_n0: f64, waviness: f64 },
+    /// The rational shaping filter's PSD ([`super::shaping::ShapingFilter::psd`]).
+    Filter(super::shaping::ShapingFilter),
+}
+
+impl DisplacementPsd {
+    /// G_d(n) in m³, n > 0 in cycles/m.
+    pub fn at(&self, n: f64) -> f64 {
+        match self {
+            DisplacementPsd::Band { gd_n0, waviness } => gd_n0 * (n / N0).powf(-waviness),
+            DisplacementPsd::Filter(f) => f.psd(n),
+        }
+    }
+}
+
 impl Iso8608Settings {
     /// Settings of a class: G_d(n0) = [`RoadClass::gd_n0`], w = 2, band 0.011–2.83
     /// cycles/m.
@@ -234,10 +254,20 @@ impl Iso8608Settings {
     /// Displacement PSD G_d(n) = gd_n0·(n/n0)^(−w) in m³ at n cycles/m (ISO 8608 eq. (3)),
     /// for any n > 0 (the band limits are not applied here); for [`Spectrum::Filter`]
     /// gd_n0·n0²/((n² + n_min²)(1 + (n/n_max)²)).
+    /// Builds the law on each call (for the filter, its Oustaloup sections): loops over
+    /// many n use [`Iso8608Settings::psd_law`] once instead.
     pub fn displacement_psd(&self, n: f64) -> f64 {
+        self.psd_law().at(n)
+    }
+
+    /// The displacement PSD law of these settings, built once for evaluation at many n.
+    pub fn psd_law(&self) -> DisplacementPsd {
         match self.spectrum {
-            Spectrum::Band => self.gd_n0 * (n / N0).powf(-self.waviness),
-            Spectrum::Filter => super::shaping::ShapingFilter::new(self).psd(n),
+            Spectrum::Band => DisplacementPsd::Band {
+                gd_n0: self.gd_n0,
+                waviness: self.waviness,
+            },
+            Spectrum::Filter => DisplacementPsd::Filter(super::shaping::ShapingFilter::new(self)),
         }
     }
 
@@ -454,6 +484,7 @@ impl Iso8608Profile {
         let delta_n = band / n_comp as f64;
         let ds = 1.0 / (m as f64 * delta_n);
         let n_c = lo + 0.5 * delta_n;
+        let law = settings.psd_law();
 
         // The transform buffers are per-thread scratch, reused from road to road: a batch
         // generates thousands of roads, and fresh megabyte buffers each time cost more in
@@ -472,7 +503,7 @@ impl Iso8608Profile {
                 .enumerate()
             {
                 let n_i = n_c + i as f64 * delta_n;
-                let amp = (2.0 * settings.displacement_psd(n_i) * delta_n).sqrt();
+                let amp = (2.0 * law.at(n_i) * delta_n).sqrt();
                 let phi = 2.0 * PI * uniform01(rng);
                 // Phase at s_min, reduced mod 1 cycle before scaling by 2π to keep precision.
                 let start = 2.0 * PI * (n_i * s_min).rem_euclid(1.0);
@@ -569,10 +600,11 @@ impl Iso8608Profile {
     /// over an infinite record (the midpoint-rule value of √∫ G_d dn).
     pub fn spectral_rms(&self) -> f64 {
         let s = &self.settings;
+        let law = s.psd_law();
         (0..self.n_components)
             .map(|i| {
                 let n_i = s.synthesis_band().0 + (i as f64 + 0.5) * self.delta_n;
-                s.displacement_psd(n_i) * self.delta_n
+                law.at(n_i) * self.delta_n
             })
             .sum::<f64>()
             .sqrt()
@@ -598,31 +630,22 @@ impl Profile for Iso8608Profile {
     /// Cubic Hermite interpolant of the grid (m); z(s_min) for s < s_min (and for NaN),
     /// z(s_max) for s > s_max.
     fn height(&self, s: f64) -> f64 {
-        if s.is_nan() || s <= self.s_min {
-            self.h_start
-        } else if s >= self.s_max {
-            self.h_end
-        } else {
-            self.hermite(s).0
-        }
+        self.height_slope(s).0
     }
 
     /// Derivative of the Hermite interpolant (m/m) on [s_min, s_max]; 0 outside (and for
     /// NaN).
     fn slope(&self, s: f64) -> f64 {
-        if s >= self.s_min && s <= self.s_max {
-            self.hermite(s).1
-        } else {
-            0.0
-        }
+        self.height_slope(s).1
     }
 
     fn height_slope(&self, s: f64) -> (f64, f64) {
-        if s > self.s_min && s < self.s_max {
-            self.hermite(s)
-        } else {
-            (self.height(s), self.slope(s))
-        }
+        held_ends(
+            s,
+            (self.s_min, self.s_max),
+            (self.h_start, self.h_end),
+            |s| self.hermite(s),
+        )
     }
 
     /// Empty: the interpolant is C¹ (height and slope continuous) everywhere inside the
@@ -631,6 +654,32 @@ impl Profile for Iso8608Profile {
     /// many to land a step on and the jumps are small.
     fn breakpoints(&self) -> Vec<f64> {
         Vec::new()
+    }
+}
+
+/// The [`Profile`] contract at the ends of a profile synthesised on [s_min, s_max] whose
+/// inside is `inside(s)` = (height, slope): the height holds z(s_min) = `h_start` below
+/// the range (and for NaN) and z(s_max) = `h_end` above it; the slope is the inside's on
+/// the closed range and 0 outside (and for NaN). Shared by [`Iso8608Profile`] and the
+/// chunked profile, which differ only inside.
+pub(super) fn held_ends(
+    s: f64,
+    (s_min, s_max): (f64, f64),
+    (h_start, h_end): (f64, f64),
+    inside: impl Fn(f64) -> (f64, f64),
+) -> (f64, f64) {
+    if s > s_min && s < s_max {
+        inside(s)
+    } else if s.is_nan() {
+        (h_start, 0.0)
+    } else {
+        let h = if s <= s_min { h_start } else { h_end };
+        let slope = if s == s_min || s == s_max {
+            inside(s).1
+        } else {
+            0.0
+        };
+        (h, slope)
     }
 }
 

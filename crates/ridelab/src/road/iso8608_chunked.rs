@@ -33,7 +33,7 @@
 //! at the longest wavelength τ = 1/n_min ≤ F/4 over the 2 × F/2 of each boundary, which
 //! the PSD and variance tests bound.
 
-use super::iso8608::{Iso8608Profile, Iso8608Settings};
+use super::iso8608::{held_ends, Iso8608Profile, Iso8608Settings};
 use super::Profile;
 use crate::error::Result;
 use rand_chacha::ChaCha8Rng;
@@ -235,30 +235,21 @@ impl Profile for ChunkedIso8608Profile {
     /// The chunk (or crossfade) at s (m); z(s_min) for s < s_min and NaN, z(s_max) for
     /// s > s_max.
     fn height(&self, s: f64) -> f64 {
-        if s.is_nan() || s <= self.s_min {
-            self.h_start
-        } else if s >= self.s_max {
-            self.h_end
-        } else {
-            self.evaluate(s).0
-        }
+        self.height_slope(s).0
     }
 
     /// Slope (m/m) on [s_min, s_max]; 0 outside and for NaN.
     fn slope(&self, s: f64) -> f64 {
-        if s >= self.s_min && s <= self.s_max {
-            self.evaluate(s).1
-        } else {
-            0.0
-        }
+        self.height_slope(s).1
     }
 
     fn height_slope(&self, s: f64) -> (f64, f64) {
-        if s > self.s_min && s < self.s_max {
-            self.evaluate(s)
-        } else {
-            (self.height(s), self.slope(s))
-        }
+        held_ends(
+            s,
+            (self.s_min, self.s_max),
+            (self.h_start, self.h_end),
+            |s| self.evaluate(s),
+        )
     }
 
     /// Empty, as for [`Iso8608Profile`]: C¹ everywhere inside the range, including the

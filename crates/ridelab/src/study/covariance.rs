@@ -1,10 +1,10 @@
 //! The covariance analysis of a scenario: its linear car on its ISO 8608 road, without a
 //! simulation ([`crate::analysis::covariance`]).
 
-use crate::analysis::covariance::{covariance as analyse, Covariance, RandomRoad};
+use crate::analysis::covariance::{check_rational, covariance as analyse, Covariance, RandomRoad};
 use crate::error::{Error, Result};
 use crate::road::iso8608::Iso8608Settings;
-use crate::scenario::build::iso8608_settings;
+use crate::scenario::build::iso8608_part;
 use crate::scenario::schema::{ControlSpec, ProfileSpec, SpeedSpec, Tracks};
 use crate::scenario::Scenario;
 
@@ -18,33 +18,10 @@ fn track_settings(list: Option<&Vec<ProfileSpec>>, path: &str) -> Result<Iso8608
         )
     };
     match list.map(Vec::as_slice) {
-        Some(
-            [ProfileSpec::Iso8608 {
-                class,
-                gd_n0,
-                waviness,
-                n_min,
-                n_max,
-                spectrum,
-                ..
-            }],
-        ) => {
+        Some([p @ ProfileSpec::Iso8608 { .. }]) => {
             let part = format!("{path}[0]");
-            let set = iso8608_settings(
-                class,
-                [*gd_n0, *waviness, *n_min, *n_max],
-                spectrum.as_deref(),
-                &part,
-            )?;
-            if !(set.waviness > 0.0 && set.waviness < 4.0) {
-                return Err(Error::invalid(
-                    format!("{part}.waviness"),
-                    format!(
-                        "the covariance analysis models waviness in (0, 4) by a rational shaping filter; got {}",
-                        set.waviness
-                    ),
-                ));
-            }
+            let set = iso8608_part(p, &part)?;
+            check_rational(&set).map_err(|e| e.within(&part))?;
             Ok(set)
         }
         _ => Err(need()),

@@ -71,6 +71,28 @@ pub fn read_csv_road(file: &Path, path: &str) -> Result<(Vec<f64>, Vec<f64>, Vec
     Ok((s, l, r))
 }
 
+/// The ISO 8608 settings of an `iso8608` profile part at `path` (its class defaults with
+/// the given fields, [`iso8608_settings`]); any other kind of part is refused at `path`.
+pub fn iso8608_part(part: &ProfileSpec, path: &str) -> Result<Iso8608Settings> {
+    match part {
+        ProfileSpec::Iso8608 {
+            class,
+            gd_n0,
+            waviness,
+            n_min,
+            n_max,
+            spectrum,
+            ..
+        } => iso8608_settings(
+            class,
+            [*gd_n0, *waviness, *n_min, *n_max],
+            spectrum.as_deref(),
+            path,
+        ),
+        _ => Err(Error::invalid(path, "must be an `iso8608` profile part")),
+    }
+}
+
 /// The settings of an `iso8608` profile part at `path`: the class letter, the optional
 /// `[gd_n0, waviness, n_min, n_max]` (class defaults where absent) and `spectrum`
 /// (`band` or `filter`), validated; errors name `path.<field>`.
@@ -224,21 +246,8 @@ fn profile(
             )?,
             n_end: spatial_frequency(&format!("{path}.n_end"), pos("n_end", *n_end)?, range)?,
         }),
-        ProfileSpec::Iso8608 {
-            class,
-            gd_n0,
-            waviness,
-            n_min,
-            n_max,
-            spectrum,
-            fade_in,
-        } => {
-            let set = iso8608_settings(
-                class,
-                [*gd_n0, *waviness, *n_min, *n_max],
-                spectrum.as_deref(),
-                path,
-            )?;
+        ProfileSpec::Iso8608 { fade_in, .. } => {
+            let set = iso8608_part(p, path)?;
             let fade = nonneg("fade_in", fade_in.unwrap_or(DEFAULT_FADE_IN))?;
             // Long roads in lazily synthesised chunks, so memory does not grow with the
             // distance driven; shorter ones in one exact piece.
