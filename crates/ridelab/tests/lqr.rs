@@ -406,10 +406,10 @@ fn mpc_respects_its_limits_and_reports_its_slack() {
         Some(ridelab::design::Design::Mpc(m)) => m.as_ref().clone(),
         _ => panic!("no MPC model"),
     };
-    let mpc = ridelab::control::Mpc::new(m.clone()).expect("mpc");
+    let mpc = ridelab::control::Mpc::new(m.clone(), None).expect("mpc");
     let x0 = [0.01, -0.002, 0.1, 0.3];
     let u: Vec<f64> = (0..10).map(|k| 100.0 * k as f64).collect();
-    let pred = mpc.predict(&x0, &u);
+    let pred = mpc.predict(&x0, &u, &[]);
     let mut x = nalgebra::DVector::from_column_slice(&x0);
     for k in 0..10 {
         x = &m.ad * &x + &m.bd * u[k];
@@ -493,7 +493,7 @@ fn bad_mpc_input_is_located() {
         .expect("file");
     assert!(scenario_err(&base.replace("horizon = 20", "horizon = 0"))
         .to_string()
-        .contains("control.horizon: must be a whole number >= 1"));
+        .contains("control.horizon: must be a whole number from 1 to 400"));
     assert!(
         scenario_err(&base.replace("slack_weight = 1.0e8", "slack_weight = -1.0"))
             .to_string()

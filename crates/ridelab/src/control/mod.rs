@@ -6,6 +6,7 @@ pub mod force_laws;
 pub mod fuzzy_law;
 pub mod lqg;
 pub mod mpc;
+pub mod mpc_qp;
 pub mod nn;
 pub mod open_loop;
 pub mod passive;

@@ -11,12 +11,16 @@ use crate::vehicle::VehicleModel;
 
 /// The LQR design of a scenario's `[design.lqr]` weights for its model.
 pub fn lqr_design(model: &VehicleModel, w: &schema::LqrSpec) -> Result<LqrDesign> {
-    let weights = LqrWeights {
+    design_lqr(model, &lqr_weights(w), "design.lqr")
+}
+
+/// The weights of a `[design.lqr]` table.
+fn lqr_weights(w: &schema::LqrSpec) -> LqrWeights {
+    LqrWeights {
         outputs: w.outputs.clone(),
         states: w.states.clone(),
         input: w.input_weight,
-    };
-    design_lqr(model, &weights, "design.lqr")
+    }
 }
 
 /// The design the scenario's controller needs (LQR, LQG or MPC), or `None` for
@@ -31,6 +35,7 @@ pub fn controller_design(spec: &ScenarioSpec, model: &VehicleModel) -> Result<Op
             travel_max,
             slack_weight,
             max_force,
+            preview,
         } => {
             let w = lqr_spec.ok_or_else(|| {
                 Error::invalid(
@@ -42,21 +47,26 @@ pub fn controller_design(spec: &ScenarioSpec, model: &VehicleModel) -> Result<Op
             require_positive("control.travel_max", *travel_max)?;
             require_positive("control.slack_weight", *slack_weight)?;
             require_positive("control.max_force", *max_force)?;
-            if *horizon < 1 {
+            let max = crate::control::mpc::MAX_HORIZON as i64;
+            if !(1..=max).contains(horizon) {
                 return Err(Error::invalid(
                     "control.horizon",
-                    format!("must be a whole number >= 1 (samples), got {horizon}"),
+                    format!("must be a whole number from 1 to {max} (samples), got {horizon}"),
                 ));
             }
             let d = lqr_design(model, w)?;
+            let weights = lqr_weights(w);
             let settings = MpcSettings {
                 sample_time: *sample_time,
                 horizon: *horizon as usize,
                 travel_max: *travel_max,
                 slack_weight: *slack_weight,
                 max_force: *max_force,
+                preview: preview.unwrap_or(false),
             };
-            Some(Design::Mpc(Box::new(design_mpc(model, &d, &settings)?)))
+            Some(Design::Mpc(Box::new(
+                design_mpc(model, &d, &weights, &settings).map_err(|e| e.within("control"))?,
+            )))
         }
         ControlSpec::Lqg { sample_time } => {
             let (w, g) = match spec.design.as_ref() {

@@ -549,6 +549,7 @@ impl Scenario {
             model.command_index(),
             base_dir,
             design.as_ref(),
+            &model.road,
         )?;
         probe.bind(&crate::control::Signature::of(&model))?;
         if let Some(ts) = probe.sample_time() {
@@ -601,6 +602,7 @@ impl Scenario {
             self.model.command_index(),
             &self.base_dir,
             self.design.as_ref(),
+            &self.model.road,
         )
     }
 

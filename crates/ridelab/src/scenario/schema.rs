@@ -476,12 +476,16 @@ pub enum ControlSpec {
         sample_time: f64,
         /// Prediction horizon in samples.
         horizon: i64,
-        /// Soft limit on |travel| of the (single) corner (m).
+        /// Soft limit on |travel| of every corner (m).
         travel_max: f64,
         /// Weight on the squared travel slack (1/m²).
         slack_weight: f64,
         /// Hard actuator limit (N).
         max_force: f64,
+        /// Road preview: the road under each wheel over the horizon enters the
+        /// prediction as a known disturbance (default false: unmeasured).
+        #[serde(default)]
+        preview: Option<bool>,
     },
     /// Full-state LQR u = −K x designed from `[design.lqr]` when the scenario is built.
     Lqr {

@@ -46,13 +46,15 @@ pub(crate) fn commanded_dampers(
 }
 
 /// A fresh controller for one run (controllers carry state); `design` is the scenario's
-/// controller design (`designs::controller_design`), for LQR, LQG and MPC.
+/// controller design (`designs::controller_design`), for LQR, LQG and MPC; `road` the
+/// run's road, which an MPC with preview reads ahead.
 pub fn controller(
     spec: &ControlSpec,
     vehicle: &Vehicle,
     command_index: &[Option<usize>],
     base_dir: &Path,
     design: Option<&crate::design::Design>,
+    road: &crate::road::Road,
 ) -> Result<Box<dyn Controller>> {
     use crate::design::Design;
     Ok(match spec {
@@ -141,7 +143,10 @@ pub fn controller(
             }
         },
         ControlSpec::Mpc { .. } => match design {
-            Some(Design::Mpc(m)) => Box::new(crate::control::Mpc::new(m.as_ref().clone())?),
+            Some(Design::Mpc(m)) => Box::new(crate::control::Mpc::new(
+                m.as_ref().clone(),
+                m.preview.then(|| road.clone()),
+            )?),
             _ => {
                 return Err(Error::invalid(
                     "control.type",
