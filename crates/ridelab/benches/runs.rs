@@ -186,5 +186,23 @@ fn covariance(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, runs, mr, stream, covariance);
+/// Whole MPC runs (a QP per 5 ms sample): the quarter car without and with 0.2 s preview
+/// (4 s, 800 QPs) and the full car's four actuators with preview (10 s, 2 000 QPs of 160
+/// forces).
+fn mpc(c: &mut Criterion) {
+    let mut g = c.benchmark_group("mpc");
+    g.sample_size(10);
+    for (name, rel) in [
+        ("quarter_4s", "studies/active-quarter-car/mpc.toml"),
+        ("quarter_preview_4s", "studies/active-quarter-car/mpc-preview.toml"),
+        ("full_random_10s", "studies/active-full-car/mpc.toml"),
+        ("full_random_preview_10s", "studies/active-full-car/mpc-preview.toml"),
+    ] {
+        let s = load(rel);
+        g.bench_function(name, |b| b.iter(|| black_box(s.run().expect("run"))));
+    }
+    g.finish();
+}
+
+criterion_group!(benches, runs, mr, stream, covariance, mpc);
 criterion_main!(benches);
