@@ -194,9 +194,15 @@ fn mpc(c: &mut Criterion) {
     g.sample_size(10);
     for (name, rel) in [
         ("quarter_4s", "studies/active-quarter-car/mpc.toml"),
-        ("quarter_preview_4s", "studies/active-quarter-car/mpc-preview.toml"),
+        (
+            "quarter_preview_4s",
+            "studies/active-quarter-car/mpc-preview.toml",
+        ),
         ("full_random_10s", "studies/active-full-car/mpc.toml"),
-        ("full_random_preview_10s", "studies/active-full-car/mpc-preview.toml"),
+        (
+            "full_random_preview_10s",
+            "studies/active-full-car/mpc-preview.toml",
+        ),
     ] {
         let s = load(rel);
         g.bench_function(name, |b| b.iter(|| black_box(s.run().expect("run"))));

@@ -326,6 +326,97 @@ fn trained_nn_beats_the_study_pid_on_every_road() {
     }
 }
 
+/// The shipped network is centred: on a flat road (the car at rest) it commands exactly
+/// 0 N at every sample; the same weights without centring push the body at t = 0.
+#[test]
+fn trained_nn_applies_no_force_at_rest() {
+    let path = repo_root().join("studies/active-quarter-car/nn.toml");
+    let flat = [(
+        "road.profile".to_string(),
+        toml::Value::Table({
+            let mut t = toml::Table::new();
+            t.insert("type".into(), "flat".into());
+            t
+        }),
+    )];
+    let s = ridelab::scenario::Scenario::from_file(&path, &flat).expect("nn");
+    let rec = s.run().expect("run");
+    let f = rec.channel("wheel.actuator_force").expect("force");
+    assert!(f.iter().all(|v| *v == 0.0), "force at rest {:?}", &f[..3]);
+    let text =
+        std::fs::read_to_string(repo_root().join("studies/active-quarter-car/nn-weights.json"))
+            .expect("weights");
+    let mut spec: ridelab::control::MlpSpec = serde_json::from_str(&text).expect("spec");
+    assert!(spec.centred);
+    spec.centred = false;
+    let raw = spec.output_scale * spec.forward(&[0.0; 5], &mut Vec::new(), &mut Vec::new());
+    assert!(raw.abs() > 1.0, "the biases alone give {raw} N at rest");
+}
+
+/// Out of sample (compare-unseen-*.toml): on a class C road at 20 m/s and on a 3.75 Hz
+/// sine, neither used in training, the network still holds the body displacement closer
+/// to zero than the study's PID and than passive (the README's table).
+#[test]
+fn trained_nn_beats_the_pid_out_of_sample() {
+    for (road, set) in [
+        (
+            "class C, 20 m/s",
+            vec![
+                (
+                    "road.profile",
+                    "{ type = \"iso8608\", class = \"C\", n_min = 0.011, n_max = 2.83 }",
+                ),
+                ("road.speed", "20.0"),
+                ("seed", "11"),
+                ("simulation.duration", "10.0"),
+            ],
+        ),
+        (
+            "3.75 Hz sine",
+            vec![(
+                "road.profile",
+                "{ type = \"sine\", start = 3.0, amplitude = 0.02, wavelength = 8.0 }",
+            )],
+        ),
+    ] {
+        let set: Vec<(String, toml::Value)> = set
+            .iter()
+            .map(|(k, v)| {
+                let t: toml::Table = toml::from_str(&format!("v = {v}")).expect("value");
+                (k.to_string(), t["v"].clone())
+            })
+            .collect();
+        let run = |file: &str, extra: &[(String, toml::Value)]| {
+            let mut o = set.clone();
+            o.extend_from_slice(extra);
+            ridelab::scenario::Scenario::from_file(
+                &repo_root().join("studies/active-quarter-car").join(file),
+                &o,
+            )
+            .expect("scenario")
+            .run()
+            .expect("run")
+        };
+        let rms = |r: &ridelab::sim::Recording| {
+            ridelab::metrics::summary::rms(r.channel("body.heave").expect("z"))
+        };
+        let passive_control = {
+            let mut t = toml::Table::new();
+            t.insert("type".into(), "passive".into());
+            vec![("control".to_string(), toml::Value::Table(t))]
+        };
+        let (nn, pid, passive) = (
+            rms(&run("nn.toml", &[])),
+            rms(&run("pid.toml", &[])),
+            rms(&run("pid.toml", &passive_control)),
+        );
+        assert!(
+            nn < 0.5 * pid && nn < 0.3 * passive,
+            "{road}: NN {nn}, PID {pid}, passive {passive}"
+        );
+    }
+}
+
 #[test]
 fn bad_nn_weights_are_located() {
     let dir = std::env::temp_dir().join(format!("ridelab-nn-{}", std::process::id()));

@@ -486,6 +486,8 @@ pub fn nn(file: &Path, out: &OutDir) -> CliResult<()> {
         inputs: spec.network.inputs.clone(),
         layers,
         output_scale: spec.network.output_scale,
+        // No force at rest, whatever the biases (the 738 N of the first trained network).
+        centred: true,
     };
     if let Some(g) = &spec.network.init_linear {
         if g.len() != n_in || spec.network.hidden.is_empty() {

@@ -27,13 +27,20 @@ pub struct NnInput {
 }
 
 /// The weights file (`control.weights`, written by `ridelab train nn`): inputs, layers,
-/// and the output scale (N per unit of network output).
+/// the output scale (N per unit of network output) and whether the output is centred.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MlpSpec {
     pub inputs: Vec<NnInput>,
     pub layers: Vec<Layer>,
     pub output_scale: f64,
+    /// The force is output_scale · (MLP(x) − MLP(0)): no force at rest (x = 0: the car in
+    /// static equilibrium with every integral at zero). Without it the biases give a
+    /// constant force at rest (738 N for the weights trained before 2026-12-22), which
+    /// lifts the car at t = 0 until the integral input cancels it. Default false, so that
+    /// older weight files keep their meaning; `ridelab train nn` writes true.
+    #[serde(default)]
+    pub centred: bool,
 }
 
 impl MlpSpec {
@@ -112,6 +119,17 @@ impl MlpSpec {
         a[0]
     }
 
+    /// The network output at rest (all inputs 0) that a centred network subtracts; 0 for
+    /// one that is not centred.
+    pub fn rest_output(&self) -> f64 {
+        if self.centred {
+            let n = self.inputs.len();
+            self.forward(&vec![0.0; n], &mut Vec::new(), &mut Vec::new())
+        } else {
+            0.0
+        }
+    }
+
     /// Every weight and bias in one vector (the training parameterisation).
     pub fn parameters(&self) -> Vec<f64> {
         self.layers
@@ -132,12 +150,15 @@ impl MlpSpec {
     }
 }
 
-/// u = output_scale · MLP(inputs), clamped to ±max_force, the same on every actuator.
+/// u = output_scale · (MLP(inputs) − MLP(0) if centred), clamped to ±max_force, the same
+/// on every actuator.
 #[derive(Debug, Clone)]
 pub struct NnController {
     pub sample_time: f64,
     pub spec: MlpSpec,
     pub max_force: f64,
+    /// MLP(0) of a centred network, else 0.
+    rest: f64,
     index: Vec<usize>,
     integrals: Vec<f64>,
     x: Vec<f64>,
@@ -150,6 +171,7 @@ impl NnController {
         let n = spec.inputs.len();
         Self {
             sample_time,
+            rest: spec.rest_output(),
             spec,
             max_force,
             index: Vec::new(),
@@ -204,8 +226,8 @@ impl Controller for NnController {
                 self.integrals[k] += self.sample_time * y;
             }
         }
-        let u = (self.spec.output_scale * self.spec.forward(&self.x, &mut self.a, &mut self.b))
-            .clamp(-self.max_force, self.max_force);
+        let out = self.spec.forward(&self.x, &mut self.a, &mut self.b) - self.rest;
+        let u = (self.spec.output_scale * out).clamp(-self.max_force, self.max_force);
         commands.iter_mut().for_each(|c| *c = u);
         Ok(())
     }
