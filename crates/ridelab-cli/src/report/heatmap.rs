@@ -219,7 +219,11 @@ impl HeatMap {
         let (w, h) = HEATMAP_SIZE;
         let mut pixels = vec![0u8; w as usize * h as usize * 3];
         {
-            let root = BitMapBackend::with_buffer(&mut pixels, HEATMAP_SIZE).into_drawing_area();
+            let root = super::glyphs::TextFix {
+                inner: BitMapBackend::with_buffer(&mut pixels, HEATMAP_SIZE),
+                font: super::plot::font_ref()?,
+            }
+            .into_drawing_area();
             self.draw(&root)?;
             root.present()
                 .map_err(|e| PlotError::Render(e.to_string()))?;

@@ -26,6 +26,7 @@
 //! # }
 //! ```
 
+pub mod glyphs;
 pub mod heatmap;
 pub mod html;
 pub mod plot;

@@ -316,6 +316,14 @@ fn write_svg_file(svg: &str, path: &Path) -> Result<(), PlotError> {
 /// DejaVu Sans, see `assets/LICENSE-DejaVu.txt`.
 static FONT_BYTES: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 
+/// The embedded font, parsed once.
+pub(super) fn font_ref() -> Result<&'static ab_glyph::FontRef<'static>, PlotError> {
+    static FONT: OnceLock<Option<ab_glyph::FontRef<'static>>> = OnceLock::new();
+    FONT.get_or_init(|| ab_glyph::FontRef::try_from_slice(FONT_BYTES).ok())
+        .as_ref()
+        .ok_or(PlotError::Font)
+}
+
 /// The family name the font is registered under (and that the SVG output names).
 const FAMILY: &str = "sans-serif";
 
@@ -752,7 +760,11 @@ fn render_png(job: &Job<'_>, path: &Path) -> Result<(), PlotError> {
     let (w, h) = job.size;
     let mut pixels = vec![0u8; w as usize * h as usize * 3];
     {
-        let root = BitMapBackend::with_buffer(&mut pixels, job.size).into_drawing_area();
+        let root = super::glyphs::TextFix {
+            inner: BitMapBackend::with_buffer(&mut pixels, job.size),
+            font: font_ref()?,
+        }
+        .into_drawing_area();
         draw(&root, job, true)?;
         root.present().map_err(render_err)?;
     }
