@@ -47,8 +47,8 @@ pub fn overlay(
                     // some run lacks the channel.
                     s = s.with_color(r);
                 }
-                // A curve drawn exactly over an earlier one would be hidden: say so.
-                if let Some(first) = series.iter().find(|p| p.x == s.x && p.y == s.y) {
+                // A curve drawn over an earlier one would be hidden: say so.
+                if let Some(first) = series.iter().find(|p| coincide(p, &s)) {
                     s.label = format!("{} (coincides with {})", s.label, first.label);
                 }
                 series.push(s);
@@ -75,6 +75,21 @@ pub fn overlay(
     let mut spec = PlotSpec::new(title, "time [s]", y);
     spec.series = series;
     Some(spec)
+}
+
+/// Whether `b` would be drawn over `a`: the same abscissae and ordinates within 10⁻⁴ of
+/// `a`'s range (well under a pixel of any plot; adaptive steps make two runs of the same
+/// dynamics agree to about 10⁻⁶ rather than bit for bit).
+fn coincide(a: &Series, b: &Series) -> bool {
+    if a.x != b.x || a.y.len() != b.y.len() {
+        return false;
+    }
+    let (lo, hi) = a
+        .y
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(*v), h.max(*v)));
+    let tol = 1e-4 * (hi - lo);
+    a.y.iter().zip(&b.y).all(|(p, q)| (p - q).abs() <= tol)
 }
 
 /// Channels of a recording whose names end with `.{suffix}` (e.g. every corner's travel).
@@ -223,5 +238,16 @@ mod tests {
         assert_eq!(heave.series[0].label, "quarter");
         assert_eq!(heave.series[1].label, "half");
         assert_eq!(heave.series[2].color, Some(2));
+        // Within 1e-4 of the range coincides (adaptive steps); 1e-3 of it does not.
+        let near = rec(&["body.pitch"], &[0.0, 2.0 + 1e-5, 1.0]);
+        let apart = rec(&["body.pitch"], &[0.0, 2.0 + 2e-3, 1.0]);
+        let runs = vec![
+            ("half".to_string(), &half),
+            ("near".to_string(), &near),
+            ("apart".to_string(), &apart),
+        ];
+        let p = overlay("pitch", &["body.pitch".to_string()], &runs).expect("plot");
+        assert_eq!(p.series[1].label, "near (coincides with half)");
+        assert_eq!(p.series[2].label, "apart");
     }
 }
