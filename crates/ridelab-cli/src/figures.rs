@@ -84,10 +84,11 @@ fn coincide(a: &Series, b: &Series) -> bool {
     if a.x != b.x || a.y.len() != b.y.len() {
         return false;
     }
-    let (lo, hi) = a
-        .y
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(*v), h.max(*v)));
+    let (lo, hi) =
+        a.y.iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+                (l.min(*v), h.max(*v))
+            });
     let tol = 1e-4 * (hi - lo);
     a.y.iter().zip(&b.y).all(|(p, q)| (p - q).abs() <= tol)
 }

@@ -1516,6 +1516,60 @@ fn covariance_writes_the_stationary_metrics_and_refuses_what_it_cannot_analyse()
 /// reference it was drawn from (±1.5 dB on average over the band), every density
 /// integrates to about its channel's variance from `timeseries.csv` (Parseval, within
 /// 10 %: the Hann window and the segment means), and a deterministic road writes none.
+/// A comparison on a random road writes one PSD per configuration and channel
+/// (`psd.csv`, `plots/psd.*`); each integrates to its run's mean square (Parseval, within
+/// 10 % of r.m.s.², the Hann window's leakage and the dropped tail), and a comparison on a
+/// deterministic road writes none.
+#[test]
+fn random_road_comparisons_write_their_psds() {
+    let dir = Scratch::new("compare-psd");
+    let out = dir.join("out");
+    ok(
+        &ridelab(&[
+            "compare",
+            "studies/active-quarter-car/compare-random.toml",
+            "--out",
+            out.to_str().unwrap(),
+        ]),
+        "compare",
+    );
+    let (header, rows) = read_csv(&out.join("psd.csv"));
+    let (ch, crows) = read_csv(&out.join("comparison.csv"));
+    let f = column(&header, &rows, "f_hz");
+    let df = f[1] - f[0];
+    for config in ["passive", "lqr", "mpc-preview", "nn"] {
+        let row = crows.iter().find(|r| r[0] == config).expect("config row");
+        for channel in ["body.heave_acc", "wheel.travel", "wheel.tire_force"] {
+            let k = ch
+                .iter()
+                .position(|c| *c == format!("{channel}.rms"))
+                .expect("rms column");
+            let rms: f64 = row[k].parse().unwrap();
+            let power: f64 = column(&header, &rows, &format!("{config}:{channel}"))
+                .iter()
+                .sum::<f64>()
+                * df;
+            assert!(
+                (power / (rms * rms) - 1.0).abs() < 0.1,
+                "{config} {channel}: {power} vs {}",
+                rms * rms
+            );
+        }
+    }
+    assert!(out.join("plots/psd.svg").exists() && out.join("plots/psd.png").exists());
+    let bump = dir.join("bump");
+    ok(
+        &ridelab(&[
+            "compare",
+            "studies/active-quarter-car/compare-bump-hole.toml",
+            "--out",
+            bump.to_str().unwrap(),
+        ]),
+        "compare bump",
+    );
+    assert!(!bump.join("psd.csv").exists());
+}
+
 #[test]
 fn random_road_runs_write_their_psds() {
     let dir = Scratch::new("psd");

@@ -128,7 +128,18 @@ pub fn cmd(file: &Path, out: &OutDir) -> CliResult<()> {
         }
         _ => figures::standard_plots(&stage, &runs)?,
     };
-    for (title, svg) in plots {
+    let with_scenarios: Vec<(
+        String,
+        &ridelab::scenario::Scenario,
+        &ridelab::sim::Recording,
+    )> = spec
+        .config
+        .iter()
+        .zip(results.iter())
+        .map(|(c, (s, r))| (c.name.clone(), s, &r.recording))
+        .collect();
+    let psd = super::compare_psd::write(&stage, &with_scenarios)?;
+    for (title, svg) in plots.into_iter().chain(psd) {
         blocks.push(Block::Heading(title));
         blocks.push(Block::Svg(svg));
     }

@@ -3,6 +3,7 @@
 pub mod batch;
 pub mod characterize;
 pub mod compare;
+pub mod compare_psd;
 pub mod covariance;
 pub mod design;
 pub mod fis;
