@@ -297,6 +297,49 @@ fn the_ts_plant_follows_the_nonlinear_vehicle_through_the_runner() {
     }
 }
 
+/// The T-S blend allocates nothing per step (issue 10): the Runner on the T-S plant makes
+/// as many heap allocations over 4 s as over 1 s (tests/allocations.rs does the same for
+/// the vehicle models and the controllers).
+#[test]
+fn the_ts_plant_allocates_nothing_per_step() {
+    struct Nothing;
+    impl ridelab::sim::SampleSink for Nothing {
+        fn sample(&mut self, _t: f64, _y: &[f64]) -> ridelab::Result<()> {
+            Ok(())
+        }
+    }
+    let (_, ts) = ts_of(BUMP);
+    let sys = build(&ts).unwrap();
+    let plant = TsPlant::new(&ts, &sys);
+    let count = |duration: f64| {
+        let settings = RunSettings {
+            duration,
+            output_rate: 500.0,
+            method: Method::Dopri5(Dopri5Settings {
+                rtol: 1e-8,
+                atol: 1e-11,
+                max_step: 0.005,
+            }),
+        };
+        let mut c = command_sweep();
+        let mut steps = 0;
+        let info = allocation_counter::measure(|| {
+            steps = Runner::run_into(&plant, &mut c, &settings, &mut Nothing)
+                .unwrap()
+                .steps;
+        });
+        (info.count_total, steps)
+    };
+    count(1.0);
+    let (a, sa) = count(1.0);
+    let (b, sb) = count(4.0);
+    assert!(sb > sa + 100, "{sa} vs {sb} steps");
+    assert!(
+        b <= a + 32,
+        "{a} allocations over 1 s ({sa} steps), {b} over 4 s ({sb} steps)"
+    );
+}
+
 #[test]
 fn dampers_without_a_sector_form_and_tyre_lift_off_are_refused_by_name() {
     // A Spencer damper (from its preset) has no sector form.

@@ -35,6 +35,13 @@ pub struct Lqg {
     u: Vec<f64>,
     /// Largest |x − x̂| seen (per state norm), reported.
     pub max_error: f64,
+    /// Per-sample work space, sized once: [u; y], −K x̂, D Δu, G [u; y], F x̂.
+    uy: DVector<f64>,
+    u_new: DVector<f64>,
+    du: DVector<f64>,
+    shift: DVector<f64>,
+    g_uy: DVector<f64>,
+    f_x: DVector<f64>,
 }
 
 impl Lqg {
@@ -53,6 +60,7 @@ impl Lqg {
     ) -> Self {
         let n = f.nrows();
         let nu = k.nrows();
+        let (n_uy, n_y) = (g.ncols(), d.nrows());
         Self {
             x: vec![0.0; states.len()],
             states,
@@ -72,6 +80,12 @@ impl Lqg {
             rng: ChaCha8Rng::seed_from_u64(seed),
             u: vec![0.0; nu],
             max_error: 0.0,
+            uy: DVector::zeros(n_uy),
+            u_new: DVector::zeros(nu),
+            du: DVector::zeros(nu),
+            shift: DVector::zeros(n_y),
+            g_uy: DVector::zeros(n),
+            f_x: DVector::zeros(n),
         }
     }
 
@@ -147,10 +161,10 @@ impl Controller for Lqg {
         // Measurement at this sample, then the held command's control from the estimate;
         // the estimate then advances over the sample with u and y held.
         let ny = self.index.len();
-        let mut uy = DVector::zeros(self.u.len() + ny);
+        let nu = self.u.len();
         for k in 0..ny {
             let noise = self.noise_std[k] * self.normal();
-            uy[self.u.len() + k] = m.channels[self.index[k]] + noise;
+            self.uy[nu + k] = m.channels[self.index[k]] + noise;
         }
         gather(m.state, &self.state_index, &mut self.x);
         let err = self
@@ -161,20 +175,28 @@ impl Controller for Lqg {
             .sum::<f64>()
             .sqrt();
         self.max_error = self.max_error.max(err);
-        let u = -(&self.k * &self.xhat);
+        self.u_new.gemv(-1.0, &self.k, &self.xhat, 0.0);
         // The channels were measured under the previous command; the estimator's model
         // holds the new one over the coming sample: shift y by D (u_new − u_old).
-        let du = DVector::from_iterator(self.u.len(), (0..self.u.len()).map(|i| u[i] - self.u[i]));
-        let shift = &self.d * du;
+        for i in 0..nu {
+            self.du[i] = self.u_new[i] - self.u[i];
+        }
+        self.shift.gemv(1.0, &self.d, &self.du, 0.0);
         for k in 0..ny {
-            uy[self.u.len() + k] += shift[k];
+            self.uy[nu + k] += self.shift[k];
         }
         for (i, &c) in self.command_index.iter().enumerate() {
-            commands[c] = u[i];
-            self.u[i] = u[i];
-            uy[i] = u[i];
+            let u = self.u_new[i];
+            commands[c] = u;
+            self.u[i] = u;
+            self.uy[i] = u;
         }
-        self.xhat = &self.f * &self.xhat + &self.g * uy;
+        // x̂⁺ = F x̂ + G [u; y], the two products summed as before.
+        self.f_x.gemv(1.0, &self.f, &self.xhat, 0.0);
+        self.g_uy.gemv(1.0, &self.g, &self.uy, 0.0);
+        for i in 0..self.xhat.len() {
+            self.xhat[i] = self.f_x[i] + self.g_uy[i];
+        }
         Ok(())
     }
     fn report(&self) -> Vec<(String, f64)> {

@@ -2,11 +2,13 @@
 
 pub mod c2d;
 pub mod care;
+pub mod lu_in_place;
 pub mod lyapunov;
 pub mod lyapunov_schur;
 
 pub use c2d::c2d;
 pub use care::{care, CareSolution};
+pub use lu_in_place::LuInPlace;
 pub use lyapunov::lyapunov;
 pub use lyapunov_schur::lyapunov_schur;
 

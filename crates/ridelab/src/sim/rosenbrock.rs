@@ -9,6 +9,7 @@ use super::dense::{Dense, StepEnds};
 use super::dopri5::Dopri5Settings;
 use super::stepper::{Attempt, Stepper};
 use super::{Plant, SolverStats};
+use crate::linalg::LuInPlace;
 use nalgebra::{DMatrix, DVector};
 
 // ROS34PW2 of Rang & Angermann, "New Rosenbrock W-methods of order 3 for partial
@@ -70,6 +71,12 @@ pub struct Ros34pw2 {
     k: [Vec<f64>; 4],
     tmp: Vec<f64>,
     ftmp: Vec<f64>,
+    /// W = I − hγJ and its factors, and the stage work vectors: no allocation per step.
+    w: LuInPlace,
+    gk: DVector<f64>,
+    jgk: DVector<f64>,
+    rhs: Vec<f64>,
+    work: Vec<f64>,
 }
 
 impl Ros34pw2 {
@@ -86,6 +93,11 @@ impl Ros34pw2 {
             ft: z.clone(),
             k: std::array::from_fn(|_| z.clone()),
             tmp: z.clone(),
+            w: LuInPlace::new(n),
+            gk: DVector::zeros(n),
+            jgk: DVector::zeros(n),
+            rhs: z.clone(),
+            work: z.clone(),
             ftmp: z,
         }
     }
@@ -172,13 +184,18 @@ impl Stepper for Ros34pw2 {
             self.refresh_jacobian(plant, t, x, u, stats);
         }
         // W = I − hγJ, factorised once for the four stages.
-        let mut w = -h * GAMMA * &self.jac;
-        for i in 0..n {
-            w[(i, i)] += 1.0;
+        let scale = -h * GAMMA;
+        for j in 0..n {
+            for i in 0..n {
+                self.w.lu[(i, j)] = scale * self.jac[(i, j)];
+            }
+            self.w.lu[(j, j)] += 1.0;
         }
-        let lu = w.lu();
-        let mut ok = true;
+        let mut ok = self.w.factorise();
         for s in 0..4 {
+            if !ok {
+                break;
+            }
             // Stage argument y + Σ a_sj k_j and its time.
             let mut c = 0.0;
             self.tmp.copy_from_slice(x);
@@ -196,24 +213,20 @@ impl Stepper for Ros34pw2 {
             }
             // Right-hand side: h f + γ_s h² f_t + hJ Σ g_sj k_j.
             let mut gsum = GAMMA;
-            let mut gk = DVector::<f64>::zeros(n);
+            self.gk.fill(0.0);
             for j in 0..s {
                 gsum += G[s][j];
                 for i in 0..n {
-                    gk[i] += G[s][j] * self.k[j][i];
+                    self.gk[i] += G[s][j] * self.k[j][i];
                 }
             }
-            let jgk = &self.jac * gk;
-            let mut rhs = DVector::<f64>::zeros(n);
+            self.jgk.gemv(1.0, &self.jac, &self.gk, 0.0);
             for i in 0..n {
-                rhs[i] = h * self.ftmp[i] + gsum * h * h * self.ft[i] + h * jgk[i];
+                self.rhs[i] = h * self.ftmp[i] + gsum * h * h * self.ft[i] + h * self.jgk[i];
             }
-            match lu.solve(&rhs) {
-                Some(sol) => self.k[s].copy_from_slice(sol.as_slice()),
-                None => {
-                    ok = false;
-                    break;
-                }
+            ok = self.w.solve_in_place(&mut self.rhs, &mut self.work);
+            if ok {
+                self.k[s].copy_from_slice(&self.rhs);
             }
         }
         let mut err = 0.0;
