@@ -152,3 +152,100 @@ proptest! {
         }
     }
 }
+
+/// The quarter car of study 002 without any damping (suspension or tyre), masses and
+/// stiffnesses scaled, driven over a bump.
+fn undamped_quarter(mass: f64, k: f64) -> String {
+    format!(
+        r#"schema_version = 1
+[vehicle]
+preset = "study002-quarter"
+[vehicle.body]
+mass = {m}
+[vehicle.corner_defaults]
+unsprung_mass = {mu}
+spring = {{ stiffness = {ks} }}
+damper = {{ type = "linear", coefficient = 0.0 }}
+tire = {{ stiffness = {kt}, damping = 0.0, lift_off = false }}
+[road]
+speed = 20.0
+profile = {{ type = "bump", start = 1.0, length = 1.0, height = 0.02 }}
+[simulation]
+duration = 1.5
+output_rate = 400.0
+rtol = 1e-10
+atol = 1e-13
+"#,
+        m = 300.0 * mass,
+        mu = 50.0 * mass,
+        ks = 18_000.0 * k,
+        kt = 180_000.0 * k,
+    )
+}
+
+/// The half car in pitch that is half of the full car of [`scaled`]: half the body mass
+/// and pitch inertia on the same corners and axle positions.
+fn half_of_full(mass: f64, k: f64) -> String {
+    scaled("study002-half-pitch", mass, k)
+        .replace(
+            &format!("mass = {}", 1200.0 * mass),
+            &format!("mass = {}", 600.0 * mass),
+        )
+        .replace(
+            &format!("pitch_inertia = {}", 2100.0 * mass),
+            &format!("pitch_inertia = {}", 1050.0 * mass),
+        )
+        .replace(&format!("roll_inertia = {}\n", 1800.0 * mass), "")
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
+
+    /// Energy balance of an undamped linear car: once the road is flat again (after the
+    /// bump), ½ m_s ż_s² + ½ m_u ż_u² + ½ k_s (z_s − z_u)² + ½ k_t (z_u − z_r)² (deviations
+    /// from static equilibrium, where gravity and the preloads cancel) stays constant, for
+    /// any masses and stiffnesses ×0.5–2.
+    #[test]
+    fn an_undamped_car_keeps_its_energy(mass in 0.5f64..2.0, k in 0.5f64..2.0) {
+        let r = scenario(&undamped_quarter(mass, k)).run().expect("run");
+        let ch = |c: &str| r.channel(c).unwrap_or_else(|| panic!("{c}")).to_vec();
+        let (vb, vw, travel, zw, zr) = (
+            ch("body.heave_vel"),
+            ch("wheel.wheel_vel"),
+            ch("wheel.travel"),
+            ch("wheel.wheel"),
+            ch("wheel.road"),
+        );
+        let (ms, mu, ks, kt) = (300.0 * mass, 50.0 * mass, 18_000.0 * k, 180_000.0 * k);
+        let energy: Vec<f64> = (0..r.t.len())
+            .map(|j| {
+                0.5 * ms * vb[j] * vb[j]
+                    + 0.5 * mu * vw[j] * vw[j]
+                    + 0.5 * ks * travel[j] * travel[j]
+                    + 0.5 * kt * (zw[j] - zr[j]).powi(2)
+            })
+            .collect();
+        // The bump ends at s = 2 m, t = 0.1 s; compare every later sample with the first.
+        let after: Vec<f64> = r.t.iter().zip(&energy).filter(|(t, _)| **t >= 0.11).map(|(_, e)| *e).collect();
+        prop_assert!(after[0] > 1.0, "the bump puts energy in: {} J", after[0]);
+        for e in &after {
+            prop_assert!((e / after[0] - 1.0).abs() < 1e-6, "{e} J vs {} J", after[0]);
+        }
+    }
+
+    /// The full car on identical tracks pitches exactly as the half car with half its
+    /// body mass and pitch inertia on the same corners, for any masses and stiffnesses
+    /// ×0.5–2 (the full car is two such half cars side by side).
+    #[test]
+    fn the_full_car_on_identical_tracks_is_the_half_car_in_pitch(mass in 0.5f64..2.0, k in 0.5f64..2.0) {
+        let full = scenario(&scaled("study002-full", mass, k)).run().expect("full");
+        let half = scenario(&half_of_full(mass, k)).run().expect("half");
+        for c in ["body.pitch", "body.heave", "body.pitch_acc"] {
+            let (a, b) = (full.channel(c).expect("full"), half.channel(c).expect("half"));
+            let peak = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            prop_assert!(peak > 0.0);
+            let err = a.iter().zip(b).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
+            prop_assert!(err <= 1e-6 * peak, "{c}: {err} of {peak}");
+        }
+    }
+}
