@@ -112,6 +112,72 @@ fn prediction_with_the_road_matches_the_discrete_model() {
     assert!(e.to_string().contains("control.preview"), "{e}");
 }
 
+/// The condensing: ½UᵀHU + (F x0 + F_w W)ᵀU equals J(U) − J(0) evaluated directly by
+/// stepping the discrete model and summing the stage costs with the road couplings
+/// (module documentation of control/mpc.rs), for the full car's four inputs and eight
+/// road inputs.
+#[test]
+fn condensed_cost_equals_the_stage_sum() {
+    let s = study(
+        "studies/active-full-car/mpc-preview.toml",
+        &["control.horizon=5"],
+    );
+    let mut m = mpc_model(&s);
+    m.preview = false;
+    let mpc = ridelab::control::Mpc::new(m.clone(), None).expect("mpc");
+    let (nx, nu, nw, hn, ts) = (m.ad.nrows(), m.bd.ncols(), m.ed.ncols(), 5, m.sample_time);
+    let x0: Vec<f64> = (0..nx)
+        .map(|i| 0.01 * ((i * 5) % 7) as f64 - 0.03)
+        .collect();
+    let w: Vec<f64> = (0..nw * hn)
+        .map(|k| 0.004 * ((k * 3) % 5) as f64 - 0.008)
+        .collect();
+    let cost = |u: &[f64]| {
+        use nalgebra::DVector;
+        let mut x = DVector::from_column_slice(&x0);
+        let mut j = 0.0;
+        for k in 0..hn {
+            let uk = DVector::from_column_slice(&u[k * nu..(k + 1) * nu]);
+            let wk = DVector::from_column_slice(&w[k * nw..(k + 1) * nw]);
+            j += ts
+                * ((x.transpose() * &m.q * &x)[0]
+                    + 2.0 * (x.transpose() * &m.n * &uk)[0]
+                    + (uk.transpose() * &m.r * &uk)[0]
+                    + 2.0 * (x.transpose() * &m.sx * &wk)[0]
+                    + 2.0 * (uk.transpose() * &m.su * &wk)[0]);
+            x = &m.ad * &x + &m.bd * &uk + &m.ed * &wk;
+        }
+        j + (x.transpose() * &m.p * &x)[0]
+    };
+    let zero = vec![0.0; nu * hn];
+    for seed in 0..4 {
+        let u: Vec<f64> = (0..nu * hn)
+            .map(|k| 300.0 * (((k + seed * 7) * 13) % 11) as f64 - 1500.0)
+            .collect();
+        let direct = cost(&u) - cost(&zero);
+        let model = mpc.condensed_cost(&x0, &w, &u);
+        assert!(
+            (direct - model).abs() <= 1e-8 * direct.abs().max(1.0),
+            "{seed}: direct {direct} vs condensed {model}"
+        );
+    }
+}
+
+/// A horizon whose condensed matrices would be too large for the model is refused.
+#[test]
+fn a_horizon_too_long_for_the_full_car_is_refused() {
+    let path = repo_root().join("studies/active-full-car/mpc.toml");
+    let set = vec![("control.horizon".to_string(), toml::Value::Integer(300))];
+    let e = Scenario::from_file(&path, &set)
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(
+        e.contains("control.horizon") && e.contains("at most 142"),
+        "{e}"
+    );
+}
+
 /// One QP drives the full car's four actuators: every force inside its limit, every
 /// solve converged, and the MPC (like the LQR it is built on) lowers travel against
 /// passive on the random road.

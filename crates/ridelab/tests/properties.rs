@@ -3,6 +3,9 @@
 //! to keep the suite quick; each case is a full linearisation or run).
 
 use proptest::prelude::*;
+// Fixed seeds: the same cases on every run (deterministic CI); PROPTEST_RNG_SEED or a
+// changed seed explores others.
+use proptest::test_runner::RngSeed;
 use ridelab::analysis::{linearize, modes};
 use ridelab::scenario::{parse_text, Scenario};
 use std::path::Path;
@@ -51,7 +54,7 @@ output_rate = 200.0
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 24, rng_seed: RngSeed::Fixed(1), ..ProptestConfig::default() })]
 
     /// Scaling every mass and inertia by s and every stiffness and damping by the same s
     /// leaves M⁻¹K and M⁻¹C, hence every mode (frequency and damping ratio), unchanged.
@@ -119,7 +122,7 @@ fn damper_of(table: &str) -> std::sync::Arc<dyn ridelab::element::DamperElement>
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 16, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 16, rng_seed: RngSeed::Fixed(2), ..ProptestConfig::default() })]
 
     /// Every damper model dissipates over a closed cycle: the force loop under a sine
     /// stroke of any frequency (0.3–10 Hz), amplitude (1 mm–5 cm) and command in the
@@ -199,7 +202,7 @@ fn half_of_full(mass: f64, k: f64) -> String {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 12, rng_seed: RngSeed::Fixed(3), ..ProptestConfig::default() })]
 
     /// Energy balance of an undamped linear car: once the road is flat again (after the
     /// bump), ½ m_s ż_s² + ½ m_u ż_u² + ½ k_s (z_s − z_u)² + ½ k_t (z_u − z_r)² (deviations
@@ -245,7 +248,9 @@ proptest! {
             let peak = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
             prop_assert!(peak > 0.0);
             let err = a.iter().zip(b).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
-            prop_assert!(err <= 1e-6 * peak, "{c}: {err} of {peak}");
+            // The two adaptive runs take different steps: agreement to the tolerance's
+            // order (a pitch inertia 1 % off misses by 1e-3 and more).
+            prop_assert!(err <= 1e-5 * peak, "{c}: {err} of {peak}");
         }
     }
 }

@@ -175,7 +175,9 @@ impl Controller for Lqg {
             .sum::<f64>()
             .sqrt();
         self.max_error = self.max_error.max(err);
-        self.u_new.gemv(-1.0, &self.k, &self.xhat, 0.0);
+        // u = −(K x̂), negated after the product as before (the same signed zeros).
+        self.u_new.gemv(1.0, &self.k, &self.xhat, 0.0);
+        self.u_new.neg_mut();
         // The channels were measured under the previous command; the estimator's model
         // holds the new one over the coming sample: shift y by D (u_new − u_old).
         for i in 0..nu {

@@ -35,6 +35,10 @@ use nalgebra::{DMatrix, DVector};
 /// solve as N³.
 pub const MAX_HORIZON: usize = 400;
 
+/// The largest number of predicted state values n_x·N: the condensed set-up holds dense
+/// (n_x N)² matrices (32 MB at this size) and costs O((n_x N)² n_u N).
+pub const MAX_PREDICTED_STATES: usize = 2000;
+
 /// One column of w: the road height (m) or rate (m/s) under one wheel.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RoadInput {
@@ -175,6 +179,16 @@ impl Mpc {
                 format!("must be 1 to {MAX_HORIZON} samples, got {hn}"),
             ));
         }
+        if nx * hn > MAX_PREDICTED_STATES {
+            return Err(Error::invalid(
+                "control.horizon",
+                format!(
+                    "{hn} samples of this model's {nx} states are {} predicted values; allowed: at most {MAX_PREDICTED_STATES}, i.e. a horizon of at most {} samples",
+                    nx * hn,
+                    MAX_PREDICTED_STATES / nx.max(1)
+                ),
+            ));
+        }
         if model.preview && road.is_none() {
             return Err(Error::invalid(
                 "control.preview",
@@ -287,6 +301,17 @@ impl Mpc {
             out += &self.pred.psi * DVector::from_column_slice(w);
         }
         out.as_slice().to_vec()
+    }
+
+    /// The condensed cost's U-dependent part ½UᵀHU + (F x0 + F_w W)ᵀU for state x0, road
+    /// inputs W (empty for none) and inputs U: J(U) − J(0) of the module documentation
+    /// without the slack term, for checks of the condensing.
+    pub fn condensed_cost(&self, x0: &[f64], w: &[f64], u: &[f64]) -> f64 {
+        let mut lin = &self.f * DVector::from_column_slice(x0);
+        if !w.is_empty() {
+            lin += &self.fw * DVector::from_column_slice(w);
+        }
+        self.qp.quadratic(lin.as_slice(), u)
     }
 
     /// Fills W from the road over the horizon starting at time t (s).

@@ -127,6 +127,14 @@ impl PenaltyQp {
         self.h.nrows()
     }
 
+    /// The quadratic part ½ UᵀHU + gᵀU of f (no soft rows), for checks of the set-up.
+    pub fn quadratic(&self, g: &[f64], u: &[f64]) -> f64 {
+        let n = self.dim();
+        (0..n)
+            .map(|j| u[j] * (0.5 * (0..n).map(|i| self.h[(i, j)] * u[i]).sum::<f64>() + g[j]))
+            .sum()
+    }
+
     /// f(U) for linear term `g` and row offsets `c`; fills `y` with a_rᵀU + c_r.
     fn objective(&mut self, u: &[f64], g: &[f64], c: &[f64], which: Which) -> f64 {
         let n = self.dim();
@@ -154,6 +162,16 @@ impl PenaltyQp {
     pub fn solve(&mut self, g: &[f64], c: &[f64], u: &mut [f64]) -> QpOutcome {
         let n = self.dim();
         let m = self.rows.nrows();
+        // A non-finite linear term or offset (a NaN state) has no solution: say so rather
+        // than let NaN slip through the max-folds below as "converged".
+        if g.iter().chain(c).any(|v| !v.is_finite()) {
+            return QpOutcome {
+                iterations: 0,
+                converged: false,
+                residual: f64::NAN,
+                max_slack: f64::NAN,
+            };
+        }
         for i in 0..n {
             u[i] = u[i].clamp(self.lower[i], self.upper[i]);
         }
@@ -185,10 +203,15 @@ impl PenaltyQp {
             let mut residual: f64 = 0.0;
             for i in 0..n {
                 let p = (u[i] - self.grad[i] / self.diag[i]).clamp(self.lower[i], self.upper[i]);
-                residual = residual.max((u[i] - p).abs());
+                let d = (u[i] - p).abs();
+                // NaN propagates (f64::max would drop it).
+                if d.is_nan() || d > residual {
+                    residual = d;
+                }
             }
             outcome.residual = residual;
             if residual <= self.tolerance {
+                // (A NaN residual fails this test and is not converged.)
                 outcome.converged = true;
                 break;
             }
@@ -283,7 +306,9 @@ impl PenaltyQp {
                 alpha *= 0.5;
             }
             if !accepted {
-                // No decrease representable in f64: the point is optimal to rounding.
+                // No decrease found along the arc (the model and f disagree at rounding
+                // level or worse): stop with the best point so far, not converged, so
+                // the caller counts it.
                 break;
             }
         }
@@ -487,6 +512,19 @@ mod tests {
             checked_active.0 >= 10 && checked_active.1 >= 10,
             "{checked_active:?}"
         );
+    }
+
+    /// A NaN in the linear term or the offsets (a NaN state) is not a converged solve.
+    #[test]
+    fn nan_input_is_not_converged() {
+        let h = DMatrix::from_row_slice(2, 2, &[4.0, 1.0, 1.0, 3.0]);
+        let rows = DMatrix::from_row_slice(1, 2, &[1.0, 1.0]);
+        let mut qp = PenaltyQp::new(h, rows, 1.0, 1.0, vec![-10.0; 2], vec![10.0; 2], 1e-12);
+        let mut u = vec![0.0; 2];
+        for (g, c) in [([f64::NAN, 1.0], [0.0]), ([1.0, 2.0], [f64::NAN])] {
+            let out = qp.solve(&g, &c, &mut u);
+            assert!(!out.converged && out.residual.is_nan(), "{out:?}");
+        }
     }
 
     /// An unconstrained problem is solved by one Newton step.

@@ -216,6 +216,8 @@ impl Controller for NnController {
             })
             .collect::<Result<_>>()?;
         self.integrals.iter_mut().for_each(|v| *v = 0.0);
+        // `spec` is public: take MLP(0) of the network as it is at the start of the run.
+        self.rest = self.spec.rest_output();
         Ok(())
     }
     fn update(&mut self, m: &Measurement, commands: &mut [f64]) -> Result<()> {
