@@ -26,11 +26,7 @@ fn scenario(path: &str, duration: f64, set: &[&str]) -> Scenario {
         "simulation.duration".to_string(),
         toml::Value::Float(duration),
     )];
-    for kv in set {
-        let (k, v) = kv.split_once('=').expect("key=value");
-        let t: toml::Table = toml::from_str(&format!("v = {v}")).expect("TOML value");
-        o.push((k.to_string(), t["v"].clone()));
-    }
+    o.extend(overrides_kv(set));
     Scenario::from_file(&repo_root().join(path), &o).unwrap_or_else(|e| panic!("{path}: {e}"))
 }
 

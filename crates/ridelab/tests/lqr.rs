@@ -379,13 +379,7 @@ fn trained_nn_beats_the_pid_out_of_sample() {
             )],
         ),
     ] {
-        let set: Vec<(String, toml::Value)> = set
-            .iter()
-            .map(|(k, v)| {
-                let t: toml::Table = toml::from_str(&format!("v = {v}")).expect("value");
-                (k.to_string(), t["v"].clone())
-            })
-            .collect();
+        let set = overrides(set.iter().copied());
         let run = |file: &str, extra: &[(String, toml::Value)]| {
             let mut o = set.clone();
             o.extend_from_slice(extra);

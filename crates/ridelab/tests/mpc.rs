@@ -8,14 +8,7 @@ use ridelab::scenario::Scenario;
 
 /// The study file at `path` with `key=value` overrides (values in TOML syntax).
 fn study(path: &str, set: &[&str]) -> Scenario {
-    let set: Vec<(String, toml::Value)> = set
-        .iter()
-        .map(|kv| {
-            let (k, v) = kv.split_once('=').expect("key=value");
-            let t: toml::Table = toml::from_str(&format!("v = {v}")).expect("TOML value");
-            (k.to_string(), t["v"].clone())
-        })
-        .collect();
+    let set = overrides_kv(set);
     Scenario::from_file(&repo_root().join(path), &set).expect("scenario")
 }
 

@@ -3,7 +3,7 @@
 //! acceleration and of the first corner's suspension travel and dynamic tyre force, one
 //! curve per configuration in its own colour (the overlays' colour).
 
-use super::run_psd::segment_length;
+use super::run_psd::{plotted_db, segment_length};
 use crate::error::CliResult;
 use crate::figures::write_figure;
 use crate::output::{csv, Staging};
@@ -81,11 +81,7 @@ pub fn write(
             }
             header.push(format!("{name}:{ch}"));
             cols.push(p.density.iter().map(|v| Some(*v)).collect());
-            // Plots: skip f = 0 (log axis), 10·log10 of the density.
-            let db: Vec<f64> = p.density[1..]
-                .iter()
-                .map(|v| 10.0 * v.max(1e-300).log10())
-                .collect();
+            let db = plotted_db(&p.density);
             spec = spec.with_series(
                 Series::new(name.to_string(), p.frequency[1..].to_vec(), db).with_color(*k),
             );

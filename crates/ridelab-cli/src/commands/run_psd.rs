@@ -27,6 +27,15 @@ pub fn segment_length(samples: usize) -> Option<usize> {
     Some(1 << (usize::BITS - 1 - cap.leading_zeros()))
 }
 
+/// A density as plotted: 10·log10 of every bin but f = 0 (the log frequency axis has no
+/// place for it), floored at 1e-300 so that an empty bin is finite.
+pub fn plotted_db(density: &[f64]) -> Vec<f64> {
+    density[1..]
+        .iter()
+        .map(|v| 10.0 * v.max(1e-300).log10())
+        .collect()
+}
+
 /// The PSD sink of a random-road run, and what to plot.
 pub struct RunPsd {
     pub welch: OnlineWelch,
@@ -101,13 +110,6 @@ impl RunPsd {
             cols.push(f.iter().map(|&x| self.reference_at(x)).collect());
         }
         stage.write("psd.csv", csv(&header, &cols))?;
-        // Plots: skip f = 0 (log axis) and show 10·log10 of the density.
-        let db = |p: &[f64]| -> Vec<f64> {
-            p[1..]
-                .iter()
-                .map(|v| 10.0 * v.max(1e-300).log10())
-                .collect()
-        };
         let x: Vec<f64> = f[1..].to_vec();
         let panel = |title: &str, suffix: &str, unit: &str| -> Option<PlotSpec> {
             let mut spec = PlotSpec::new(
@@ -120,7 +122,7 @@ impl RunPsd {
             for (k, ((name, _), p)) in self.names.iter().zip(&psds).enumerate() {
                 if name.ends_with(suffix) {
                     spec = spec.with_series(
-                        Series::new(name.clone(), x.clone(), db(&p.density)).with_color(k),
+                        Series::new(name.clone(), x.clone(), plotted_db(&p.density)).with_color(k),
                     );
                     any = true;
                 }

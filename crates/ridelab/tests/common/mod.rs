@@ -85,3 +85,21 @@ pub fn tomls(dir: &Path, out: &mut Vec<PathBuf>) {
         }
     }
 }
+
+/// Scenario overrides from `(key, value)` pairs, each value in TOML syntax (`"20.0"`,
+/// `r#""rk4""#`, `"{ type = \"flat\" }"`), as `--set key=value` reads them.
+pub fn overrides<'a>(
+    set: impl IntoIterator<Item = (&'a str, &'a str)>,
+) -> Vec<(String, toml::Value)> {
+    set.into_iter()
+        .map(|(k, v)| {
+            let t: toml::Table = toml::from_str(&format!("v = {v}")).expect("TOML value");
+            (k.to_string(), t["v"].clone())
+        })
+        .collect()
+}
+
+/// [`overrides`] from `key=value` strings.
+pub fn overrides_kv(set: &[&str]) -> Vec<(String, toml::Value)> {
+    overrides(set.iter().map(|kv| kv.split_once('=').expect("key=value")))
+}
