@@ -17,7 +17,7 @@ use nalgebra::DMatrix;
 use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};
 use ridelab::control::OpenLoopTable;
-use ridelab::fuzzy::takagi_sugeno::{build, TsModel};
+use ridelab::fuzzy::takagi_sugeno::{build, TsModel, TsSystem};
 use ridelab::sim::{Dopri5Settings, Method, Plant, RunSettings, Runner};
 use ridelab::ts::{TsPlant, VehicleTs};
 use ridelab::TimeTable;
@@ -298,13 +298,10 @@ fn the_ts_plant_follows_the_nonlinear_vehicle_through_the_runner() {
 }
 
 /// The T-S blend allocates nothing per step (issue 10's goal): the Runner on the T-S plant
-/// would make as many heap allocations over 4 s as over 1 s (tests/allocations.rs proves
-/// it for the vehicle models and the controllers). Today it makes about 400 per step:
-/// `TsSystem::rhs` forms three matrix-vector temporaries per active rule and
-/// `TsPlant::rhs` the offsets, premises and road vectors. Run with `--ignored` to see the
-/// count; un-ignore it with the in-place blend.
+/// makes as many heap allocations over 4 s as over 1 s (tests/allocations.rs proves it for
+/// the vehicle models and the controllers). Before the in-place blend
+/// (`TsSystem::rhs_into`, `VehicleTs::premises_into`) it made about 400 per step.
 #[test]
-#[ignore = "the T-S blend still allocates per evaluation (issue 10, open)"]
 fn the_ts_plant_allocates_nothing_per_step() {
     struct Nothing;
     impl ridelab::sim::SampleSink for Nothing {
@@ -476,44 +473,12 @@ output_rate = 200.0
 /// to the current range offsets, computed here independently at every controller sample.
 #[test]
 fn a_pdc_law_about_the_operating_point_drives_the_vehicle_by_name() {
-    use ridelab::control::PdcController;
     let (s, ts) = ts_of(BUMP);
     let sys = build(&ts).unwrap();
     let (n, m) = (sys.states.len(), sys.inputs.len());
-    // Rule-dependent gains: a damping-like gain on each wheel's velocity, scaled by rule.
-    let gains: Vec<DMatrix<f64>> = (0..sys.rules.len())
-        .map(|i| {
-            let mut k = DMatrix::zeros(m, n);
-            let fv = sys
-                .states
-                .iter()
-                .position(|x| x == "front.wheel_vel")
-                .unwrap();
-            let rv = sys
-                .states
-                .iter()
-                .position(|x| x == "rear.wheel_vel")
-                .unwrap();
-            k[(0, fv)] = -2.0 - 0.1 * i as f64;
-            k[(1, rv)] = -2.0 - 0.05 * i as f64;
-            k
-        })
-        .collect();
+    let (mut pdc, gains, range) = demo_pdc(&ts, &sys);
     let (xs, us) = ts.operating_point();
     let (xs, us) = (xs.to_vec(), us.to_vec());
-    let range = vec![(0.18 - I0, 1.75 - I0); 2];
-    let mut pdc = PdcController::new(
-        "pdc",
-        ts.clone(),
-        sys.clone(),
-        gains.clone(),
-        0.001,
-        Some(range.clone()),
-        true,
-    )
-    .unwrap()
-    .with_operating_point(&xs, &us)
-    .unwrap();
     let method = Method::Dopri5(Dopri5Settings::default());
     let mut r = Runner::new(&s.model, &mut pdc, method, 2.0).unwrap();
     let mut moved = false;
@@ -537,4 +502,116 @@ fn a_pdc_law_about_the_operating_point_drives_the_vehicle_by_name() {
         }
     }
     assert!(moved, "the law never acted");
+}
+
+/// A PDC controller, its gains (rule order) and its command ranges.
+type DemoPdc = (
+    ridelab::control::PdcController<VehicleTs>,
+    Vec<DMatrix<f64>>,
+    Vec<(f64, f64)>,
+);
+
+/// A PDC law with rule-dependent gains (a damping-like gain on each wheel's velocity,
+/// scaled by rule), clipped to the current range offsets, about the operating point; with
+/// its gains and range.
+fn demo_pdc(ts: &VehicleTs, sys: &TsSystem) -> DemoPdc {
+    let (n, m) = (sys.states.len(), sys.inputs.len());
+    let at = |name: &str| sys.states.iter().position(|x| x == name).unwrap();
+    let (fv, rv) = (at("front.wheel_vel"), at("rear.wheel_vel"));
+    let gains: Vec<DMatrix<f64>> = (0..sys.rules.len())
+        .map(|i| {
+            let mut k = DMatrix::zeros(m, n);
+            k[(0, fv)] = -2.0 - 0.1 * i as f64;
+            k[(1, rv)] = -2.0 - 0.05 * i as f64;
+            k
+        })
+        .collect();
+    let (xs, us) = ts.operating_point();
+    let range = vec![(0.18 - I0, 1.75 - I0); 2];
+    let pdc = ridelab::control::PdcController::new(
+        "pdc",
+        ts.clone(),
+        sys.clone(),
+        gains.clone(),
+        0.001,
+        Some(range.clone()),
+        true,
+    )
+    .unwrap()
+    .with_operating_point(xs, us)
+    .unwrap();
+    (pdc, gains, range)
+}
+
+/// The PDC law allocates nothing per controller sample (issue 10): on the nonlinear
+/// vehicle, as many heap allocations over 4 s as over 1 s.
+#[test]
+fn the_pdc_law_allocates_nothing_per_sample() {
+    struct Nothing;
+    impl ridelab::sim::SampleSink for Nothing {
+        fn sample(&mut self, _t: f64, _y: &[f64]) -> ridelab::Result<()> {
+            Ok(())
+        }
+    }
+    let (s, ts) = ts_of(BUMP);
+    let sys = build(&ts).unwrap();
+    let count = |duration: f64| {
+        let (mut pdc, _, _) = demo_pdc(&ts, &sys);
+        let settings = RunSettings {
+            duration,
+            output_rate: 500.0,
+            method: Method::Dopri5(Dopri5Settings::default()),
+        };
+        allocation_counter::measure(|| {
+            Runner::run_into(&s.model, &mut pdc, &settings, &mut Nothing).unwrap();
+        })
+        .count_total
+    };
+    count(1.0);
+    let (a, b) = (count(1.0), count(4.0));
+    assert!(b <= a + 32, "{a} allocations over 1 s, {b} over 4 s");
+}
+
+/// The half car's T-S blend is affine in the premises (sector nonlinearity: each premise
+/// multiplies its own terms), so the sparse multilinear form keeps the constant term and
+/// one term per premise only, with a fraction of the 16 dense vertex systems' entries, and
+/// equals the plain vertex sum.
+#[test]
+fn the_half_cars_blend_is_affine_sparse_and_equal_to_the_vertex_sum() {
+    use ridelab::fuzzy::ts_blend::VertexBlend;
+    let (_, ts) = ts_of(BUMP);
+    let sys = build(&ts).unwrap();
+    let blend = VertexBlend::of_system(&sys);
+    let terms: Vec<(u32, usize)> = blend.terms().collect();
+    assert!(
+        terms.iter().all(|(mask, _)| mask.count_ones() <= 1),
+        "{terms:?}"
+    );
+    assert_eq!(terms.len(), 1 + sys.premises.len(), "{terms:?}");
+    let (n, m, q) = (sys.states.len(), sys.inputs.len(), sys.disturbances.len());
+    let dense = sys.rules.len() * n * (n + m + q);
+    assert!(
+        blend.nonzeros() * 20 < dense,
+        "{} of {dense}",
+        blend.nonzeros()
+    );
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    for _ in 0..100 {
+        let mut r = |s: f64| s * (2.0 * (rng.next_u64() as f64 / u64::MAX as f64) - 1.0);
+        let theta: Vec<f64> = sys
+            .premises
+            .iter()
+            .map(|p| r(1.5 * p.max.abs().max(p.min.abs())))
+            .collect();
+        let x: Vec<f64> = (0..n).map(|_| r(0.05)).collect();
+        let u: Vec<f64> = (0..m).map(|_| r(0.5)).collect();
+        let w: Vec<f64> = (0..q).map(|_| r(0.02)).collect();
+        let want = sys.rhs(&theta, &x, &u, &w);
+        let mut got = vec![0.0; n];
+        blend.apply(&theta, &[&x, &u, &w], &mut got);
+        let scale = want.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        for (g, e) in got.iter().zip(&want) {
+            assert!((g - e).abs() <= 1e-12 * scale, "{got:?} vs {want:?}");
+        }
+    }
 }

@@ -7,13 +7,15 @@ use super::signature::gather;
 use super::{Controller, Measurement, Reads, Signature};
 use crate::error::{Error, Result};
 use crate::fuzzy::takagi_sugeno::{TsModel, TsSystem};
-use nalgebra::{DMatrix, DVector};
+use crate::fuzzy::ts_blend::VertexBlend;
+use nalgebra::DMatrix;
 
 pub struct PdcController<M: TsModel + Send> {
     name: String,
     model: M,
     ts: TsSystem,
-    gains: Vec<DMatrix<f64>>,
+    /// Σ h_j K_j over the gains K_j (`fuzzy::ts_blend`).
+    blend: VertexBlend,
     sample_time: f64,
     /// Per-command [lo, hi] the commands are counted against, or `None`.
     range: Option<Vec<(f64, f64)>>,
@@ -25,6 +27,9 @@ pub struct PdcController<M: TsModel + Send> {
     state_index: Vec<usize>,
     command_index: Vec<usize>,
     x: Vec<f64>,
+    /// Buffers of θ and u for `update` (sized at `bind`).
+    theta: Vec<f64>,
+    u: Vec<f64>,
     /// The operating point (x*, u*) of a T-S model written about one (`ts::VehicleTs`):
     /// the law acts on x − x* and adds u*; `None` for a model written about the origin.
     operating_point: Option<(Vec<f64>, Vec<f64>)>,
@@ -59,11 +64,14 @@ impl<M: TsModel + Send> PdcController<M> {
                 format!("needs {m} intervals [lo, hi] with lo ≤ hi"),
             ));
         }
+        let vertices: Vec<Vec<u8>> = ts.rules.iter().map(|r| r.vertex.clone()).collect();
+        let blocks: Vec<Vec<&DMatrix<f64>>> = gains.iter().map(|k| vec![k]).collect();
+        let blend = VertexBlend::new(&ts.premises, &vertices, &blocks);
         Ok(PdcController {
             name: name.to_string(),
             model,
             ts,
-            gains,
+            blend,
             sample_time,
             range,
             clip,
@@ -72,6 +80,8 @@ impl<M: TsModel + Send> PdcController<M> {
             state_index: Vec::new(),
             command_index: Vec::new(),
             x: Vec::new(),
+            theta: Vec::new(),
+            u: Vec::new(),
             operating_point: None,
         })
     }
@@ -95,16 +105,18 @@ impl<M: TsModel + Send> PdcController<M> {
 
     /// u = Σ h_j K_j x, unclipped.
     pub fn law(&self, x: &[f64]) -> Vec<f64> {
-        let theta = self.model.premise_values(x, &[]);
-        let (h, _) = self.ts.memberships(&theta);
-        let xv = DVector::from_column_slice(x);
-        let mut u = DVector::zeros(self.ts.inputs.len());
-        for (hj, k) in h.iter().zip(&self.gains) {
-            if *hj != 0.0 {
-                u += k * &xv * *hj;
-            }
-        }
-        u.iter().copied().collect()
+        let mut theta = vec![0.0; self.ts.premises.len()];
+        let mut u = vec![0.0; self.ts.inputs.len()];
+        self.law_into(x, &mut theta, &mut u);
+        u
+    }
+
+    /// u = Σ h_j K_j x into `u`, with θ(x) formed in `theta` (one per premise); allocates
+    /// nothing where the model's `premise_values_into` does not. The gains are blended as
+    /// a sparse multilinear polynomial in the grades (`fuzzy::ts_blend`).
+    pub fn law_into(&self, x: &[f64], theta: &mut [f64], u: &mut [f64]) {
+        self.model.premise_values_into(x, &[], theta);
+        self.blend.apply(theta, &[x], u);
     }
     /// Fraction of samples at which some command of the law left its range (and was
     /// clamped, when clipping).
@@ -127,6 +139,8 @@ impl<M: TsModel + Send> Controller for PdcController<M> {
         self.state_index = sig.states_named(&self.name, &self.ts.states)?;
         self.command_index = sig.commands_exactly(&self.name, &self.ts.inputs)?;
         self.x = vec![0.0; self.state_index.len()];
+        self.theta = vec![0.0; self.ts.premises.len()];
+        self.u = vec![0.0; self.ts.inputs.len()];
         Ok(())
     }
     fn update(&mut self, m: &Measurement, commands: &mut [f64]) -> Result<()> {
@@ -136,11 +150,13 @@ impl<M: TsModel + Send> Controller for PdcController<M> {
                 *x -= s;
             }
         }
-        let u = self.law(&self.x);
+        // The buffers are taken out for the call and put back: no allocation per sample.
+        let (mut theta, mut u) = (std::mem::take(&mut self.theta), std::mem::take(&mut self.u));
+        self.law_into(&self.x, &mut theta, &mut u);
         let u0 = |k: usize| self.operating_point.as_ref().map_or(0.0, |(_, us)| us[k]);
         self.samples += 1;
         let mut hit = false;
-        for (k, v) in u.into_iter().enumerate() {
+        for (k, &v) in u.iter().enumerate() {
             commands[self.command_index[k]] = u0(k)
                 + match &self.range {
                     Some(r) => {
@@ -156,6 +172,7 @@ impl<M: TsModel + Send> Controller for PdcController<M> {
                 };
         }
         self.clipped += usize::from(hit);
+        (self.theta, self.u) = (theta, u);
         Ok(())
     }
     fn report(&self) -> Vec<(String, f64)> {

@@ -113,9 +113,7 @@ impl super::SectorForm for LinearDamper {
     fn premise_names(&self) -> Vec<String> {
         Vec::new()
     }
-    fn premise_values(&self, _input: &ElementInput, _states: &[f64]) -> Vec<f64> {
-        Vec::new()
-    }
+    fn premise_values_into(&self, _input: &ElementInput, _states: &[f64], _theta: &mut [f64]) {}
     fn frozen(&self, _theta: &[f64], _command0: f64) -> std::sync::Arc<dyn DamperElement> {
         std::sync::Arc::new(*self)
     }

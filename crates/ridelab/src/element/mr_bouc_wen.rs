@@ -97,7 +97,7 @@ impl super::SectorForm for BoucWenMr {
     fn premise_names(&self) -> Vec<String> {
         vec!["force_per_amp".into(), "epsilon".into()]
     }
-    fn premise_values(&self, inp: &ElementInput, s: &[f64]) -> Vec<f64> {
+    fn premise_values_into(&self, inp: &ElementInput, s: &[f64], theta: &mut [f64]) {
         let (v, z) = (inp.travel_vel, s[Z]);
         let rho = self.c.b * v + self.k.b * inp.travel + self.alpha.b * z;
         let sgn = if z > 0.0 {
@@ -108,7 +108,8 @@ impl super::SectorForm for BoucWenMr {
             0.0
         };
         let eps = -powabs(z, self.n - 1.0) * (self.gamma * v.abs() + self.beta * v * sgn);
-        vec![rho, eps]
+        theta[0] = rho;
+        theta[1] = eps;
     }
     fn premise_range(&self, j: usize) -> (f64, f64) {
         if j == 1 && self.gamma >= self.beta.abs() {

@@ -14,7 +14,14 @@ pub trait SectorForm: Send + Sync {
     /// the corner id.
     fn premise_names(&self) -> Vec<String>;
     /// θ at a travel Δ, rate Δ̇ and internal states (the command does not enter).
-    fn premise_values(&self, input: &ElementInput, states: &[f64]) -> Vec<f64>;
+    fn premise_values(&self, input: &ElementInput, states: &[f64]) -> Vec<f64> {
+        let mut theta = vec![0.0; self.premise_names().len()];
+        self.premise_values_into(input, states, &mut theta);
+        theta
+    }
+    /// θ into `theta` (one per premise name), allocating nothing: the form a T-S plant
+    /// calls at every right-hand-side evaluation.
+    fn premise_values_into(&self, input: &ElementInput, states: &[f64], theta: &mut [f64]);
     /// Where premise j can be at all, whatever the motion; default unbounded.
     fn premise_range(&self, _j: usize) -> (f64, f64) {
         (f64::NEG_INFINITY, f64::INFINITY)

@@ -109,6 +109,7 @@ pub mod mamdani;
 pub mod membership;
 pub mod spec;
 pub mod takagi_sugeno;
+pub mod ts_blend;
 pub mod ts_spec;
 pub mod ts_validation;
 

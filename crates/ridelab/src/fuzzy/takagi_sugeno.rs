@@ -12,6 +12,9 @@
 use crate::error::{Error, Result};
 use nalgebra::DMatrix;
 
+/// At most this many premises in a model (2^16 rules); `build` refuses more.
+pub const MAX_PREMISES: usize = 16;
+
 /// A premise variable: a named nonlinear term and its sector.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Premise {
@@ -28,6 +31,11 @@ pub trait TsModel: Sync {
     fn premises(&self) -> Vec<Premise>;
     /// θ(x, u): the premise variables at a state and input.
     fn premise_values(&self, x: &[f64], u: &[f64]) -> Vec<f64>;
+    /// θ(x, u) into `theta` (one per premise). The default calls `premise_values`;
+    /// models simulated at length override it so that it allocates nothing.
+    fn premise_values_into(&self, x: &[f64], u: &[f64], theta: &mut [f64]) {
+        theta.copy_from_slice(&self.premise_values(x, u));
+    }
     /// A(θ), B(θ), E: the matrices with the premise variables frozen at `theta`.
     fn matrices(&self, theta: &[f64]) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>);
     /// Where premise j can be at all, whatever the motion (e.g. ε ≤ 0 for a Bouc-Wen term
@@ -113,10 +121,10 @@ pub fn build(model: &dyn TsModel) -> Result<TsSystem> {
     let (states, inputs, dist) = (model.states(), model.inputs(), model.disturbances());
     let premises = model.premises();
     let p = premises.len();
-    if p > 16 {
+    if p > MAX_PREMISES {
         return Err(Error::invalid(
             "premises",
-            format!("{p} premises would make 2^{p} rules; allowed: at most 16"),
+            format!("{p} premises would make 2^{p} rules; allowed: at most {MAX_PREMISES}"),
         ));
     }
     for (k, pr) in premises.iter().enumerate() {
@@ -177,49 +185,70 @@ impl TsSystem {
     /// Memberships h_i(θ) in rule order, with θ clipped to the sectors, and the premises
     /// that were outside (so a caller can say when and by how much).
     pub fn memberships(&self, theta: &[f64]) -> (Vec<f64>, Vec<SectorExit>) {
-        let mut exits = Vec::new();
-        let m1: Vec<f64> = self
+        let exits = self
             .premises
             .iter()
             .zip(theta)
-            .map(|(pr, &t)| {
-                if t < pr.min || t > pr.max {
-                    exits.push(SectorExit {
-                        premise: pr.name.clone(),
-                        value: t,
-                        by: if t < pr.min { pr.min - t } else { t - pr.max },
-                    });
-                }
-                ((t - pr.min) / (pr.max - pr.min)).clamp(0.0, 1.0)
+            .filter(|(pr, &t)| t < pr.min || t > pr.max)
+            .map(|(pr, &t)| SectorExit {
+                premise: pr.name.clone(),
+                value: t,
+                by: if t < pr.min { pr.min - t } else { t - pr.max },
             })
             .collect();
-        let h = self
-            .rules
-            .iter()
-            .map(|r| {
-                r.vertex
-                    .iter()
-                    .zip(&m1)
-                    .map(|(&bit, &m)| if bit == 1 { m } else { 1.0 - m })
-                    .product()
-            })
+        let mut m = vec![0.0; self.premises.len()];
+        self.grades_into(theta, &mut m);
+        let h = (0..self.rules.len())
+            .map(|i| self.membership(&m, i))
             .collect();
         (h, exits)
     }
 
-    /// ẋ = Σ h_i (A_i x + B_i u + E_i w) at premise values θ.
-    pub fn rhs(&self, theta: &[f64], x: &[f64], u: &[f64], w: &[f64]) -> Vec<f64> {
-        let (h, _) = self.memberships(theta);
-        let xv = nalgebra::DVector::from_column_slice(x);
-        let uv = nalgebra::DVector::from_column_slice(u);
-        let wv = nalgebra::DVector::from_column_slice(w);
-        let mut dx = nalgebra::DVector::zeros(x.len());
-        for (hi, r) in h.iter().zip(&self.rules) {
-            if *hi != 0.0 {
-                dx += (&r.a * &xv + &r.b * &uv + &r.e * &wv) * *hi;
-            }
+    /// M_j^1(θ_j) = (θ_j − θ_j,min)/(θ_j,max − θ_j,min), clipped to [0, 1], for every
+    /// premise, into `m` (module docs).
+    pub fn grades_into(&self, theta: &[f64], m: &mut [f64]) {
+        for ((o, pr), &t) in m.iter_mut().zip(&self.premises).zip(theta) {
+            *o = ((t - pr.min) / (pr.max - pr.min)).clamp(0.0, 1.0);
         }
-        dx.as_slice().to_vec()
+    }
+
+    /// The membership h_i = Π_j M_j^{σ_ij} of rule i from the grades `m` of
+    /// [`TsSystem::grades_into`] (the same product, in the same order, as `memberships`).
+    pub fn membership(&self, m: &[f64], rule: usize) -> f64 {
+        self.rules[rule]
+            .vertex
+            .iter()
+            .zip(m)
+            .map(|(&bit, &g)| if bit == 1 { g } else { 1.0 - g })
+            .product()
+    }
+
+    /// ẋ = Σ h_i (A_i x + B_i u + E_i w) at premise values θ (a new vector; see
+    /// [`TsSystem::rhs_into`] for the form that allocates nothing).
+    pub fn rhs(&self, theta: &[f64], x: &[f64], u: &[f64], w: &[f64]) -> Vec<f64> {
+        let mut dx = vec![0.0; x.len()];
+        self.rhs_into(theta, x, u, w, &mut dx);
+        dx
+    }
+
+    /// ẋ = Σ h_i (A_i x + B_i u + E_i w) into `dx`, allocating nothing: the form a
+    /// simulation calls at every right-hand-side evaluation. Rules with h_i = 0 (a premise
+    /// at a sector bound) are skipped. Each rule is accumulated column by column,
+    /// dx += A_i[:, c] (h_i x_c), over the column-major storage.
+    pub fn rhs_into(&self, theta: &[f64], x: &[f64], u: &[f64], w: &[f64], dx: &mut [f64]) {
+        let mut m = [0.0; MAX_PREMISES];
+        let m = &mut m[..self.premises.len()];
+        self.grades_into(theta, m);
+        dx.fill(0.0);
+        for (i, r) in self.rules.iter().enumerate() {
+            let h = self.membership(m, i);
+            if h == 0.0 {
+                continue;
+            }
+            add_columns(&r.a, x, h, dx);
+            add_columns(&r.b, u, h, dx);
+            add_columns(&r.e, w, h, dx);
+        }
     }
 
     /// The `ts_model.json` document of docs/outputs.md: `{"states", "inputs",
@@ -241,6 +270,20 @@ impl TsSystem {
                 "E": matrix_rows(&r.e),
             })).collect::<Vec<_>>(),
         })
+    }
+}
+
+/// y += M (h v), column by column over M's column-major storage (contiguous reads).
+pub fn add_columns(m: &DMatrix<f64>, v: &[f64], h: f64, y: &mut [f64]) {
+    let rows = m.nrows();
+    if rows == 0 {
+        return;
+    }
+    for (col, &vc) in m.as_slice().chunks_exact(rows).zip(v) {
+        let hv = h * vc;
+        for (o, &a) in y.iter_mut().zip(col) {
+            *o += a * hv;
+        }
     }
 }
 

@@ -21,6 +21,13 @@ use nalgebra::DMatrix;
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
+/// At most this many vehicle states in a vehicle's T-S model, so that the right-hand side
+/// works in stack buffers (a 7-DOF car with four MR dampers has 22).
+pub const MAX_STATES: usize = 64;
+/// At most this many internal states in one damper of a T-S model (Bouc-Wen: z and the
+/// coil current).
+pub const MAX_ELEMENT_STATES: usize = 8;
+
 /// A damper of the vehicle that brings premises.
 #[derive(Debug, Clone)]
 struct SectorDamper {
@@ -124,6 +131,12 @@ impl VehicleTs {
             ));
         }
         let names = model.state_names().to_vec();
+        if names.len() > MAX_STATES {
+            return Err(refuse(format!(
+                "{} states; T-S models of a vehicle are built for at most {MAX_STATES}",
+                names.len()
+            )));
+        }
         let mut premises = Vec::new();
         let mut ranges = Vec::new();
         let mut dampers = Vec::new();
@@ -149,6 +162,13 @@ impl VehicleTs {
                     d.model_name()
                 )));
             };
+            if d.state_names().len() > MAX_ELEMENT_STATES {
+                return Err(refuse(format!(
+                    "corner `{}`: a damper with {} internal states; allowed for T-S models: at most {MAX_ELEMENT_STATES}",
+                    c.id,
+                    d.state_names().len()
+                )));
+            }
             let states: Vec<usize> = d
                 .state_names()
                 .iter()
@@ -268,10 +288,8 @@ impl VehicleTs {
     /// The vehicle state at the T-S state x̃: x* + x̃ on the kept states, the dropped
     /// (coil) states at their operating values, which no premise depends on.
     pub fn vehicle_state(&self, x: &[f64]) -> Vec<f64> {
-        let mut full = self.x_star.clone();
-        for (&k, v) in self.keep.iter().zip(x) {
-            full[k] += v;
-        }
+        let mut full = vec![0.0; self.x_star.len()];
+        self.vehicle_state_into(x, &mut full);
         full
     }
 
@@ -600,12 +618,27 @@ impl VehicleTs {
 
     /// Premise values at the vehicle state x (absolute, the simulator's).
     pub fn premises_at(&self, x: &[f64]) -> Vec<f64> {
+        let mut theta = vec![0.0; self.premises.len()];
+        self.premises_into(x, &mut theta);
+        theta
+    }
+
+    /// θ at the vehicle state `x` (all the vehicle's states) into `theta`, allocating
+    /// nothing: the form the T-S plant calls at every right-hand-side evaluation.
+    pub fn premises_into(&self, x: &[f64], theta: &mut [f64]) {
         let mut ev = Eval::default();
         let nc = self.model.vehicle.corners.len();
-        let u = vec![0.0; self.inputs.len()];
-        self.model
-            .evaluate(x, &u, &vec![(0.0, 0.0); nc], [0.0; 3], &mut ev, None);
-        let mut theta = vec![0.0; self.premises.len()];
+        // One command at most per corner (`VehicleModel`).
+        let u = [0.0; crate::vehicle::model::MAX_CORNERS];
+        let road = [(0.0, 0.0); crate::vehicle::model::MAX_CORNERS];
+        self.model.evaluate(
+            x,
+            &u[..self.inputs.len()],
+            &road[..nc],
+            [0.0; 3],
+            &mut ev,
+            None,
+        );
         for d in &self.dampers {
             let ce = &ev.corner[d.corner];
             let input = ElementInput {
@@ -613,12 +646,27 @@ impl VehicleTs {
                 travel_vel: ce.travel_vel,
                 command: 0.0,
             };
-            let s: Vec<f64> = d.states.iter().map(|&k| x[k]).collect();
+            let mut s = [0.0; MAX_ELEMENT_STATES];
+            for (v, &k) in s.iter_mut().zip(&d.states) {
+                *v = x[k];
+            }
             if let Some(sf) = d.element.sector_form() {
-                theta[d.premise0..d.premise0 + d.n].copy_from_slice(&sf.premise_values(&input, &s));
+                sf.premise_values_into(
+                    &input,
+                    &s[..d.states.len()],
+                    &mut theta[d.premise0..d.premise0 + d.n],
+                );
             }
         }
-        theta
+    }
+
+    /// The vehicle state at the T-S state x̃ into `full` (as [`VehicleTs::vehicle_state`],
+    /// allocating nothing).
+    pub fn vehicle_state_into(&self, x: &[f64], full: &mut [f64]) {
+        full.copy_from_slice(&self.x_star);
+        for (&k, v) in self.keep.iter().zip(x) {
+            full[k] += v;
+        }
     }
 
     /// Whether tyre damping makes the road rate a disturbance (then the disturbances are
@@ -644,6 +692,13 @@ impl TsModel for VehicleTs {
     /// θ at the T-S state x̃ (offset from x*).
     fn premise_values(&self, x: &[f64], _u: &[f64]) -> Vec<f64> {
         self.premises_at(&self.vehicle_state(x))
+    }
+    /// As `premise_values`, with the vehicle state on the stack (at most [`MAX_STATES`]).
+    fn premise_values_into(&self, x: &[f64], _u: &[f64], theta: &mut [f64]) {
+        let mut full = [0.0; MAX_STATES];
+        let full = &mut full[..self.x_star.len()];
+        self.vehicle_state_into(x, full);
+        self.premises_into(full, theta);
     }
     fn matrices(&self, theta: &[f64]) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
         (self.a.at(theta), self.b.at(theta), self.e.at(theta))

@@ -5,12 +5,17 @@
 //! compare sample by sample, by name.
 
 use super::VehicleTs;
-use crate::fuzzy::takagi_sugeno::{TsModel, TsSystem};
+use crate::fuzzy::takagi_sugeno::{TsModel, TsSystem, MAX_PREMISES};
+use crate::fuzzy::ts_blend::VertexBlend;
 use crate::sim::{Channel, Plant};
+use crate::ts::from_vehicle::MAX_STATES;
+use crate::vehicle::model::MAX_CORNERS;
 
 pub struct TsPlant<'a> {
     model: &'a VehicleTs,
     system: &'a TsSystem,
+    /// Σ h_i [A_i | B_i | E_i] as a sparse multilinear polynomial (`fuzzy::ts_blend`).
+    blend: VertexBlend,
     states: Vec<String>,
     /// x* over the T-S states.
     x_star: Vec<f64>,
@@ -60,6 +65,7 @@ impl<'a> TsPlant<'a> {
         Self {
             model,
             system,
+            blend: VertexBlend::of_system(system),
             x_star: model.state_operating_point(),
             states,
             channels,
@@ -68,14 +74,39 @@ impl<'a> TsPlant<'a> {
         }
     }
 
-    /// The road inputs (heights, then rates where the tyres are damped) at t.
-    fn disturbance(&self, t: f64) -> Vec<f64> {
-        let road = self.model.vehicle().road_at(t);
-        let mut w: Vec<f64> = road.iter().map(|r| r.0).collect();
-        if self.model.has_road_rate() {
-            w.extend(road.iter().map(|r| r.1));
+    /// The road inputs (heights, then rates where the tyres are damped) at t into `w`;
+    /// returns how many.
+    fn disturbance(&self, t: f64, w: &mut [f64; 2 * MAX_CORNERS]) -> usize {
+        let mut road = [(0.0, 0.0); MAX_CORNERS];
+        self.model.vehicle().road_inputs(t, &mut road);
+        let nc = self.model.vehicle().vehicle.corners.len();
+        for (k, r) in road[..nc].iter().enumerate() {
+            w[k] = r.0;
+            if self.model.has_road_rate() {
+                w[nc + k] = r.1;
+            }
         }
-        w
+        if self.model.has_road_rate() {
+            2 * nc
+        } else {
+            nc
+        }
+    }
+
+    /// θ at the T-S state x̃ into `theta`, through the vehicle state on the stack (the
+    /// vehicle's T-S model has at most `MAX_STATES` states).
+    fn premises_into(&self, xt: &[f64], theta: &mut [f64]) {
+        let mut full = [0.0; MAX_STATES];
+        let full = &mut full[..self.model.vehicle().state_names().len()];
+        self.model.vehicle_state_into(xt, full);
+        self.model.premises_into(full, theta);
+    }
+
+    /// x̃ = x − x* into `xt`.
+    fn offsets_into(&self, x: &[f64], xt: &mut [f64]) {
+        for ((o, a), b) in xt.iter_mut().zip(x).zip(&self.x_star) {
+            *o = a - b;
+        }
     }
 
     fn offsets(&self, x: &[f64]) -> Vec<f64> {
@@ -94,13 +125,22 @@ impl Plant for TsPlant<'_> {
         let x0 = self.model.vehicle().initial_state();
         self.model.state_indices().iter().map(|&k| x0[k]).collect()
     }
+    /// ẋ = Σ h_i(θ) (A_i x̃ + B_i ũ + E_i w), in stack buffers (no allocation: the
+    /// vehicle's T-S model has at most `MAX_STATES` states, and one command per corner).
     fn rhs(&self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
         let (_, us) = self.model.operating_point();
-        let xt = self.offsets(x);
-        let ut: Vec<f64> = u.iter().zip(us).map(|(a, b)| a - b).collect();
-        let theta = self.model.premise_values(&xt, &ut);
-        let f = self.system.rhs(&theta, &xt, &ut, &self.disturbance(t));
-        dx.copy_from_slice(&f);
+        let (mut xt, mut ut) = ([0.0; MAX_STATES], [0.0; MAX_CORNERS]);
+        let (xt, ut) = (&mut xt[..x.len()], &mut ut[..u.len()]);
+        self.offsets_into(x, xt);
+        for ((o, a), b) in ut.iter_mut().zip(u).zip(us) {
+            *o = a - b;
+        }
+        let mut theta = [0.0; MAX_PREMISES];
+        let theta = &mut theta[..self.system.premises.len()];
+        self.premises_into(xt, theta);
+        let mut w = [0.0; 2 * MAX_CORNERS];
+        let nw = self.disturbance(t, &mut w);
+        self.blend.apply(theta, &[xt, ut, &w[..nw]], dx);
     }
     fn channels(&self) -> &[Channel] {
         &self.channels
@@ -108,21 +148,26 @@ impl Plant for TsPlant<'_> {
     fn outputs(&self, t: f64, x: &[f64], u: &[f64], y: &mut [f64]) {
         let n = x.len();
         y[..n].copy_from_slice(x);
-        let mut dx = vec![0.0; n];
-        self.rhs(t, x, u, &mut dx);
+        let mut dx = [0.0; MAX_STATES];
+        let dx = &mut dx[..n];
+        self.rhs(t, x, u, dx);
         for (j, &k) in self.acc.iter().enumerate() {
             y[n + j] = dx[k];
         }
         let mut m = n + self.acc.len();
-        let xt = self.offsets(x);
-        let w = self.disturbance(t);
+        let mut xt = [0.0; MAX_STATES];
+        let xt = &mut xt[..n];
+        self.offsets_into(x, xt);
+        let mut w = [0.0; 2 * MAX_CORNERS];
+        let nw = self.disturbance(t, &mut w);
+        let w = &w[..nw];
         for (base, c, f) in &self.linear {
             let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(p, q)| p * q).sum::<f64>();
-            y[m] = base + dot(c, &xt) + dot(f, &w);
+            y[m] = base + dot(c, xt) + dot(f, w);
             m += 1;
         }
-        let theta = self.model.premise_values(&xt, &[]);
-        y[m..m + theta.len()].copy_from_slice(&theta);
+        let np = self.system.premises.len();
+        self.premises_into(xt, &mut y[m..m + np]);
     }
     fn breakpoints(&self, t0: f64, t1: f64) -> Vec<f64> {
         self.model.vehicle().breakpoints(t0, t1)

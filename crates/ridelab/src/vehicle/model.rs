@@ -226,8 +226,9 @@ impl VehicleModel {
         r[..self.vehicle.corners.len()].to_vec()
     }
 
-    /// Road height and rate under each wheel at time t.
-    fn road_inputs(&self, t: f64, out: &mut [(f64, f64); MAX_CORNERS]) {
+    /// Road height and rate under each wheel at time t (corner order; entries past the
+    /// vehicle's corners are left as they are). Allocates nothing.
+    pub fn road_inputs(&self, t: f64, out: &mut [(f64, f64); MAX_CORNERS]) {
         let s = self.road.motion.distance(t);
         let v = self.road.motion.speed(t);
         for (k, (lag, side)) in self.wheels.iter().enumerate() {
