@@ -22,6 +22,7 @@ import time
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+sys.dont_write_bytecode = True  # no __pycache__ in the repository
 sys.path.insert(0, HERE)
 import export as ex  # noqa: E402
 
@@ -70,8 +71,16 @@ class Road:
         return h, v
 
     def many(self, ts):
-        out = np.array([np.concatenate(self(t)) for t in ts])
-        return out
+        """Heights and rates at many times at once: two (nw, len(ts)) arrays."""
+        s = np.asarray(ts) / self.dt
+        k = np.clip(s.astype(np.int64), 0, self.n - 2)
+        th = (s - k)[None, :]
+        dt = self.dt
+        th2, om = th * th, 1.0 - th
+        z0, z1, r0, r1 = self.z[k].T, self.z[k + 1].T, self.v[k].T, self.v[k + 1].T
+        h = (1 + 2 * th) * om * om * z0 + th * om * om * dt * r0 + th2 * (3 - 2 * th) * z1 + th2 * (th - 1) * dt * r1
+        v = (6 * th2 - 6 * th) * (z0 - z1) / dt + (3 * th2 - 4 * th + 1) * r0 + (3 * th2 - 2 * th) * r1
+        return h, v
 
 
 def rel_dev(a, b):
@@ -158,53 +167,57 @@ class MrSedan:
 
     def rhs(self, t, x):
         """f(t, x) for x of shape (26,) or (26, k) (solve_ivp's vectorized=True)."""
-        X = x.reshape(self.NX, -1)
-        q, qd = X[: self.NQ], X[self.NQ : 2 * self.NQ]
-        S = X[2 * self.NQ :].reshape(4, 3, -1)
-        z, y, u = S[:, 0], S[:, 1], S[:, 2]
         zr, vr = self.road(t)
-        cx, cy = self.cx[:, None], self.cy[:, None]
-        d = q[0] + cx * q[1] + cy * q[2] - q[3:7]
-        dd = qd[0] + cx * qd[1] + cy * qd[2] - qd[3:7]
+        return self.f(x.reshape(self.NX, -1), zr[:, None], vr[:, None]).reshape(x.shape)
+
+    def f(self, X, zr, vr):
+        """f for states X (26, k) and road heights / rates zr, vr (4, 1) or (4, k). Written
+        with as few NumPy operations as possible (matrix forms of the corner geometry and
+        the anti-roll bars), since each costs about a microsecond on such small arrays."""
+        if not hasattr(self, "_P"):
+            self._P = np.column_stack((np.ones(4), self.cx, self.cy))  # body point of each corner
+            self._G = np.row_stack((np.ones(4), self.cx, self.cy)) / np.array([[self.M], [self.Ip], [self.Ir]])
+            Bm = np.zeros((4, 4))
+            for l, r, k in self.bars:
+                l, r = int(l), int(r)
+                Bm[l, l] -= k; Bm[l, r] += k; Bm[r, l] += k; Bm[r, r] -= k
+            self._Ks = (Bm - np.diag(self.ks + self.k1))  # spring, k1 and bars: f = Ks d - c1 yd
+            self._kt, self._ct = self.kt[:, None], self.ct[:, None]
+            self._W = self.W[:, None]
+            self._imu = 1.0 / self.mu[:, None]
+            self._vc = min(max(self.cmd, self.cmin), self.cmax)
+        q, qd = X[: self.NQ], X[self.NQ : 2 * self.NQ]
+        z, y, u = X[14:26:3], X[15:26:3], X[16:26:3]
+        d = self._P @ q[:3] - q[3:7]
+        dd = self._P @ qd[:3] - qd[3:7]
         c0 = self.c0a + self.c0b * u
         c1 = self.c1a + self.c1b * u
-        al = self.ala + self.alb * u
-        yd = (al * z + c0 * dd + self.k0 * (d - y)) / (c0 + c1)
+        yd = ((self.ala + self.alb * u) * z + c0 * dd + self.k0 * (d - y)) / (c0 + c1)
         w = dd - yd
         zd = -self.gam * np.abs(w) * z * np.abs(z) - self.bet * w * z * z + self.aa * w
-        vc = min(max(self.cmd, self.cmin), self.cmax)
-        ud = self.eta * (vc - u)
-        f = -self.ks[:, None] * d - (c1 * yd + self.k1 * d)
-        dyn = self.kt[:, None] * (zr[:, None] - q[3:7]) + self.ct[:, None] * (vr[:, None] - qd[3:7])
-        if self.lift:
-            tire = np.where(self.W[:, None] + dyn < 0.0, -self.W[:, None], dyn)
-        else:
-            tire = dyn
-        f = f.copy()
-        for l, r, k in self.bars:
-            fb = -k * (d[int(l)] - d[int(r)])
-            f[int(l)] += fb
-            f[int(r)] -= fb
+        f = self._Ks @ d - c1 * yd
+        dyn = self._kt * (zr - q[3:7]) + self._ct * (vr - qd[3:7])
+        tire = np.maximum(dyn, -self._W) if self.lift else dyn
         out = np.empty_like(X)
         out[: self.NQ] = qd
-        out[self.NQ] = f.sum(0) / self.M
-        out[self.NQ + 1] = (cx * f).sum(0) / self.Ip
-        out[self.NQ + 2] = (cy * f).sum(0) / self.Ir
-        out[self.NQ + 3 : 2 * self.NQ] = (-f + tire) / self.mu[:, None]
-        out[2 * self.NQ :] = np.stack((zd, yd, ud), 1).reshape(12, -1)
-        return out.reshape(x.shape)
+        out[self.NQ : self.NQ + 3] = self._G @ f
+        out[self.NQ + 3 : 2 * self.NQ] = (tire - f) * self._imu
+        out[14:26:3] = zd
+        out[15:26:3] = yd
+        out[16:26:3] = self.eta * (self._vc - u)
+        return out
 
     def solve_ivp(self, method, rtol=None, atol=None):
         """One solve_ivp call over the whole run (the constant command needs no sampling:
         see the README), states at the 1 kHz output grid, then the body heave
-        acceleration at every output sample (one f evaluation each, like ridelab's
-        outputs)."""
+        acceleration at every output sample (f evaluated on all samples at once)."""
         from scipy.integrate import solve_ivp
 
         sol = solve_ivp(self.rhs, (0.0, self.T[-1]), self.x0, method=method, t_eval=self.T,
                         rtol=rtol or self.rtol, atol=atol or self.atol, vectorized=True,
                         max_step=self.max_step)
-        acc = np.array([self.rhs(t, sol.y[:, i])[self.NQ] for i, t in enumerate(sol.t)])
+        zr, vr = self.road.many(sol.t)
+        acc = self.f(sol.y, zr, vr)[self.NQ]
         return sol, acc
 
 
@@ -344,9 +357,14 @@ def main():
         ver[f"{label}: steps / rejected / rhs evals / events, C vs ridelab (rtol 1e-6)"] = (
             f"{cdf['steps']}/{cdf['rejected']}/{cdf['rhs_evals']}/{cdf['events']} vs "
             f"{r_['steps']}/{r_['rejected_steps']}/{r_['rhs_evals']}/{r_['events']}")
-        # Python RHS: its linearisation against ridelab's, and SciPy RK45 against the reference
-        xe = car.x0.copy()
-        f0 = car.rhs(0.0, xe)
+        # The NumPy right-hand side on ridelab's own states and road: accelerations exact?
+        Xr = np.array([rf[n] for n in stn])
+        zr = np.array([rf[f"{c}.road"] for c in CORNERS])
+        vr = np.array([rf[f"{c}.road_rate"] for c in CORNERS])
+        fr = car.f(Xr, zr, vr)
+        ver[f"{label}: NumPy RHS on ridelab's states and road, body heave/pitch/roll acc against ridelab's channels"] = max(
+            rel_dev(fr[7 + j], rf[f"body.{ax}_acc"]) for j, ax in enumerate(["heave", "pitch", "roll"]))
+        f0 = car.rhs(0.0, car.x0.copy())
         sol, acc = car.solve_ivp("RK45")
         pd = {n: rel_dev(sol.y[stn.index(n)], rf[n]) for n in key_ch if n in stn}
         pd["body.heave_acc"] = rel_dev(acc, rf["body.heave_acc"])
@@ -458,18 +476,22 @@ def make_table(res):
         base = cs[0]
         rk = next((x for x in cs if x["tool"].startswith("ridelab RK4 1 ms, states")), None)
         lines.append(f"### {case}\n")
-        lines.append("| tool | ratio | median | min–max | steps | rhs evals |")
-        lines.append("|---|---|---|---|---|---|")
+        lines.append("| tool | ratio of medians | ratio of minima | median | min–max | steps | rhs evals |")
+        lines.append("|---|---|---|---|---|---|---|")
         for c in cs:
+            mn = min(c["times"])
             if c["tool"].startswith("C RK4") and rk is not None:
-                ratio_s = f"ridelab RK4 states-only / C = **{med(rk) / med(c):.2f}**"
+                r1 = f"ridelab RK4 states-only / C = **{med(rk) / med(c):.2f}**"
+                r2 = f"{min(rk['times']) / mn:.2f}"
             elif c is base:
-                ratio_s = "baseline"
+                r1 = r2 = "baseline"
             elif c["tool"].startswith("ridelab"):
-                ratio_s = f"{med(c) / med(base):.2f} of baseline"
+                r1 = f"{med(c) / med(base):.2f} of baseline"
+                r2 = f"{mn / min(base['times']):.2f}"
             else:
-                ratio_s = f"peer / ridelab DOPRI5 = **{med(c) / med(base):.2f}**"
-            lines.append(f"| {c['tool']} | {ratio_s} | {med(c) * 1e3:.2f} ms | {min(c['times']) * 1e3:.2f}–{max(c['times']) * 1e3:.2f} ms | "
+                r1 = f"peer / ridelab = **{med(c) / med(base):.2f}**"
+                r2 = f"{mn / min(base['times']):.2f}"
+            lines.append(f"| {c['tool']} | {r1} | {r2} | {med(c) * 1e3:.2f} ms | {mn * 1e3:.2f}–{max(c['times']) * 1e3:.2f} ms | "
                          f"{c['extra'].get('steps', '')} | {c['extra'].get('rhs_evals', '')} |")
         lines.append("")
     lines.append("### Verification (max |peer − reference| / max |reference| per channel)\n")

@@ -288,33 +288,10 @@ enum FisCommand {
     },
 }
 
-/// Parses `PATH=VALUE`; VALUE is read as a TOML value (a bare word becomes a string).
+/// Parses `PATH=VALUE`; VALUE is read as a TOML value (a bare word becomes a string):
+/// `ridelab::scenario::set`, which the fuzz targets share.
 fn parse_sets(sets: &[String]) -> CliResult<Vec<(String, toml::Value)>> {
-    sets.iter()
-        .map(|s| {
-            let (k, v) = s.split_once('=').ok_or_else(|| {
-                CliError::plain(format!(
-                    "--set {s}: expected PATH=VALUE, e.g. vehicle.body.mass=350"
-                ))
-            })?;
-            // A line break would let the rest of the value be read as more TOML lines
-            // and silently dropped.
-            if v.contains('\n') || v.contains('\r') {
-                return Err(CliError::plain(format!(
-                    "--set {}: the value has a line break; allowed: one line (an inline table or array for structured values)",
-                    k.trim()
-                )));
-            }
-            let value = match format!("x = {v}").parse::<toml::Table>() {
-                Ok(t) => t
-                    .get("x")
-                    .cloned()
-                    .unwrap_or(toml::Value::String(v.to_string())),
-                Err(_) => toml::Value::String(v.to_string()),
-            };
-            Ok((k.trim().to_string(), value))
-        })
-        .collect()
+    ridelab::scenario::set::parse_sets(sets).map_err(CliError::plain)
 }
 
 fn main() -> ExitCode {

@@ -224,3 +224,38 @@ fn the_crossing_time_is_exact_far_from_the_start() {
     assert!(s.model.road_at(j[0])[0].0 == 0.1);
     assert!(s.run().unwrap().stats.steps < 1000);
 }
+
+/// A 1 cm sawtooth CSV road at 20 m/s (a kink every 0.5 ms) used to hang DOPRI5 (issue 9,
+/// item 3): a step ending within the runner's "same instant" of a kink was rejected, the
+/// shrunk retry stretched back onto the same kink, forever. Now the whole 100 m road runs,
+/// with finite outputs and a bounded number of steps.
+#[test]
+fn a_sawtooth_csv_road_runs_to_the_end() {
+    let dir = std::env::temp_dir().join(format!("ridelab-saw-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut csv = String::from("distance,left,right\n");
+    for k in 0..10_000 {
+        let h = if k % 2 == 1 { 0.01 } else { 0.0 };
+        csv.push_str(&format!("{:.2},{h},{h}\n", k as f64 * 0.01));
+    }
+    std::fs::write(dir.join("saw.csv"), csv).unwrap();
+    let text = r#"schema_version = 1
+[vehicle]
+preset = "study002-quarter"
+[road]
+speed = 20.0
+profile = { type = "csv", file = "saw.csv" }
+[simulation]
+duration = 5.0
+output_rate = 1000.0
+"#;
+    let file = dir.join("saw.toml");
+    std::fs::write(&file, text).unwrap();
+    let s = ridelab::scenario::Scenario::from_file(&file, &[]).unwrap();
+    let rec = s.run().unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    // 10 000 kinks: a few steps each (snapshot: about 20 per 0.5 ms segment).
+    assert!(rec.stats.steps < 400_000, "{:?}", rec.stats);
+    assert!(rec.data.iter().flatten().all(|v| v.is_finite()));
+    assert_eq!(rec.t.len(), 5001);
+}

@@ -242,4 +242,81 @@ fn invalid_damper_tables_are_located() {
     assert!(err(&BINGHAM.replace("v_smooth = 0.01", "v_smooth = 0.0"))
         .contains("damper.v_smooth: must be a finite number > 0"));
     assert!(err(&BOUC_WEN.replace("gamma = 3.0e5\n", "")).contains("missing field `gamma`"));
+    // Shape constants outside the range where z stays bounded (issue 9): refused by key,
+    // not left to fail as a step-size underflow inside the run.
+    for (text, says) in [
+        (
+            BOUC_WEN.replace("gamma = 3.0e5", "gamma = -1.0e5"),
+            "damper.gamma: must be ≥ 0",
+        ),
+        (
+            BOUC_WEN.replace("beta = 3.0e5", "beta = -3.0e5"),
+            "damper.beta: gamma + beta must be > 0",
+        ),
+        (
+            BOUC_WEN.replace("delta = 60.0", "delta = -60.0"),
+            "damper.delta: must be ≥ 0",
+        ),
+        (
+            "preset = \"spencer1997\"\ngamma = -1.0".to_string(),
+            "damper.gamma: must be ≥ 0",
+        ),
+        (
+            "preset = \"spencer1997\"\na = -301.0".to_string(),
+            "damper.a: must be ≥ 0",
+        ),
+    ] {
+        let e = err(&text);
+        assert!(e.contains(says), "{e}");
+    }
+}
+
+/// The boundedness the shape check guards: with γ ≥ 0, γ + β > 0 and δ ≥ 0 the
+/// hysteretic state of a Bouc-Wen damper stays within its saturation |z|ⁿ ≤ δ/(γ + β) over
+/// many reversals of a large stroke (the derivation at `element::params::bouc_wen_shape`);
+/// γ < 0 is refused when the damper is built.
+#[test]
+fn the_bouc_wen_state_stays_within_its_saturation_where_the_shape_is_admitted() {
+    use ridelab::element::{DamperElement, ElementInput};
+    let el = |gamma: f64, beta: f64| {
+        let t = BOUC_WEN
+            .replace("gamma = 3.0e5", &format!("gamma = {gamma:?}"))
+            .replace("beta = 3.0e5", &format!("beta = {beta:?}"));
+        let spec: ridelab::scenario::schema::DamperSpec = toml::from_str(&t).expect("damper spec");
+        ridelab::scenario::build::damper(&spec, "damper")
+    };
+    // Explicit Euler on ż with ẋ = ω A cos ωt: 0.05 m at 2 Hz, 4 cycles, fine steps.
+    let peak = |d: &dyn DamperElement| {
+        let (mut z, mut peak, dt, w, a) = (
+            vec![0.0, 0.0],
+            0.0f64,
+            1e-6,
+            4.0 * std::f64::consts::PI,
+            0.05,
+        );
+        let mut dz = vec![0.0; 2];
+        for k in 0..2_000_000 {
+            let t = k as f64 * dt;
+            let inp = ElementInput {
+                travel: a * (w * t).sin(),
+                travel_vel: a * w * (w * t).cos(),
+                command: 0.0,
+            };
+            d.state_rates(&inp, &z, &mut dz);
+            z[0] += dt * dz[0];
+            peak = peak.max(z[0].abs());
+            if !z[0].is_finite() || peak > 1.0 {
+                return f64::INFINITY;
+            }
+        }
+        peak
+    };
+    let saturation = (60.0f64 / (3.0e5 + 3.0e5)).sqrt();
+    let ok = el(3.0e5, 3.0e5).expect("admitted");
+    assert!(
+        peak(ok.as_ref()) <= saturation * 1.001,
+        "{} vs {saturation}",
+        peak(ok.as_ref())
+    );
+    assert!(el(-1.0e5, 3.0e5).is_err());
 }

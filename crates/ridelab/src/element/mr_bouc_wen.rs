@@ -33,7 +33,6 @@ impl DamperElement for BoucWenMr {
         "mr-bouc-wen"
     }
     fn validate(&self, path: &str) -> crate::Result<()> {
-        use crate::error::require_finite;
         self.coil.validate(path)?;
         self.c
             .require_over(&format!("{path}.c"), &self.coil, false)?;
@@ -41,9 +40,7 @@ impl DamperElement for BoucWenMr {
             .require_over(&format!("{path}.k"), &self.coil, false)?;
         self.alpha
             .require_over(&format!("{path}.alpha"), &self.coil, false)?;
-        require_finite(&format!("{path}.gamma"), self.gamma)?;
-        require_finite(&format!("{path}.beta"), self.beta)?;
-        require_finite(&format!("{path}.delta"), self.delta)?;
+        super::params::bouc_wen_shape(path, self.gamma, self.beta, self.delta, "delta")?;
         super::params::exponent(path, self.n).map(|_| ())
     }
     fn n_states(&self) -> usize {
@@ -227,6 +224,7 @@ impl super::DamperParams for BoucWenParams {
             self.eta,
         )?;
         let s = force_scale(path, self.force_scale)?;
+        super::params::bouc_wen_shape(path, self.gamma, self.beta, self.delta, "delta")?;
         Ok(std::sync::Arc::new(BoucWenMr {
             c: self.c.over(&format!("{path}.c"), &c, false)?.scaled(s),
             k: self.k.over(&format!("{path}.k"), &c, false)?.scaled(s),

@@ -74,9 +74,7 @@ impl DamperElement for SpencerMr {
         require_non_negative(&format!("{path}.k0"), self.k0)?;
         require_non_negative(&format!("{path}.k1"), self.k1)?;
         require_finite(&format!("{path}.x0"), self.x0)?;
-        require_finite(&format!("{path}.gamma"), self.gamma)?;
-        require_finite(&format!("{path}.beta"), self.beta)?;
-        require_finite(&format!("{path}.a"), self.a)?;
+        super::params::bouc_wen_shape(path, self.gamma, self.beta, self.a, "a")?;
         super::params::exponent(path, self.n).map(|_| ())
     }
     fn n_states(&self) -> usize {
@@ -163,6 +161,7 @@ impl super::DamperParams for SpencerParams {
             self.eta,
         )?;
         let s = force_scale(path, self.force_scale)?;
+        super::params::bouc_wen_shape(path, self.gamma, self.beta, self.a, "a")?;
         Ok(std::sync::Arc::new(SpencerMr {
             c0: self.c0.over(&format!("{path}.c0"), &c, false)?.scaled(s),
             c1: self.c1.over(&format!("{path}.c1"), &c, true)?.scaled(s),

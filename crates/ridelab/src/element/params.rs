@@ -88,6 +88,52 @@ pub fn force_scale(path: &str, s: Option<f64>) -> Result<f64> {
     })
 }
 
+/// The Bouc-Wen shape constants γ, β (m⁻ⁿ) and δ (dimensionless; `a` in Spencer's
+/// model, named `delta_key` here), each finite, in the range where the hysteretic state z
+/// stays bounded from rest under any stroke. From ż = δẋ − γ|ẋ||z|ⁿ⁻¹z − βẋ|z|ⁿ (Spencer
+/// et al. 1997; Ikhouane & Rodellar, "Systems with Hysteresis", Wiley 2007, ch. 2):
+/// - loading (ẋ z > 0): ż = δẋ (1 − (γ + β)|z|ⁿ/δ), which saturates at
+///   |z|ⁿ = δ/(γ + β) only if γ + β > 0 (otherwise z grows without bound, in finite
+///   stroke for n > 1);
+/// - unloading from that saturation (ẋ z < 0): ż = ẋ (δ + (γ − β)|z|ⁿ) = 2γδẋ/(γ + β),
+///   which turns z back towards zero only if γ ≥ 0 (otherwise |z| grows past the
+///   saturation on every reversal and diverges);
+/// - δ ≥ 0: with δ < 0 the loop runs backwards (z opposes the stroke), outside the
+///   model's use.
+///
+/// So: δ ≥ 0, γ ≥ 0, γ + β > 0. Refused values name the key and the reason instead of
+/// failing later as a step-size underflow.
+pub fn bouc_wen_shape(
+    path: &str,
+    gamma: f64,
+    beta: f64,
+    delta: f64,
+    delta_key: &str,
+) -> Result<()> {
+    let g = crate::error::require_finite(&format!("{path}.gamma"), gamma)?;
+    let b = crate::error::require_finite(&format!("{path}.beta"), beta)?;
+    let d = crate::error::require_finite(&format!("{path}.{delta_key}"), delta)?;
+    if d < 0.0 {
+        return Err(Error::invalid(
+            format!("{path}.{delta_key}"),
+            format!("must be ≥ 0 (the hysteretic state follows the stroke), got {d}"),
+        ));
+    }
+    if g < 0.0 {
+        return Err(Error::invalid(
+            format!("{path}.gamma"),
+            format!("must be ≥ 0, got {g}: with γ < 0 the hysteretic state z grows past its saturation at every reversal of the stroke and diverges"),
+        ));
+    }
+    if g + b <= 0.0 {
+        return Err(Error::invalid(
+            format!("{path}.beta"),
+            format!("gamma + beta must be > 0, got {g} + {b}: otherwise the hysteretic state z never saturates and grows without bound"),
+        ));
+    }
+    Ok(())
+}
+
 /// The Bouc-Wen exponent n: finite and ≥ 1.
 pub fn exponent(path: &str, n: f64) -> Result<f64> {
     if n.is_finite() && n >= 1.0 {

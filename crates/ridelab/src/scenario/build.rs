@@ -11,7 +11,9 @@ mod vehicle;
 pub(crate) use control::commanded_dampers;
 pub use control::controller;
 pub use damper::damper;
-pub use road::{iso8608_part, iso8608_settings, loads, motion, read_csv_road, road};
+pub use road::{
+    iso8608_part, iso8608_settings, loads, motion, parse_csv_road, read_csv_road, road,
+};
 pub use settings::settings;
 pub use vehicle::vehicle;
 

@@ -12,6 +12,7 @@ pub mod designs;
 pub mod path;
 pub mod presets;
 pub mod schema;
+pub mod set;
 
 pub use designs::lqr_design;
 

@@ -350,6 +350,7 @@ impl<'a> Runner<'a> {
         }
         let mut cap = end; // shortened to an event time while landing on it
         let mut guard: u64 = 0;
+        let mut rejected = false;
         while t < end && !same(t, end) {
             guard += 1;
             if guard > 50_000_000 {
@@ -360,7 +361,13 @@ impl<'a> Runner<'a> {
             let mut h = self
                 .stepper
                 .propose(plant, t, &self.x, &self.u, cap, &mut self.stats);
-            if same(t + h, cap) || t + h > cap {
+            // A step ending within the same instant as the segment end is stretched onto
+            // it, except right after a rejected attempt: the shrunk step would be
+            // stretched back to the one just rejected, and the loop would never end (a
+            // 1 cm sawtooth road at 20 m/s did exactly that, issue 9). Unstretched, the
+            // shrunk step lands short of the end, within the same instant, which ends the
+            // segment.
+            if t + h > cap || (same(t + h, cap) && !rejected) {
                 h = cap - t;
             }
             if h.is_nan() || h <= 0.0 || h < 1e-14 * t.abs().max(1.0) {
@@ -371,7 +378,8 @@ impl<'a> Runner<'a> {
             let att = self
                 .stepper
                 .attempt(plant, t, &self.x, &self.u, h, &mut self.stats);
-            if !att.accepted {
+            rejected = !att.accepted;
+            if rejected {
                 self.stats.rejected_steps += 1;
                 continue;
             }

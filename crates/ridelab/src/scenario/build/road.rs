@@ -34,6 +34,16 @@ pub fn motion(spec: &RoadSpec) -> Result<Motion> {
 pub fn read_csv_road(file: &Path, path: &str) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>)> {
     let text = crate::input::read_text(file)
         .map_err(|e| Error::invalid(path, format!("cannot read `{}`: {e}", file.display())))?;
+    parse_csv_road(&text, &file.display().to_string(), path)
+}
+
+/// Parses the text of a CSV road (as [`read_csv_road`]); `file` names it in messages,
+/// `path` is the scenario key the errors are reported at.
+pub fn parse_csv_road(
+    text: &str,
+    file: &str,
+    path: &str,
+) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>)> {
     let (mut s, mut l, mut r) = (Vec::new(), Vec::new(), Vec::new());
     let mut header_seen = false;
     let mut columns: Option<usize> = None;
@@ -47,7 +57,7 @@ pub fn read_csv_road(file: &Path, path: &str) -> Result<(Vec<f64>, Vec<f64>, Vec
             cols.iter().map(|c| c.parse::<f64>()).collect();
         match nums {
             Ok(n) if (n.len() == 2 || n.len() == 3) && columns.is_some_and(|c| c != n.len()) => {
-                return Err(Error::invalid(path, format!("`{}` line {}: {} columns where the rows before have {}; every row needs the same columns", file.display(), k + 1, n.len(), columns.unwrap_or(0))))
+                return Err(Error::invalid(path, format!("`{}` line {}: {} columns where the rows before have {}; every row needs the same columns", file, k + 1, n.len(), columns.unwrap_or(0))))
             }
             Ok(n) if n.len() == 2 || n.len() == 3 => {
                 columns = Some(n.len());
@@ -56,7 +66,7 @@ pub fn read_csv_road(file: &Path, path: &str) -> Result<(Vec<f64>, Vec<f64>, Vec
                 r.push(*n.get(2).unwrap_or(&n[1]));
             }
             Ok(n) => {
-                return Err(Error::invalid(path, format!("`{}` line {}: expected 2 or 3 columns (distance m, left height m[, right height m]), got {}", file.display(), k + 1, n.len())))
+                return Err(Error::invalid(path, format!("`{}` line {}: expected 2 or 3 columns (distance m, left height m[, right height m]), got {}", file, k + 1, n.len())))
             }
             // A header: the first line that is not a comment, before any data.
             Err(_) if s.is_empty() && !header_seen => {
@@ -64,7 +74,7 @@ pub fn read_csv_road(file: &Path, path: &str) -> Result<(Vec<f64>, Vec<f64>, Vec
                 continue;
             }
             Err(_) => {
-                return Err(Error::invalid(path, format!("`{}` line {}: not a number", file.display(), k + 1)))
+                return Err(Error::invalid(path, format!("`{}` line {}: not a number", file, k + 1)))
             }
         }
     }
