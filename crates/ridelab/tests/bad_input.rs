@@ -1061,6 +1061,26 @@ fn a_bad_value_inside_a_tagged_table_names_its_key() {
         "road.profile[1].amplitude",
         &["invalid type: boolean `true`"],
     );
+    // Tables nested below the tag (a semi-active law inside `control`): the key is
+    // followed down to the bad value, not left at `control.law` (the mutation sweep).
+    let semi = |law: &str| {
+        with(
+            "[simulation]",
+            &format!("[control]\ntype = \"semi-active\"\nsample_time = 0.001\ncommand = \"clipped-optimal\"\nlaw = {law}\n[simulation]"),
+        )
+    };
+    rejected_at(
+        &semi(r#"{ type = "skyhook", c_sky = { value = 4000.0 } }"#),
+        "control.law.c_sky",
+        &["invalid type: map"],
+    );
+    rejected_at(
+        &semi(
+            r#"{ type = "fuzzy", file = "f.toml", inputs = { deflection = "travel", velocity = "travel_vel" }, input_gains = { deflection = 0.1, velocity = [1.0] } }"#,
+        ),
+        "control.law.input_gains.velocity",
+        &["invalid type: sequence"],
+    );
 }
 
 /// Issue 9, item 9: a file of another kind given to a scenario command says which

@@ -426,9 +426,13 @@ impl Iso8608Profile {
             return Err(Error::invalid(
                 "s_max",
                 format!(
-                    "range of {length} m with band {}–{} cycles/m needs about {m_target:.3e} \
-                     grid points (limit {MAX_GRID_POINTS}); shorten the range or narrow the band",
-                    settings.n_min, settings.n_max
+                    "range of {} m with band {}–{} cycles/m needs about {m_target:.3e} \
+                     grid points (limit {MAX_GRID_POINTS}); the range is the distance the \
+                     wheels cover (road.speed × simulation.duration, plus the wheelbase): \
+                     shorten it or narrow the band (n_min, n_max)",
+                    crate::number::format(length),
+                    crate::number::format(settings.n_min),
+                    crate::number::format(settings.n_max)
                 ),
             ));
         }
@@ -445,7 +449,12 @@ impl Iso8608Profile {
         if !(length.is_finite() && length > 0.0) {
             return Err(Error::invalid(
                 "s_max",
-                format!("must be greater than s_min = {s_min} m, got {s_max}"),
+                format!(
+                    "must be a finite distance greater than s_min = {} m, got {} m (the range \
+                     the wheels cover: road.speed × simulation.duration, the wheelbase)",
+                    crate::number::format(s_min),
+                    crate::number::format(s_max)
+                ),
             ));
         }
         Ok(())

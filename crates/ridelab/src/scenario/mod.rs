@@ -316,6 +316,22 @@ fn key_inside_tagged_table<T: serde::de::DeserializeOwned>(
     {
         return None;
     }
+    key_whose_removal_changes::<T>(tree, at, at, raw, true)
+}
+
+/// The key of the table at `at` whose removal changes the error `raw` (see
+/// [`key_inside_tagged_table`]), followed into nested tables, since the buffer forgets
+/// every level below the tag (`control.law.input_gains.velocity`, not `control.law`).
+/// Only a table with a `type` tag at the first level (`tagged`); any table below it.
+/// `reported` is where serde reported the error (the tagged table), `at` the table
+/// searched.
+fn key_whose_removal_changes<T: serde::de::DeserializeOwned>(
+    tree: &Value,
+    reported: &str,
+    at: &str,
+    raw: &str,
+    tagged: bool,
+) -> Option<String> {
     let here = if at.is_empty() {
         Some(tree)
     } else {
@@ -324,7 +340,7 @@ fn key_inside_tagged_table<T: serde::de::DeserializeOwned>(
     let Some(Value::Table(table)) = here else {
         return None;
     };
-    if !table.contains_key("type") {
+    if tagged && !table.contains_key("type") {
         return None;
     }
     for key in table.keys().filter(|k| k.as_str() != "type") {
@@ -344,11 +360,29 @@ fn key_inside_tagged_table<T: serde::de::DeserializeOwned>(
                 if p == "." {
                     p.clear();
                 }
-                p == at && e.into_inner().to_string() == raw
+                p == reported && e.into_inner().to_string() == raw
             }
         };
         if !same {
-            return Some(key.clone());
+            // A key that itself needs quoting cannot be followed by path (it would not
+            // parse back); stop at it.
+            let simple = key
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+            let inner = if at.is_empty() {
+                key.clone()
+            } else {
+                format!("{at}.{key}")
+            };
+            let deeper = if simple && matches!(table.get(key), Some(Value::Table(_))) {
+                key_whose_removal_changes::<T>(tree, reported, &inner, raw, false)
+            } else {
+                None
+            };
+            return Some(match deeper {
+                Some(d) => format!("{key}.{d}"),
+                None => key.clone(),
+            });
         }
     }
     None

@@ -149,10 +149,35 @@ impl SweepPlan {
                 }
                 _ => return Err(err(at, "give exactly one of `values` or `factors`".into())),
             };
-            if values.is_empty() || values.iter().any(|v| !v.is_finite()) {
+            // The key the user wrote: `values`, or `factors` (whose product with the base
+            // value is the value run).
+            let key = if p.values.is_some() {
+                "values"
+            } else {
+                "factors"
+            };
+            if values.is_empty() {
                 return Err(err(
-                    format!("{at}.values"),
+                    format!("{at}.{key}"),
                     "needs one or more finite numbers".into(),
+                ));
+            }
+            if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+                let given = p
+                    .values
+                    .as_ref()
+                    .or(p.factors.as_ref())
+                    .map_or(f64::NAN, |v| v[i]);
+                return Err(err(
+                    format!("{at}.{key}[{i}]"),
+                    if key == "factors" && given.is_finite() {
+                        format!(
+                            "{given} × the base value {} is not a finite number",
+                            base.unwrap_or(f64::NAN)
+                        )
+                    } else {
+                        format!("must be a finite number, got {given}")
+                    },
                 ));
             }
             axes.push(Axis {
