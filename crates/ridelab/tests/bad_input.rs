@@ -1094,3 +1094,46 @@ fn another_kind_of_file_says_which_command_reads_it() {
     let sweep = common::scenario_err("schema_version = 1\nscenario = \"x.toml\"\n").to_string();
     assert!(sweep.contains("`ridelab sweep`"), "{sweep}");
 }
+
+/// A vehicle or damper table without what a preset would have supplied (the mutation
+/// sweep deleted `preset` and got only "missing field `topology`") says that a preset is
+/// the other way to give it.
+#[test]
+fn a_missing_topology_or_damper_type_mentions_the_presets() {
+    let m = rejected_at(
+        &with("topology = \"quarter\"\n", ""),
+        "vehicle.topology",
+        &[
+            "missing field `topology`",
+            "or name a vehicle `preset`",
+            "study002-quarter",
+        ],
+    );
+    assert!(!m.contains("damper `preset`"), "{m}");
+    rejected_at(
+        &with(
+            "damper = { type = \"linear\", coefficient = 1200.0 }",
+            "damper = { coefficient = 1200.0 }",
+        ),
+        "vehicle.corner_defaults.damper.type",
+        &[
+            "missing field `type`",
+            "or name a damper `preset`",
+            "spencer1997",
+        ],
+    );
+}
+
+/// A spring or tyre rate so extreme that the stiffness matrix is singular in double
+/// precision (the mutation sweep's 1.8e-295 N/m tyre) is refused at its key.
+#[test]
+fn an_extreme_stiffness_that_makes_statics_singular_is_named() {
+    rejected_at(
+        &with(
+            "tire = { stiffness = 180000.0, damping = 120.0 }",
+            "tire = { stiffness = 1.8e-295, damping = 120.0 }",
+        ),
+        "vehicle.corners.wheel.tire.stiffness",
+        &["1.8e-295 N/m", "singular"],
+    );
+}

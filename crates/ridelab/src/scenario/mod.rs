@@ -233,6 +233,29 @@ pub fn deserialize_located<T: serde::de::DeserializeOwned>(v: Value) -> Result<T
     typed(v, "", &[])
 }
 
+/// What a table missing its `topology` (a vehicle) or `type` (a damper) could have
+/// named instead: a preset, which supplies it (a deleted `preset` shows up as the missing
+/// field it used to supply).
+fn preset_hint(path: &str, raw: &str) -> String {
+    if raw.starts_with("missing field `topology`") && path.ends_with("topology") {
+        format!(
+            "; or name a vehicle `preset` (allowed: {})",
+            presets::NAMES.join(", ")
+        )
+    } else if raw.starts_with("missing field `type`")
+        && path
+            .strip_suffix(".type")
+            .is_some_and(|t| t.ends_with("damper"))
+    {
+        format!(
+            "; or name a damper `preset` (allowed: {})",
+            damper_presets::NAMES.join(", ")
+        )
+    } else {
+        String::new()
+    }
+}
+
 /// Turns a serde message into one line that says what is allowed, in user terms.
 fn tidy_message(raw: &str) -> String {
     let mut msg = raw.lines().next().unwrap_or("").trim().to_string();
@@ -295,7 +318,7 @@ fn typed<T: serde::de::DeserializeOwned>(
             (false, true) => prefix.to_string(),
             (false, false) => format!("{prefix}.{p}"),
         };
-        Error::invalid(full, tidy_message(&raw))
+        Error::invalid(full.clone(), tidy_message(&raw) + &preset_hint(&full, &raw))
     })
 }
 

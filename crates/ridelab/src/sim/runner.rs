@@ -48,6 +48,10 @@ pub struct Runner<'a> {
     u: Vec<f64>,
     stats: SolverStats,
     sample_time: Option<f64>,
+    /// Whether the controller reads any output channel (`Controller::reads`); when it
+    /// declares it reads none (a constant command, an open-loop table, a law on the
+    /// states), the channels are not evaluated for it at its samples.
+    reads_channels: bool,
     next_sample: u64,
     breakpoints: Vec<f64>,
     next_break: usize,
@@ -137,8 +141,10 @@ impl<'a> Runner<'a> {
         jumps: Vec<f64>,
     ) -> Self {
         let (t, x, u) = start;
+        let reads_channels = controller.reads().is_none_or(|r| !r.channels.is_empty());
         Self {
             plant,
+            reads_channels,
             controller,
             stepper,
             t,
@@ -249,8 +255,10 @@ impl<'a> Runner<'a> {
         if !same(self.t, self.next_sample as f64 * ts) {
             return Ok(());
         }
-        self.plant.outputs(self.t, &self.x, &self.u, &mut self.y);
-        self.stats.rhs_evals += 1;
+        if self.reads_channels {
+            self.plant.outputs(self.t, &self.x, &self.u, &mut self.y);
+            self.stats.rhs_evals += 1;
+        }
         let m = Measurement {
             t: self.t,
             channels: &self.y,

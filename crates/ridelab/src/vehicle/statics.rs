@@ -20,15 +20,55 @@ pub fn static_tire_loads(v: &Vehicle, lay: &Layout) -> Result<Vec<f64>> {
     for (i, c) in v.corners.iter().enumerate() {
         f[lay.wheel(i)] = -c.unsprung_mass * v.gravity;
     }
-    let q = DMatrix::from(k).lu().solve(&f).ok_or_else(|| {
-        Error::Linalg(
-            "static equilibrium is undefined: the stiffness matrix is singular (does every corner have a spring and a tyre?)"
-                .into(),
-        )
-    })?;
+    let q = DMatrix::from(k).lu().solve(&f).ok_or_else(|| singular(v))?;
     Ok(v.corners
         .iter()
         .enumerate()
         .map(|(i, c)| -c.tire.stiffness * q[lay.wheel(i)])
         .collect())
+}
+
+/// Why K is singular, by key where one can be named: spring and tyre rates spanning more
+/// than 1e15 (e.g. a 1.8e-295 N/m tyre beside an 18 000 N/m spring: the sum rounds to the
+/// spring alone), so that K cannot be solved in double precision. The key named is the
+/// end of the span farther from 1e5 N/m, a typical car rate. Otherwise the structural
+/// cause (a corner without a spring or tyre).
+fn singular(v: &Vehicle) -> Error {
+    let mut rates: Vec<(String, f64)> = Vec::new();
+    for c in &v.corners {
+        if let Some(s) = c.spring {
+            rates.push((
+                format!("vehicle.corners.{}.spring.stiffness", c.id),
+                s.stiffness,
+            ));
+        }
+        rates.push((
+            format!("vehicle.corners.{}.tire.stiffness", c.id),
+            c.tire.stiffness,
+        ));
+    }
+    let positive = || rates.iter().filter(|r| r.1 > 0.0);
+    let lo = positive().min_by(|a, b| a.1.total_cmp(&b.1));
+    let hi = positive().max_by(|a, b| a.1.total_cmp(&b.1));
+    if let (Some(lo), Some(hi)) = (lo, hi) {
+        if hi.1 / lo.1 > 1e15 {
+            let far = |k: f64| (k / 1e5).ln().abs();
+            let named = if far(lo.1) >= far(hi.1) { lo } else { hi };
+            return Error::invalid(
+                named.0.clone(),
+                format!(
+                    "{} N/m makes the stiffness matrix singular in double precision (static equilibrium is undefined): the rates span {} N/m ({}) to {} N/m ({}); allowed: rates within 1e15 of each other",
+                    crate::number::format(named.1),
+                    crate::number::format(lo.1),
+                    lo.0,
+                    crate::number::format(hi.1),
+                    hi.0
+                ),
+            );
+        }
+    }
+    Error::Linalg(
+        "static equilibrium is undefined: the stiffness matrix is singular (does every corner have a spring and a tyre?)"
+            .into(),
+    )
 }
