@@ -1137,3 +1137,16 @@ fn an_extreme_stiffness_that_makes_statics_singular_is_named() {
         &["1.8e-295 N/m", "singular"],
     );
 }
+
+/// A zero spring rate that leaves the car without static support is named by its key.
+#[test]
+fn a_zero_rate_that_makes_statics_singular_is_named() {
+    rejected_at(
+        &with(
+            "spring = { stiffness = 18000.0 }",
+            "spring = { stiffness = 0.0 }",
+        ),
+        "vehicle.corners.wheel.spring.stiffness",
+        &["0 N/m", "singular"],
+    );
+}

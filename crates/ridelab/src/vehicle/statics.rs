@@ -31,8 +31,8 @@ pub fn static_tire_loads(v: &Vehicle, lay: &Layout) -> Result<Vec<f64>> {
 /// Why K is singular, by key where one can be named: spring and tyre rates spanning more
 /// than 1e15 (e.g. a 1.8e-295 N/m tyre beside an 18 000 N/m spring: the sum rounds to the
 /// spring alone), so that K cannot be solved in double precision. The key named is the
-/// end of the span farther from 1e5 N/m, a typical car rate. Otherwise the structural
-/// cause (a corner without a spring or tyre).
+/// end of the span farther from 1e5 N/m, a typical car rate. A zero spring or tyre rate
+/// is named too. Otherwise the structural cause (a corner without a spring or tyre).
 fn singular(v: &Vehicle) -> Error {
     let mut rates: Vec<(String, f64)> = Vec::new();
     for c in &v.corners {
@@ -46,6 +46,13 @@ fn singular(v: &Vehicle) -> Error {
             format!("vehicle.corners.{}.tire.stiffness", c.id),
             c.tire.stiffness,
         ));
+    }
+    // A zero rate is a missing spring or tyre: K has no restoring term there.
+    if let Some((key, _)) = rates.iter().find(|r| r.1 == 0.0) {
+        return Error::invalid(
+            key.clone(),
+            "0 N/m leaves the body or a wheel without static support: the stiffness matrix is singular (static equilibrium is undefined); allowed: > 0",
+        );
     }
     let positive = || rates.iter().filter(|r| r.1 > 0.0);
     let lo = positive().min_by(|a, b| a.1.total_cmp(&b.1));
