@@ -274,7 +274,7 @@ impl TsSystem {
 }
 
 /// y += M (h v), column by column over M's column-major storage (contiguous reads).
-pub fn add_columns(m: &DMatrix<f64>, v: &[f64], h: f64, y: &mut [f64]) {
+fn add_columns(m: &DMatrix<f64>, v: &[f64], h: f64, y: &mut [f64]) {
     let rows = m.nrows();
     if rows == 0 {
         return;
