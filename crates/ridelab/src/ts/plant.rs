@@ -93,15 +93,6 @@ impl<'a> TsPlant<'a> {
         }
     }
 
-    /// θ at the T-S state x̃ into `theta`, through the vehicle state on the stack (the
-    /// vehicle's T-S model has at most `MAX_STATES` states).
-    fn premises_into(&self, xt: &[f64], theta: &mut [f64]) {
-        let mut full = [0.0; MAX_STATES];
-        let full = &mut full[..self.model.vehicle().state_names().len()];
-        self.model.vehicle_state_into(xt, full);
-        self.model.premises_into(full, theta);
-    }
-
     /// x̃ = x − x* into `xt`.
     fn offsets_into(&self, x: &[f64], xt: &mut [f64]) {
         for ((o, a), b) in xt.iter_mut().zip(x).zip(&self.x_star) {
@@ -137,7 +128,7 @@ impl Plant for TsPlant<'_> {
         }
         let mut theta = [0.0; MAX_PREMISES];
         let theta = &mut theta[..self.system.premises.len()];
-        self.premises_into(xt, theta);
+        self.model.premise_values_into(xt, ut, theta);
         let mut w = [0.0; 2 * MAX_CORNERS];
         let nw = self.disturbance(t, &mut w);
         self.blend.apply(theta, &[xt, ut, &w[..nw]], dx);
@@ -167,7 +158,7 @@ impl Plant for TsPlant<'_> {
             m += 1;
         }
         let np = self.system.premises.len();
-        self.premises_into(xt, &mut y[m..m + np]);
+        self.model.premise_values_into(xt, &[], &mut y[m..m + np]);
     }
     fn breakpoints(&self, t0: f64, t1: f64) -> Vec<f64> {
         self.model.vehicle().breakpoints(t0, t1)
