@@ -588,7 +588,7 @@ def scan_nonfinite(out: Path) -> list[str]:
                 if bad:
                     found = f"token {bad[0]}"
                 else:
-                    s = _nonfinite_string(v, "")
+                    s = _nonfinite_leaf(v, "", floats=False)
                     if s:
                         found = s
         elif p.suffix == ".toml":
@@ -597,7 +597,7 @@ def scan_nonfinite(out: Path) -> list[str]:
             except tomllib.TOMLDecodeError as e:
                 found = f"not TOML ({e})"
             else:
-                found = _nonfinite_toml(v, "")
+                found = _nonfinite_leaf(v, "", floats=True)
         else:
             for m in CELL_RE.finditer(t):
                 cell = TAG_RE.sub("", m.group(2))
@@ -615,34 +615,20 @@ def scan_nonfinite(out: Path) -> list[str]:
     return hits
 
 
-def _nonfinite_string(v, path):
+def _nonfinite_leaf(v, path, floats):
+    """The first leaf of a parsed document that is a non-finite number written as a
+    string ("NaN", "inf"), or with `floats` also a non-finite float; its path and what."""
     if isinstance(v, dict):
         for k, x in v.items():
-            r = _nonfinite_string(x, f"{path}.{k}")
+            r = _nonfinite_leaf(x, f"{path}.{k}", floats)
             if r:
                 return r
     elif isinstance(v, list):
         for i, x in enumerate(v):
-            r = _nonfinite_string(x, f"{path}[{i}]")
+            r = _nonfinite_leaf(x, f"{path}[{i}]", floats)
             if r:
                 return r
-    elif isinstance(v, str) and NONFINITE.match(v.strip()):
-        return f"{path.lstrip('.')}: string {v!r}"
-    return None
-
-
-def _nonfinite_toml(v, path):
-    if isinstance(v, dict):
-        for k, x in v.items():
-            r = _nonfinite_toml(x, f"{path}.{k}")
-            if r:
-                return r
-    elif isinstance(v, list):
-        for i, x in enumerate(v):
-            r = _nonfinite_toml(x, f"{path}[{i}]")
-            if r:
-                return r
-    elif isinstance(v, float) and not math.isfinite(v):
+    elif floats and isinstance(v, float) and not math.isfinite(v):
         return f"{path.lstrip('.')}: {toml_float(v)}"
     elif isinstance(v, str) and NONFINITE.match(v.strip()):
         return f"{path.lstrip('.')}: string {v!r}"

@@ -20,6 +20,7 @@
 #include <time.h>
 
 #include "road.h"
+#include "timing.h"
 
 static int N, M;          /* states, inputs */
 static double *A, *B;     /* row-major N x N, N x M */
@@ -34,17 +35,6 @@ static void rhs(double t, const double *x, double *dx, double *u) {
         for (int j = 0; j < M; j++) s += b[j] * u[j];
         dx[i] = s;
     }
-}
-
-static double now(void) {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
-
-static int cmp(const void *a, const void *b) {
-    double d = *(const double *)a - *(const double *)b;
-    return (d > 0) - (d < 0);
 }
 
 int main(int argc, char **argv) {

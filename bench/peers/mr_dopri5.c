@@ -26,6 +26,7 @@
 #include <time.h>
 
 #include "road.h"
+#include "timing.h"
 
 #define NC 4
 #define NQ 7
@@ -337,17 +338,6 @@ static int run(double *x) {
         while (kout < nout && same(kout / RATE, t)) record(t, x, v);
     }
     return 0;
-}
-
-static double now(void) {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
-
-static int cmp(const void *a, const void *b) {
-    double d = *(const double *)a - *(const double *)b;
-    return (d > 0) - (d < 0);
 }
 
 static int rd(FILE *f, const char *key, double *v, int n) {

@@ -303,12 +303,6 @@ fn the_ts_plant_follows_the_nonlinear_vehicle_through_the_runner() {
 /// (`TsSystem::rhs_into`, `VehicleTs::premises_into`) it made about 400 per step.
 #[test]
 fn the_ts_plant_allocates_nothing_per_step() {
-    struct Nothing;
-    impl ridelab::sim::SampleSink for Nothing {
-        fn sample(&mut self, _t: f64, _y: &[f64]) -> ridelab::Result<()> {
-            Ok(())
-        }
-    }
     let (_, ts) = ts_of(BUMP);
     let sys = build(&ts).unwrap();
     let plant = TsPlant::new(&ts, &sys);
@@ -547,12 +541,6 @@ fn demo_pdc(ts: &VehicleTs, sys: &TsSystem) -> DemoPdc {
 /// vehicle, as many heap allocations over 4 s as over 1 s.
 #[test]
 fn the_pdc_law_allocates_nothing_per_sample() {
-    struct Nothing;
-    impl ridelab::sim::SampleSink for Nothing {
-        fn sample(&mut self, _t: f64, _y: &[f64]) -> ridelab::Result<()> {
-            Ok(())
-        }
-    }
     let (s, ts) = ts_of(BUMP);
     let sys = build(&ts).unwrap();
     let count = |duration: f64| {
@@ -613,5 +601,14 @@ fn the_half_cars_blend_is_affine_sparse_and_equal_to_the_vertex_sum() {
         for (g, e) in got.iter().zip(&want) {
             assert!((g - e).abs() <= 1e-12 * scale, "{got:?} vs {want:?}");
         }
+    }
+}
+
+/// A sample sink that keeps nothing (the allocation counts are of the run alone).
+struct Nothing;
+
+impl ridelab::sim::SampleSink for Nothing {
+    fn sample(&mut self, _t: f64, _y: &[f64]) -> ridelab::Result<()> {
+        Ok(())
     }
 }

@@ -207,9 +207,7 @@ impl TsSystem {
     /// M_j^1(θ_j) = (θ_j − θ_j,min)/(θ_j,max − θ_j,min), clipped to [0, 1], for every
     /// premise, into `m` (module docs).
     pub fn grades_into(&self, theta: &[f64], m: &mut [f64]) {
-        for ((o, pr), &t) in m.iter_mut().zip(&self.premises).zip(theta) {
-            *o = ((t - pr.min) / (pr.max - pr.min)).clamp(0.0, 1.0);
-        }
+        grades_into(&self.premises, theta, m);
     }
 
     /// The membership h_i = Π_j M_j^{σ_ij} of rule i from the grades `m` of
@@ -270,6 +268,14 @@ impl TsSystem {
                 "E": matrix_rows(&r.e),
             })).collect::<Vec<_>>(),
         })
+    }
+}
+
+/// M_j^1(θ_j) = (θ_j − θ_j,min)/(θ_j,max − θ_j,min), clipped to [0, 1], for every
+/// premise of `premises`, into `m` (module docs).
+pub fn grades_into(premises: &[Premise], theta: &[f64], m: &mut [f64]) {
+    for ((o, pr), &t) in m.iter_mut().zip(premises).zip(theta) {
+        *o = ((t - pr.min) / (pr.max - pr.min)).clamp(0.0, 1.0);
     }
 }
 

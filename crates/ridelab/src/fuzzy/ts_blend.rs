@@ -23,7 +23,7 @@
 //! plain vertex sum (`TsSystem::rhs`) to round-off (tested in `tests/takagi_sugeno.rs`
 //! against it at random θ inside and outside the sectors).
 
-use super::takagi_sugeno::{Premise, TsSystem, MAX_PREMISES};
+use super::takagi_sugeno::{grades_into, Premise, TsSystem, MAX_PREMISES};
 use nalgebra::DMatrix;
 
 /// One non-zero entry of a term: y[row] += c_S · value · v_block[col].
@@ -46,9 +46,8 @@ struct Term {
 /// E_i against x, u, w), as the sparse multilinear polynomial of the module docs.
 #[derive(Debug, Clone)]
 pub struct VertexBlend {
-    /// Per premise: its lower bound and its width max − min.
-    lower: Vec<f64>,
-    span: Vec<f64>,
+    /// The premises and their sectors (the grades are taken against them).
+    premises: Vec<Premise>,
     rows: usize,
     terms: Vec<Term>,
 }
@@ -120,8 +119,7 @@ impl VertexBlend {
             })
             .collect();
         VertexBlend {
-            lower: premises.iter().map(|pr| pr.min).collect(),
-            span: premises.iter().map(|pr| pr.max - pr.min).collect(),
+            premises: premises.to_vec(),
             rows,
             terms,
         }
@@ -156,9 +154,7 @@ impl VertexBlend {
     /// vector. Allocates nothing.
     pub fn apply(&self, theta: &[f64], v: &[&[f64]], y: &mut [f64]) {
         let mut m = [0.0; MAX_PREMISES];
-        for (((o, &t), &lo), &s) in m.iter_mut().zip(theta).zip(&self.lower).zip(&self.span) {
-            *o = ((t - lo) / s).clamp(0.0, 1.0);
-        }
+        grades_into(&self.premises, theta, &mut m[..self.premises.len()]);
         y.fill(0.0);
         for term in &self.terms {
             let mut c = 1.0;
