@@ -993,6 +993,52 @@ fn sweep_rejects_a_bad_parameter_path() {
     assert!(!out.exists());
 }
 
+/// A sweep value or a compare configuration that its scenario refuses is traced back to
+/// the study file's own key (`parameter[0].values[1]`, `config[1]`), before the
+/// scenario's key and message.
+#[test]
+fn a_run_the_scenario_refuses_names_the_study_key_that_asked_for_it() {
+    let dir = Scratch::new("sweep-origin");
+    let scen = toml_str(&scenario_abs(BUMP_HOLE));
+    let study = dir.write(
+        "sweep.toml",
+        &format!(
+            "schema_version = 1\nscenario = {scen}\n\n[[parameter]]\npath = \"vehicle.body.mass\"\nvalues = [300.0, -1.0]\n"
+        ),
+    );
+    let out = dir.join("out");
+    let o = ridelab(&[
+        "sweep",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let line = one_error_line(&o);
+    assert!(
+        line.contains("sweep.toml: parameter[0].values[1] (run `vehicle.body.mass=-1 (run 1)`)")
+            && line.contains("vehicle.body.mass: must be a finite number > 0"),
+        "{line}"
+    );
+    assert!(!out.exists());
+    let cmp = dir.write(
+        "compare.toml",
+        &compare_study("base").replace("= 9000.0", "= -9000.0"),
+    );
+    let o = ridelab(&[
+        "compare",
+        cmp.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let line = one_error_line(&o);
+    assert!(
+        line.contains("compare.toml: config[1] (run `soft`)")
+            && line.contains("vehicle.corners.wheel.spring.stiffness"),
+        "{line}"
+    );
+    assert!(!out.exists());
+}
+
 // ---- help ---------------------------------------------------------------------------------
 
 #[test]
@@ -1387,6 +1433,36 @@ fn late_failures_are_refused_up_front_with_their_key() {
         line.contains("test.amplitude") && line.contains("allowed"),
         "{line}"
     );
+    // A stroke frequency no damper test resolves (the sample rate then printed as a
+    // 300-digit number), and a damper table whose `preset` was deleted.
+    let spencer = read(&root().join("studies/mr-damper/spencer1997.toml"));
+    for (from, to, needles) in [
+        (
+            "frequency = 2.5",
+            "frequency = 1e300",
+            ["test.frequency: 1e300 Hz", "at most 1e4 Hz"],
+        ),
+        (
+            "preset = \"spencer1997\"",
+            "",
+            [
+                "damper.type: missing field `type`",
+                "or name a damper `preset`",
+            ],
+        ),
+    ] {
+        assert!(spencer.contains(from), "{from}");
+        let f = dir.write("d2.toml", &spencer.replacen(from, to, 1));
+        let o = ridelab(&[
+            "characterize",
+            f.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let line = one_error_line(&o);
+        assert!(needles.iter().all(|n| line.contains(n)), "{line}");
+        assert!(!out.exists());
+    }
     let pid = root().join("studies/active-quarter-car/pid.toml");
     let tune = read(&root().join("studies/active-quarter-car/pid-tune.toml"))
         .replace("\"pid.toml\"", &format!("{:?}", pid.display().to_string()));

@@ -1150,3 +1150,125 @@ fn a_zero_rate_that_makes_statics_singular_is_named() {
         &["0 N/m", "singular"],
     );
 }
+
+/// An anti-roll bar so stiff that the stiffness matrix is singular in double precision
+/// (the mutation sweep's 1e300 N/m) is named by its scenario key.
+#[test]
+fn an_extreme_anti_roll_bar_that_makes_statics_singular_is_named() {
+    let full =
+        std::fs::read_to_string(common::repo_root().join("studies/fullcar-mr-fuzzy/sedan-mr.toml"))
+            .unwrap();
+    let tree = parse_text(&full).unwrap();
+    let base = common::repo_root().join("studies/fullcar-mr-fuzzy");
+    let e = Scenario::from_tree(
+        tree,
+        &base,
+        "arb",
+        &[("vehicle.anti_roll_bar.front".into(), Value::Float(1e300))],
+        0,
+    )
+    .err()
+    .unwrap();
+    let (path, message) = invalid(e);
+    assert_eq!(path, "vehicle.anti_roll_bar.front", "{message}");
+    assert!(
+        message.contains("1e300 N/m") && message.contains("singular"),
+        "{message}"
+    );
+}
+
+/// An unknown key inside a table with a `type` says which type's keys were allowed: a
+/// key of another type usually means a wrong or missing `type`.
+#[test]
+fn an_unknown_key_in_a_tagged_table_says_which_type_was_checked() {
+    rejected_at(
+        &with_profile(
+            r#"profile = { type = "bump", start = 3.0, length = 2.0, height = 0.05, class = "C" }"#,
+        ),
+        "road.profile.class",
+        &[
+            "unknown field `class`",
+            "(the keys of road.profile.type = \"bump\")",
+        ],
+    );
+}
+
+/// A run that cannot step because of an extreme (but allowed) value fails at that
+/// value's key, keeping the integrator's message: a 1e300 N·s/m damper.
+#[test]
+fn a_numerical_failure_names_the_extreme_value_that_caused_it() {
+    let s = common::scenario(&with(
+        "damper = { type = \"linear\", coefficient = 1200.0 }",
+        "damper = { type = \"linear\", coefficient = 1e300 }",
+    ));
+    let (path, message) = invalid(s.run().err().unwrap());
+    assert_eq!(
+        path, "vehicle.corner_defaults.damper.coefficient",
+        "{message}"
+    );
+    assert!(
+        message.contains("1e300 is the most likely cause") && message.contains("integrator:"),
+        "{message}"
+    );
+}
+
+/// Overrides of the study 001 sedan (`studies/fullcar-mr-fuzzy/sedan-mr.toml`), refused
+/// at `key` with every one of `needles` in the message.
+fn sedan_rejected_at(overrides: &[(&str, Value)], key: &str, needles: &[&str]) {
+    let dir = common::repo_root().join("studies/fullcar-mr-fuzzy");
+    let text = std::fs::read_to_string(dir.join("sedan-mr.toml")).unwrap();
+    let o: Vec<(String, Value)> = overrides
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.clone()))
+        .collect();
+    let e = Scenario::from_tree(parse_text(&text).unwrap(), &dir, "sedan", &o, 0)
+        .err()
+        .unwrap();
+    let (path, message) = invalid(e);
+    assert_eq!(path, key, "{message}");
+    for n in needles {
+        assert!(message.contains(n), "{n:?} not in {message:?}");
+    }
+}
+
+/// Issue 9, the wider mutation sample: values that were refused under another key, or
+/// whose solve completed with nonsense, are refused at their own key.
+#[test]
+fn extreme_values_of_the_sedan_are_refused_at_their_own_key() {
+    // One 1e300 N/m spring: the LU factorisation completed and gave negative static tyre
+    // loads elsewhere ("rl.tire.lift_off"); now the span is checked before solving.
+    sedan_rejected_at(
+        &[("vehicle.corners.rr.spring.stiffness", Value::Float(1e300))],
+        "vehicle.corners.rr.spring.stiffness",
+        &["1e300 N/m", "singular in double precision"],
+    );
+    // A 1e300 m wheelbase overflowed the road's range ("road.profile[0].s_max").
+    sedan_rejected_at(
+        &[("vehicle.geometry.b", Value::Float(1e300))],
+        "vehicle.geometry.b",
+        &["allowed: at most 50 m"],
+    );
+}
+
+/// An LQG whose sample time cannot finish is refused at `control.sample_time` before its
+/// filter is designed (the Riccati solve of a filter discretised at 1e-300 s failed with
+/// no key).
+#[test]
+fn an_lqg_sample_time_that_cannot_finish_is_refused_before_the_design() {
+    let text =
+        std::fs::read_to_string(common::repo_root().join("studies/active-quarter-car/lqg.toml"))
+            .unwrap();
+    let tree = parse_text(&text).unwrap();
+    let e = Scenario::from_tree(
+        tree,
+        &common::repo_root().join("studies/active-quarter-car"),
+        "lqg",
+        &[("control.sample_time".into(), Value::Float(1e-300))],
+        0,
+    )
+    .err()
+    .unwrap();
+    let (path, message) = invalid(e);
+    assert_eq!(path, "control.sample_time", "{message}");
+    assert!(message.contains("controller samples"), "{message}");
+}

@@ -549,6 +549,12 @@ fn validation_errors_are_located() {
         ),
         (
             "header = [\"N\", \"P\"]",
+            "header = [\"P\"]",
+            "rule_table.header",
+            "and the table needs each exactly once; missing: N",
+        ),
+        (
+            "header = [\"N\", \"P\"]",
             "header = [\"N\", \"N\"]",
             "rule_table.header[1]",
             "appears twice",

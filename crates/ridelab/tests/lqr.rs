@@ -155,7 +155,15 @@ fn bad_lqr_weights_are_located() {
     assert!(err("\"wheel.travel\" = 1.0e4", "\"wheel.speed\" = 1.0")
         .contains("design.lqr.outputs.wheel.speed: unknown output channel"));
     // No input weight and no output that depends on the force: R is singular.
-    assert!(err("outputs = { \"body.heave_acc\" = 1.0, \"wheel.travel\" = 1.0e4, \"wheel.tire_force\" = 1.0e-6 }\ninput_weight = 1.0e-6", "outputs = { \"wheel.travel\" = 1.0e4 }\ninput_weight = 0.0").contains("positive definite"));
+    assert!(err("outputs = { \"body.heave_acc\" = 1.0, \"wheel.travel\" = 1.0e4, \"wheel.tire_force\" = 1.0e-6 }\ninput_weight = 1.0e-6", "outputs = { \"wheel.travel\" = 1.0e4 }\ninput_weight = 0.0").contains("design.lqr.input_weight: is 0, and the output weights leave R"));
+    // Weights spanning more decades than a Riccati solve can hold: the extreme one is
+    // named, with the span.
+    let wide = err("\"wheel.travel\" = 1.0e4", "\"wheel.travel\" = 1.0e300");
+    assert!(
+        wide.contains("design.lqr.outputs.wheel.travel: ")
+            && wide.contains("the weights span 1e-6 (design.lqr.input_weight) to 1e300"),
+        "{wide}"
+    );
     assert!(err("[design.lqr]", "[design.nope]").contains("design"));
     // An actuator-free car cannot take an LQR.
     let no_act = base.replace(
@@ -560,6 +568,13 @@ fn bad_lqg_input_is_located() {
         scenario_err(&base.replace("\"body.heave_acc\" = 0.05", "\"body.heave_acc\" = -1.0"))
             .to_string()
             .contains("design.lqg.measured.body.heave_acc: must be a finite number > 0")
+    );
+    // σ = 1e300 overflows the noise intensity σ²·T_s (the filter's estimate became NaN).
+    let huge = scenario_err(&base.replace("\"wheel.travel\" = 0.001", "\"wheel.travel\" = 1e300"))
+        .to_string();
+    assert!(
+        huge.contains("design.lqg.measured.wheel.travel: σ = 1e300") && huge.contains("= inf"),
+        "{huge}"
     );
     let no_filter = base
         .replace("[design.lqg]", "[ignored]")

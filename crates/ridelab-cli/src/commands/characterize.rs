@@ -7,7 +7,9 @@ use crate::output::{csv, num, OutDir, Staging};
 use crate::report::{render_html, Block, PlotSpec, Series};
 use ridelab::analysis::{characterize, Loop, SineTest};
 use ridelab::scenario::schema::DamperSpec;
-use ridelab::scenario::{build, deserialize_located, expand_damper_table, read_tree};
+use ridelab::scenario::{
+    build, deserialize_located, deserialize_located_at, expand_damper_table, read_tree,
+};
 use ridelab::sim::{Dopri5Settings, Method};
 use serde::Deserialize;
 use std::path::Path;
@@ -71,8 +73,7 @@ pub fn cmd(file: &Path, out: &OutDir) -> CliResult<()> {
         )));
     }
     expand_damper_table(&mut spec.damper, "damper").map_err(err)?;
-    let dspec: DamperSpec =
-        deserialize_located(spec.damper.clone()).map_err(|e| err(e.within("damper")))?;
+    let dspec: DamperSpec = deserialize_located_at(spec.damper.clone(), "damper").map_err(err)?;
     let damper = build::damper(&dspec, "damper").map_err(err)?;
     let unit = damper.command_unit().map_or("", |u| u.symbol());
     let t = &spec.test;
@@ -82,6 +83,8 @@ pub fn cmd(file: &Path, out: &OutDir) -> CliResult<()> {
         cycles: t.cycles.unwrap_or(3.0),
         sample_rate: t.sample_rate.unwrap_or(200.0 * t.frequency),
     };
+    // Before the settings: the default max_step is 1/(50 f).
+    test.check(&t.commands).map_err(err)?;
     // Reference-grade defaults: the loops are compared with other tools.
     let sim = spec.simulation.as_ref();
     let d = Dopri5Settings {

@@ -32,23 +32,27 @@ pub(crate) fn vehicle_study(
     Ok(ridelab::ts::study::is_vehicle_study(&tree).then_some((f, tree)))
 }
 
-/// The file's name (for messages) and its parsed study spec, with the overrides applied.
-pub(crate) fn parse_file(file: &Path, sets: &Overrides) -> CliResult<(String, TsStudySpec)> {
+/// The file's name (for messages), its parsed study spec and its tree, with the overrides
+/// applied (the tree is where a failed run looks for its likely cause).
+pub(crate) fn parse_file(
+    file: &Path,
+    sets: &Overrides,
+) -> CliResult<(String, TsStudySpec, toml::Value)> {
     let f = file.display().to_string();
     let err = |e: ridelab::Error| CliError::new(&f, e);
     let mut tree = read_tree(file).map_err(err)?;
     for (path, value) in sets {
         ridelab::scenario::path::set(&mut tree, path, value.clone()).map_err(err)?;
     }
-    let spec = parse(tree).map_err(err)?;
-    Ok((f, spec))
+    let spec = parse(tree.clone()).map_err(err)?;
+    Ok((f, spec, tree))
 }
 
 pub fn build(file: &Path, out: &OutDir, sets: &Overrides) -> CliResult<()> {
     if let Some((f, tree)) = vehicle_study(file, sets)? {
         return super::ts_vehicle::build(&f, file, tree, out);
     }
-    let (f, spec) = parse_file(file, sets)?;
+    let (f, spec, _) = parse_file(file, sets)?;
     let err = |e: ridelab::Error| CliError::new(&f, e);
     let model = spec.affine_model().map_err(err)?;
     let ts = build_ts(&model).map_err(err)?;
@@ -307,8 +311,8 @@ pub fn validate(file: &Path, out: &OutDir, sets: &Overrides) -> CliResult<()> {
     if let Some((f, tree)) = vehicle_study(file, sets)? {
         return super::ts_vehicle::validate(&f, file, tree, out);
     }
-    let (f, spec) = parse_file(file, sets)?;
-    super::ts_affine::validate(&f, &spec, out)
+    let (f, spec, tree) = parse_file(file, sets)?;
+    super::ts_affine::validate(&f, &spec, &tree, out)
 }
 
 pub use super::ts_synthesize::synthesize;

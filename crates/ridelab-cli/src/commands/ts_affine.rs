@@ -37,7 +37,8 @@ fn states_figure(title: &str, t: &[f64], names: &[String], runs: &[(&str, &[Vec<
     }
 }
 
-pub fn validate(f: &str, spec: &TsStudySpec, out: &OutDir) -> CliResult<()> {
+/// `tree` is the study file's tree, where a failed run looks for its likely cause.
+pub fn validate(f: &str, spec: &TsStudySpec, tree: &toml::Value, out: &OutDir) -> CliResult<()> {
     let err = |e: Error| CliError::new(f, e);
     let model = spec.affine_model().map_err(err)?;
     let ts = build_ts(&model).map_err(err)?;
@@ -50,7 +51,8 @@ pub fn validate(f: &str, spec: &TsStudySpec, out: &OutDir) -> CliResult<()> {
         spec.description.clone().unwrap_or_default(),
     )];
     for (case, x0) in &tests {
-        let run = validate_affine(&model, &ts, x0, v.duration, v.output_rate).map_err(err)?;
+        let run = validate_affine(&model, &ts, x0, v.duration, v.output_rate)
+            .map_err(|e| err(ridelab::scenario::suspect::likely_cause(e, &[tree])))?;
         outputs.add(&stage, case, &run)?;
         let fig = states_figure(
             &format!("{case}: nonlinear and T-S models"),

@@ -17,7 +17,7 @@ pub fn synthesize(file: &Path, out: &OutDir, sets: &Overrides) -> CliResult<()> 
         let study = VehicleTsStudy::load(tree, file).map_err(|e| CliError::new(&f, e))?;
         return vehicle(&f, &study, out);
     }
-    let (f, spec) = parse_file(file, sets)?;
+    let (f, spec, _) = parse_file(file, sets)?;
     super::ts_affine::synthesize(&f, &spec, out)
 }
 

@@ -3,6 +3,7 @@
 use crate::control::Passive;
 use crate::element::{DamperElement, ElementInput};
 use crate::error::{require_positive, Error, Result};
+use crate::number::format as fmt;
 use crate::sim::{Channel, Method, Plant, RunSettings, Runner, SolverStats};
 use std::f64::consts::PI;
 
@@ -83,6 +84,83 @@ impl Plant for StrokePlant<'_> {
     }
 }
 
+impl SineTest {
+    /// Checks the test before anything is built from it (the default `max_step` is
+    /// 1/(50 f)): every value positive, and sizes a test can resolve and finish.
+    pub fn check(&self, commands: &[f64]) -> Result<()> {
+        let test = self;
+        require_positive("test.frequency", test.frequency)?;
+        require_positive("test.amplitude", test.amplitude)?;
+        require_positive("test.cycles", test.cycles)?;
+        require_positive("test.sample_rate", test.sample_rate)?;
+        // Sizes a test can resolve and finish: the equivalent damping divides by A², so an
+        // amplitude of 1e-300 m wrote "inf"; and every sample is held in memory.
+        if !(1e-9..=10.0).contains(&test.amplitude) {
+            return Err(Error::invalid(
+                "test.amplitude",
+                format!("{} m; allowed: 1e-9 to 10 m", fmt(test.amplitude)),
+            ));
+        }
+        // A stroke faster than 10 kHz resolves no damper physics (MR fluid responds in
+        // milliseconds); the bound keeps `sample_rate >= 20 f` a number a user can give.
+        if test.frequency > 1e4 {
+            return Err(Error::invalid(
+                "test.frequency",
+                format!(
+                    "{} Hz; allowed: above 0 and at most 1e4 Hz",
+                    fmt(test.frequency)
+                ),
+            ));
+        }
+        let samples = test.cycles / test.frequency * test.sample_rate;
+        if samples > 1e7 || test.cycles > 1e5 {
+            // Named: the cycles when there are too many of them or the sampling is
+            // ordinary (at most 1e4 per cycle), else the sample rate.
+            let key = if test.cycles > 1e5 || test.sample_rate / test.frequency <= 1e4 {
+                "test.cycles"
+            } else {
+                "test.sample_rate"
+            };
+            return Err(Error::invalid(
+            key,
+            format!(
+                "{} cycles at {} Hz sampled at {} Hz is {} samples per command level; allowed: at most 1e7 samples and 1e5 cycles",
+                fmt(test.cycles),
+                fmt(test.frequency),
+                fmt(test.sample_rate),
+                fmt(samples)
+            ),
+        ));
+        }
+        if test.cycles < 1.0 {
+            return Err(Error::invalid(
+                "test.cycles",
+                format!(
+                    "must be at least 1 (the summary is of the last full cycle), got {}",
+                    test.cycles
+                ),
+            ));
+        }
+        if test.sample_rate < 20.0 * test.frequency {
+            return Err(Error::invalid(
+                "test.sample_rate",
+                format!(
+                    "must be at least 20 samples per cycle of test.frequency ({} Hz), got {}",
+                    fmt(20.0 * test.frequency),
+                    fmt(test.sample_rate)
+                ),
+            ));
+        }
+        if commands.is_empty() {
+            return Err(Error::invalid(
+                "test.commands",
+                "needs at least one command level",
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// Runs the test at each command level from rest (zero internal states, the coil state
 /// at the commanded level, per OUTPUTS.md) and returns every sample.
 pub fn characterize(
@@ -91,53 +169,7 @@ pub fn characterize(
     commands: &[f64],
     method: Method,
 ) -> Result<Vec<Loop>> {
-    require_positive("test.frequency", test.frequency)?;
-    require_positive("test.amplitude", test.amplitude)?;
-    require_positive("test.cycles", test.cycles)?;
-    require_positive("test.sample_rate", test.sample_rate)?;
-    // Sizes a test can resolve and finish: the equivalent damping divides by A², so an
-    // amplitude of 1e-300 m wrote "inf"; and every sample is held in memory.
-    if !(1e-9..=10.0).contains(&test.amplitude) {
-        return Err(Error::invalid(
-            "test.amplitude",
-            format!("{} m; allowed: 1e-9 to 10 m", test.amplitude),
-        ));
-    }
-    let samples = test.cycles / test.frequency * test.sample_rate;
-    if samples > 1e7 || test.cycles > 1e5 {
-        return Err(Error::invalid(
-            "test",
-            format!(
-                "{} cycles at {} Hz sampled at {} Hz is {samples:.3e} samples per command level; allowed: at most 1e7 samples and 1e5 cycles",
-                test.cycles, test.frequency, test.sample_rate
-            ),
-        ));
-    }
-    if test.cycles < 1.0 {
-        return Err(Error::invalid(
-            "test.cycles",
-            format!(
-                "must be at least 1 (the summary is of the last full cycle), got {}",
-                test.cycles
-            ),
-        ));
-    }
-    if test.sample_rate < 20.0 * test.frequency {
-        return Err(Error::invalid(
-            "test.sample_rate",
-            format!(
-                "must be at least 20 samples per cycle ({} Hz), got {}",
-                20.0 * test.frequency,
-                test.sample_rate
-            ),
-        ));
-    }
-    if commands.is_empty() {
-        return Err(Error::invalid(
-            "test.commands",
-            "needs at least one command level",
-        ));
-    }
+    test.check(commands)?;
     let n = damper.n_states();
     let range = damper.command_range();
     let mut out = Vec::new();
@@ -219,4 +251,45 @@ pub fn characterize(
         });
     }
     Ok(out)
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    fn key_of(t: SineTest) -> String {
+        match t.check(&[0.0]) {
+            Err(Error::Invalid { path, .. }) => path,
+            other => panic!("accepted or not Invalid: {other:?}"),
+        }
+    }
+
+    /// Each size a test cannot resolve or finish is refused at the key to change.
+    #[test]
+    fn a_test_too_large_is_refused_at_the_key_to_change() {
+        let ok = SineTest {
+            frequency: 2.5,
+            amplitude: 0.015,
+            cycles: 3.0,
+            sample_rate: 500.0,
+        };
+        assert!(ok.check(&[0.0]).is_ok());
+        let with = |f: fn(&mut SineTest)| {
+            let mut t = ok;
+            f(&mut t);
+            key_of(t)
+        };
+        assert_eq!(with(|t| t.frequency = f64::INFINITY), "test.frequency");
+        assert_eq!(with(|t| t.frequency = 1e300), "test.frequency");
+        assert_eq!(with(|t| t.sample_rate = 1e300), "test.sample_rate");
+        assert_eq!(with(|t| t.cycles = 1e6), "test.cycles");
+        // 1e5 cycles at 200 samples each (2e7): the cycles, not the (ordinary) sampling.
+        assert_eq!(with(|t| t.cycles = 1e5), "test.cycles");
+        assert_eq!(with(|t| t.sample_rate = 10.0), "test.sample_rate");
+        assert_eq!(with(|t| t.amplitude = 1e-300), "test.amplitude");
+        assert!(
+            matches!(ok.check(&[]), Err(Error::Invalid { path, .. }) if path == "test.commands")
+        );
+    }
 }

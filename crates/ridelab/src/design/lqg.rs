@@ -74,6 +74,19 @@ pub fn design_lqg(
     for (name, sd) in measured {
         let at = format!("{path}.measured.{name}");
         crate::error::require_positive(&at, *sd)?;
+        // The filter works with the intensity σ² T_s: it must be a normal number (σ =
+        // 1e300 overflowed it to inf and the estimate to NaN).
+        let intensity = sd * sd * sample_time;
+        if !intensity.is_normal() {
+            return Err(Error::invalid(
+                &at,
+                format!(
+                    "σ = {} (in the channel's unit) gives a noise intensity σ²·T_s = {}; allowed: σ with σ²·T_s a finite nonzero number (about 1e-150 to 1e150)",
+                    crate::number::format(*sd),
+                    crate::number::format(intensity)
+                ),
+            ));
+        }
         let r = lin.outputs.iter().position(|o| o == name).ok_or_else(|| {
             Error::invalid(
                 &at,

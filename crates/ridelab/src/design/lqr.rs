@@ -97,8 +97,35 @@ pub fn design_lqr(model: &VehicleModel, w: &LqrWeights, path: &str) -> Result<Lq
         })?;
         q[(s, s)] += wt;
     }
+    // R must be positive definite (u = −R⁻¹(Bᵀ P + Nᵀ) x): with ρ = 0 only output weights
+    // on channels that feed the force through (D ≠ 0) make it so, and rarely for every
+    // actuator.
+    let r_eig = r.clone().symmetric_eigen().eigenvalues;
+    let (r_min, r_max) = r_eig.iter().fold((f64::INFINITY, 0.0_f64), |(lo, hi), &e| {
+        (lo.min(e), hi.max(e))
+    });
+    if !(r_min > 1e-12 * r_max && r_min > 0.0) {
+        // Weights spanning too many decades make R singular in double precision (a
+        // 1e300 weight on an acceleration beside ρ = 1e-6): name the extreme one.
+        if let Some((key, span)) = widest_weight(w, path) {
+            return Err(Error::invalid(
+                key,
+                format!("R (the weight on the {nu} actuator forces) is singular in double precision; {span}"),
+            ));
+        }
+        return Err(Error::invalid(
+            format!("{path}.input_weight"),
+            format!(
+                "is {}, and the output weights leave R (the weight on the {nu} actuator forces) singular where the Riccati solution needs it positive definite; allowed: > 0",
+                crate::number::format(w.input)
+            ),
+        ));
+    }
     let solution = care(&lin.a, &b, &q, &r, &n).map_err(|e| match e {
-        Error::Linalg(m) => Error::invalid(path, m),
+        Error::Linalg(m) => match widest_weight(w, path) {
+            Some((key, span)) => Error::invalid(key, format!("{m}; {span}")),
+            None => Error::invalid(path, m),
+        },
         other => other,
     })?;
     Ok(LqrDesign {
@@ -111,4 +138,51 @@ pub fn design_lqr(model: &VehicleModel, w: &LqrWeights, path: &str) -> Result<Lq
         n,
         solution,
     })
+}
+
+/// When a Riccati solve fails on weights spanning more than 1e12 (e.g. one output weight
+/// of 1e300 beside ρ = 1e-6), the weight farthest (in decades) from the median of all
+/// nonzero weights, and a sentence giving the span; `None` for a narrower span, where
+/// the failure is the model's (not stabilisable or not detectable).
+fn widest_weight(w: &LqrWeights, path: &str) -> Option<(String, String)> {
+    let mut all: Vec<(String, f64)> = Vec::new();
+    if w.input > 0.0 {
+        all.push((format!("{path}.input_weight"), w.input));
+    }
+    all.extend(
+        w.outputs
+            .iter()
+            .map(|(k, &v)| (format!("{path}.outputs.{k}"), v)),
+    );
+    all.extend(
+        w.states
+            .iter()
+            .map(|(k, &v)| (format!("{path}.states.{k}"), v)),
+    );
+    all.retain(|(_, v)| *v > 0.0);
+    let lo = all.iter().min_by(|a, b| a.1.total_cmp(&b.1))?;
+    let hi = all.iter().max_by(|a, b| a.1.total_cmp(&b.1))?;
+    if hi.1 / lo.1 <= 1e12 {
+        return None;
+    }
+    let mut logs: Vec<f64> = all.iter().map(|(_, v)| v.log10()).collect();
+    logs.sort_by(f64::total_cmp);
+    let median = logs[logs.len() / 2];
+    let far = all.iter().max_by(|a, b| {
+        (a.1.log10() - median)
+            .abs()
+            .total_cmp(&(b.1.log10() - median).abs())
+    })?;
+    let f = crate::number::format;
+    Some((
+        far.0.clone(),
+        format!(
+            "the weights span {} ({}) to {} ({}), too wide for a Riccati solve in double precision; allowed: weights within 1e12 of each other (rescale or drop {})",
+            f(lo.1),
+            lo.0,
+            f(hi.1),
+            hi.0,
+            far.0
+        ),
+    ))
 }

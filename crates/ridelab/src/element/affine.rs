@@ -15,13 +15,16 @@ impl Affine {
     pub fn require_over(&self, path: &str, coil: &super::Coil, strict: bool) -> crate::Result<()> {
         crate::error::require_finite(&format!("{path}.a"), self.a)?;
         crate::error::require_finite(&format!("{path}.b"), self.b)?;
-        for u in [coil.min, coil.max] {
+        for (u, end) in [(coil.min, "command_min"), (coil.max, "command_max")] {
             let v = self.at(u);
             if v.is_nan() || v < 0.0 || (strict && v <= 0.0) {
+                let f = crate::number::format;
                 return Err(crate::Error::invalid(
                     path,
                     format!(
-                        "a + b·u = {v} at u = {u} {}: must be {} over the command range",
+                        "a + b·u = {} at u = {} {} (the damper's {end}): must be {} over the command range",
+                        f(v),
+                        f(u),
                         coil.unit.symbol(),
                         if strict { "> 0" } else { ">= 0" }
                     ),

@@ -28,25 +28,11 @@ impl AffineParams {
     /// An affine parameter that must stay ≥ 0 (or > 0 with `strict`) over the command
     /// range of `coil`.
     pub fn over(&self, path: &str, coil: &Coil, strict: bool) -> Result<Affine> {
-        require_finite(&format!("{path}.a"), self.a)?;
-        require_finite(&format!("{path}.b"), self.b)?;
         let p = Affine {
             a: self.a,
             b: self.b,
         };
-        for u in [coil.min, coil.max] {
-            let v = p.at(u);
-            if v < 0.0 || (strict && v <= 0.0) {
-                return Err(Error::invalid(
-                    path,
-                    format!(
-                        "a + b·u = {v} at u = {u} {}: must be {} over the command range",
-                        coil.unit.symbol(),
-                        if strict { "> 0" } else { ">= 0" }
-                    ),
-                ));
-            }
-        }
+        p.require_over(path, coil, strict)?;
         Ok(p)
     }
 }

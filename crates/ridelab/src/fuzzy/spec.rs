@@ -296,18 +296,6 @@ fn table_rules(t: &RuleTableSpec, inputs: &[Variable], outputs: &[Variable]) -> 
         )
     })?;
     let (rv, cv, ov) = (&inputs[r], &inputs[c], &outputs[o]);
-    if t.header.len() != cv.terms.len() {
-        return Err(Error::invalid(
-            "rule_table.header",
-            format!(
-                "has {} column terms; input `{}` has {} terms ({}) and the table needs each exactly once",
-                t.header.len(),
-                cv.name,
-                cv.terms.len(),
-                cv.term_list()
-            ),
-        ));
-    }
     let mut cols = Vec::with_capacity(t.header.len());
     let mut seen = BTreeSet::new();
     for (j, name) in t.header.iter().enumerate() {
@@ -332,6 +320,25 @@ fn table_rules(t: &RuleTableSpec, inputs: &[Variable], outputs: &[Variable]) -> 
             ));
         }
         cols.push(k);
+    }
+    // Every header term is known and distinct (above), so a short header misses terms:
+    // name them (a term deleted from `inputs` shows up above as an unknown header term).
+    if t.header.len() != cv.terms.len() {
+        let missing: Vec<&str> = (0..cv.terms.len())
+            .filter(|k| !seen.contains(k))
+            .map(|k| cv.terms[k].name.as_str())
+            .collect();
+        return Err(Error::invalid(
+            "rule_table.header",
+            format!(
+                "has {} column terms; input `{}` has {} terms ({}) and the table needs each exactly once; missing: {}",
+                t.header.len(),
+                cv.name,
+                cv.terms.len(),
+                cv.term_list(),
+                missing.join(", ")
+            ),
+        ));
     }
     for row in t.cells.keys() {
         if rv.term_index(row).is_none() {

@@ -74,6 +74,35 @@ pub struct ValidationSpec {
     pub output_rate: f64,
 }
 
+impl ValidationSpec {
+    /// A positive duration ≤ 10⁴ s and between 10 and 10⁷ samples, each named by its key
+    /// (the rate when the samples are out of range).
+    pub fn check(&self) -> Result<()> {
+        require_positive("validation.duration", self.duration)?;
+        require_positive("validation.output_rate", self.output_rate)?;
+        let f = crate::number::format;
+        if self.duration > 1e4 {
+            return Err(Error::invalid(
+                "validation.duration",
+                format!("{} s; allowed: at most 10000 s", f(self.duration)),
+            ));
+        }
+        let samples = self.duration * self.output_rate;
+        if !(10.0..=1e7).contains(&samples) {
+            return Err(Error::invalid(
+                "validation.output_rate",
+                format!(
+                    "{} Hz gives {} samples over the {} s; allowed: 10 to 10⁷",
+                    f(self.output_rate),
+                    f(samples.round()),
+                    f(self.duration)
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
 fn default_duration() -> f64 {
     5.0
 }
@@ -174,20 +203,7 @@ impl TsStudySpec {
 
     /// `[validation]`: a positive duration ≤ 10⁴ s and between 10 and 10⁷ samples.
     pub fn check_validation(&self) -> Result<()> {
-        let v = &self.validation;
-        require_positive("validation.duration", v.duration)?;
-        require_positive("validation.output_rate", v.output_rate)?;
-        if v.duration > 1e4 {
-            return Err(Error::invalid("validation.duration", "at most 10000 s"));
-        }
-        let samples = v.duration * v.output_rate;
-        if !(10.0..=1e7).contains(&samples) {
-            return Err(Error::invalid(
-                "validation.output_rate",
-                format!("gives {samples:.0} samples over the duration; allowed: 10 to 10⁷"),
-            ));
-        }
-        Ok(())
+        self.validation.check()
     }
 }
 

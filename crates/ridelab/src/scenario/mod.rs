@@ -13,6 +13,7 @@ pub mod path;
 pub mod presets;
 pub mod schema;
 pub mod set;
+pub mod suspect;
 
 pub use designs::lqr_design;
 
@@ -233,6 +234,13 @@ pub fn deserialize_located<T: serde::de::DeserializeOwned>(v: Value) -> Result<T
     typed(v, "", &[])
 }
 
+/// [`deserialize_located`] of a table found at key `prefix` (e.g. `damper`): errors
+/// name `prefix.KEY`, and a damper or vehicle missing its `type` or `topology` is told
+/// it could name a preset instead.
+pub fn deserialize_located_at<T: serde::de::DeserializeOwned>(v: Value, prefix: &str) -> Result<T> {
+    typed(v, prefix, &[])
+}
+
 /// What a table missing its `topology` (a vehicle) or `type` (a damper) could have
 /// named instead: a preset, which supplies it (a deleted `preset` shows up as the missing
 /// field it used to supply).
@@ -254,6 +262,23 @@ fn preset_hint(path: &str, raw: &str) -> String {
     } else {
         String::new()
     }
+}
+
+/// For an unknown field inside a table with a `type` tag, the table's path and its type,
+/// which the message names (` (the keys of control.type = "constant")`): a key that belongs to
+/// another type usually means the `type` is missing or wrong (a sweep's `set.control`
+/// without its `type` keeps the scenario's).
+fn type_of_parent(tree: &Value, path: &str, raw: &str) -> Option<(String, String)> {
+    if !raw.starts_with("unknown field `") {
+        return None;
+    }
+    let (parent, _) = path.rsplit_once('.')?;
+    let t = path::get(tree, parent)
+        .ok()
+        .flatten()?
+        .get("type")?
+        .as_str()?;
+    Some((parent.to_string(), t.to_string()))
 }
 
 /// Turns a serde message into one line that says what is allowed, in user terms.
@@ -312,13 +337,26 @@ fn typed<T: serde::de::DeserializeOwned>(
                 };
             }
         }
+        let tag = type_of_parent(&original, &p, &raw).map(|(parent, t)| {
+            let parent = rename(&parent, renames);
+            let parent = if prefix.is_empty() {
+                parent
+            } else {
+                format!("{prefix}.{parent}")
+            };
+            format!(" (the keys of {parent}.type = \"{t}\")")
+        });
+        let tag = tag.unwrap_or_default();
         let p = rename(&p, renames);
         let full = match (prefix.is_empty(), p.is_empty()) {
             (true, _) => p,
             (false, true) => prefix.to_string(),
             (false, false) => format!("{prefix}.{p}"),
         };
-        Error::invalid(full.clone(), tidy_message(&raw) + &preset_hint(&full, &raw))
+        Error::invalid(
+            full.clone(),
+            tidy_message(&raw) + &tag + &preset_hint(&full, &raw),
+        )
     })
 }
 
@@ -598,6 +636,12 @@ impl Scenario {
         if let Some(b) = spec.output.max_bytes {
             crate::error::require_positive("output.max_bytes", b)?;
         }
+        // The sample count before the design: an LQG filter discretised at a 1e-300 s
+        // sample time failed in its Riccati solve, naming no key.
+        if let Some(ts) = spec.control.sample_time() {
+            crate::sim::runner::controller_samples(ts, settings.duration)
+                .map_err(|e| e.within("control"))?;
+        }
         let design = designs::controller_design(&spec, &model)?;
         // Build and bind the controller once now, so that bad input (unknown channels,
         // command counts) fails before any run.
@@ -673,7 +717,8 @@ impl Scenario {
     pub fn run_with_report(&self) -> Result<(Recording, Vec<(String, f64)>)> {
         self.recorded_samples()?;
         let mut c = self.controller()?;
-        let rec = Runner::run(&self.model, c.as_mut(), &self.settings)?;
+        let rec = Runner::run(&self.model, c.as_mut(), &self.settings)
+            .map_err(|e| suspect::likely_cause(e, &[&self.tree]))?;
         Ok((rec, c.report()))
     }
 
@@ -682,7 +727,8 @@ impl Scenario {
     /// reports.
     pub fn run_into(&self, sink: &mut dyn SampleSink) -> Result<(SolverStats, Vec<(String, f64)>)> {
         let mut c = self.controller()?;
-        let stats = Runner::run_into(&self.model, c.as_mut(), &self.settings, sink)?;
+        let stats = Runner::run_into(&self.model, c.as_mut(), &self.settings, sink)
+            .map_err(|e| suspect::likely_cause(e, &[&self.tree]))?;
         Ok((stats, c.report()))
     }
 

@@ -500,6 +500,24 @@ pub enum ControlSpec {
     },
 }
 
+impl ControlSpec {
+    /// The controller's sample time (s) as written, for the checks that must come before
+    /// its design (an LQG's filter is discretised at it); `None` for the passive car.
+    pub fn sample_time(&self) -> Option<f64> {
+        match self {
+            ControlSpec::Passive {} => None,
+            ControlSpec::OpenLoop { sample_time, .. }
+            | ControlSpec::Constant { sample_time, .. }
+            | ControlSpec::Pid { sample_time, .. }
+            | ControlSpec::Nn { sample_time, .. }
+            | ControlSpec::Lqg { sample_time, .. }
+            | ControlSpec::Mpc { sample_time, .. }
+            | ControlSpec::Lqr { sample_time }
+            | ControlSpec::SemiActive { sample_time, .. } => Some(*sample_time),
+        }
+    }
+}
+
 /// Desired-force laws (control/force_laws.rs, control/fuzzy_law.rs).
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]

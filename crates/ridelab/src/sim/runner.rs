@@ -609,7 +609,10 @@ pub fn controller_samples(sample_time: f64, duration: f64) -> Result<u64> {
         return Err(Error::invalid(
             "sample_time",
             format!(
-                "{sample_time} s over {duration} s is {n:.3e} controller samples; allowed: at most {MAX_CONTROLLER_SAMPLES:.0e} (raise the sample time or shorten the run)"
+                "{} s over {} s is {} controller samples; allowed: at most 1e8 (raise the sample time or shorten the run)",
+                crate::number::format(sample_time),
+                crate::number::format(duration),
+                crate::number::format(n)
             ),
         ));
     }

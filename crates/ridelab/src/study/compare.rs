@@ -118,10 +118,12 @@ impl ComparePlan {
         let plans = spec
             .config
             .iter()
-            .map(|c| RunPlan {
+            .enumerate()
+            .map(|(i, c)| RunPlan {
                 label: c.name.clone(),
                 scenario: super::beside(file, &c.scenario),
                 overrides: c.set.iter().map(|(k, v)| (k.clone(), v.clone())).collect(),
+                origin: Some((file.to_path_buf(), format!("config[{i}]"))),
             })
             .collect();
         Ok(Self {

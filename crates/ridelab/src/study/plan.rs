@@ -12,12 +12,26 @@ pub struct RunPlan {
     pub label: String,
     pub scenario: PathBuf,
     pub overrides: Vec<(String, toml::Value)>,
+    /// Where the study file asks for this run: the study file and its keys (e.g.
+    /// `parameter[0].factors[3]`, `config[2]`), so that a run the scenario refuses is
+    /// traced back to the line the user wrote. `None` for a plan made in code.
+    pub origin: Option<(PathBuf, String)>,
 }
 
 impl RunPlan {
-    /// Where errors of this run are located: `FILE (run `label`)`.
+    /// Where errors of this run are located: `SCENARIO (run `label`)`, preceded by the
+    /// study file and its keys when the run comes from one
+    /// (`STUDY: parameter[0].factors[3] (run `label`): SCENARIO`).
     fn place(&self) -> String {
-        format!("{} (run `{}`)", self.scenario.display(), self.label)
+        match &self.origin {
+            Some((study, keys)) => format!(
+                "{}: {keys} (run `{}`): {}",
+                study.display(),
+                self.label,
+                self.scenario.display()
+            ),
+            None => format!("{} (run `{}`)", self.scenario.display(), self.label),
+        }
     }
 
     /// Reads, expands and validates the run's scenario. Every run uses random stream 0

@@ -84,6 +84,9 @@ pub struct Axis {
     pub path: String,
     pub values: Vec<f64>,
     pub base: Option<f64>,
+    /// The sweep file's key that lists the values: `parameter[k].values` or
+    /// `parameter[k].factors` (value `j` is at `KEY[j]`).
+    pub key: String,
 }
 
 /// A validated sweep, ready to run.
@@ -184,6 +187,7 @@ impl SweepPlan {
                 path: p.path.clone(),
                 values,
                 base,
+                key: format!("{at}.{key}"),
             });
         }
         for (i, m) in spec.plots.iter().flat_map(|p| p.mark.iter()).enumerate() {
@@ -204,17 +208,18 @@ impl SweepPlan {
                 return Err(err(format!("{at}.label"), "must not be empty".into()));
             }
         }
-        let mut rows: Vec<Vec<(usize, f64)>> = Vec::new();
+        // Per run: the (axis, value index) pairs it sets.
+        let mut picks: Vec<Vec<(usize, usize)>> = Vec::new();
         match spec.mode.as_deref().unwrap_or("grid") {
             "grid" => {
-                rows.push(Vec::new());
+                picks.push(Vec::new());
                 for (k, a) in axes.iter().enumerate() {
-                    rows = rows
+                    picks = picks
                         .into_iter()
                         .flat_map(|r| {
-                            a.values.iter().map(move |v| {
+                            (0..a.values.len()).map(move |j| {
                                 let mut r2 = r.clone();
-                                r2.push((k, *v));
+                                r2.push((k, j));
                                 r2
                             })
                         })
@@ -223,8 +228,8 @@ impl SweepPlan {
             }
             "one-at-a-time" => {
                 for (k, a) in axes.iter().enumerate() {
-                    for v in &a.values {
-                        rows.push(vec![(k, *v)]);
+                    for j in 0..a.values.len() {
+                        picks.push(vec![(k, j)]);
                     }
                 }
             }
@@ -235,16 +240,28 @@ impl SweepPlan {
                 ))
             }
         }
+        let rows: Vec<Vec<(usize, f64)>> = picks
+            .iter()
+            .map(|r| r.iter().map(|&(k, j)| (k, axes[k].values[j])).collect())
+            .collect();
         let plans = rows
             .iter()
+            .zip(&picks)
             .enumerate()
-            .map(|(i, r)| RunPlan {
+            .map(|(i, (r, pick))| RunPlan {
                 label: r
                     .iter()
                     .map(|(k, v)| format!("{}={}", axes[*k].path, format_number(*v)))
                     .collect::<Vec<_>>()
                     .join(", ")
                     + &format!(" (run {i})"),
+                origin: Some((
+                    file.to_path_buf(),
+                    pick.iter()
+                        .map(|&(k, j)| format!("{}[{j}]", axes[k].key))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                )),
                 scenario: scen.clone(),
                 overrides: spec
                     .set

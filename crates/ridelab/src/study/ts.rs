@@ -21,6 +21,9 @@ pub enum TsStudy {
     Affine {
         spec: Box<TsStudySpec>,
         system: TsSystem,
+        /// The study tree as read (overrides applied), where a failed validation run
+        /// looks for its likely cause ([`crate::scenario::suspect`]).
+        tree: Box<toml::Value>,
     },
 }
 
@@ -75,12 +78,13 @@ impl TsStudy {
                 VehicleTsStudy::load(tree, file).map_err(|e| e.in_file(&f))?,
             )));
         }
-        let spec = parse(tree).map_err(|e| e.in_file(&f))?;
+        let spec = parse(tree.clone()).map_err(|e| e.in_file(&f))?;
         let model = spec.affine_model().map_err(|e| e.in_file(&f))?;
         let system = build(&model).map_err(|e| e.in_file(&f))?;
         Ok(Self::Affine {
             spec: Box::new(spec),
             system,
+            tree: Box::new(tree),
         })
     }
 
@@ -111,12 +115,13 @@ impl TsStudy {
                     .map(|(n, r, _)| (n, r))
                     .collect())
             }
-            Self::Affine { spec, system } => {
+            Self::Affine { spec, system, tree } => {
                 let model = spec.affine_model()?;
                 spec.check_validation()?;
                 let v = &spec.validation;
                 for (case, x0) in spec.initial_tests(model.states().len())? {
-                    let run = validate_affine(&model, system, &x0, v.duration, v.output_rate)?;
+                    let run = validate_affine(&model, system, &x0, v.duration, v.output_rate)
+                        .map_err(|e| crate::scenario::suspect::likely_cause(e, &[tree]))?;
                     runs.push((case, run));
                 }
             }
@@ -144,7 +149,10 @@ pub fn validate_vehicle(study: &VehicleTsStudy) -> Result<Vec<(String, Validatio
     }
     let mut runs = Vec::new();
     for (name, s) in &study.cases {
-        let at = |e: Error| e.in_file(&format!("test `{name}`"));
+        let at = |e: Error| {
+            crate::scenario::suspect::likely_cause(e, &[&study.tree])
+                .in_file(&format!("test `{name}`"))
+        };
         let run = |model: &crate::ts::VehicleTs, system: &TsSystem| {
             validate_case(
                 &s.model,

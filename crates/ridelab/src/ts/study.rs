@@ -105,6 +105,9 @@ pub struct VehicleTsStudy {
     pub paper: Option<PaperVariant>,
     /// Per vehicle state, max |x − x*| along the nonlinear test runs (the envelope's).
     pub state_peaks: Vec<f64>,
+    /// The study tree as read (overrides applied): where a failed validation run looks
+    /// for its likely cause ([`crate::scenario::suspect`]).
+    pub tree: toml::Value,
 }
 
 /// Whether a study tree is a vehicle study (`[model] type = "vehicle"`).
@@ -119,7 +122,7 @@ impl VehicleTsStudy {
     /// Reads the study tree of `file`: every error names its key path (scenario errors
     /// are located in the scenario file, under the test that set the road).
     pub fn load(tree: toml::Value, file: &Path) -> Result<Self> {
-        let spec: VehicleTsSpec = crate::scenario::deserialize_located(tree)?;
+        let spec: VehicleTsSpec = crate::scenario::deserialize_located(tree.clone())?;
         if spec.schema_version != 1 {
             return Err(Error::invalid("schema_version", "unsupported; allowed: 1"));
         }
@@ -130,18 +133,7 @@ impl VehicleTsStudy {
             return Err(Error::invalid("tests", "needs at least one test input"));
         }
         let v = &spec.validation;
-        crate::error::require_positive("validation.duration", v.duration)?;
-        crate::error::require_positive("validation.output_rate", v.output_rate)?;
-        let samples = v.duration * v.output_rate;
-        if v.duration > 1e4 || !(10.0..=1e7).contains(&samples) {
-            return Err(Error::invalid(
-                "validation",
-                format!(
-                    "duration {} s at {} Hz: allowed at most 10000 s and 10 to 10⁷ samples",
-                    v.duration, v.output_rate
-                ),
-            ));
-        }
+        v.check()?;
         let scen_file = crate::study::beside(file, &spec.model.scenario);
         let sf = scen_file.display().to_string();
         let base_tree = read_tree(&scen_file).map_err(|e| e.in_file(&sf))?;
@@ -216,7 +208,8 @@ impl VehicleTsStudy {
             &command0,
             v.duration,
             spec.bounds.margin,
-        )?;
+        )
+        .map_err(|e| crate::scenario::suspect::likely_cause(e, &[&tree]))?;
         let mut bounds = env.bounds[0].clone();
         let names: Vec<String> = model.premises().into_iter().map(|p| p.name).collect();
         let refs: Vec<&str> = names.iter().map(String::as_str).collect();
@@ -240,6 +233,7 @@ impl VehicleTsStudy {
             system,
             paper,
             state_peaks: env.state_peaks,
+            tree,
         })
     }
 }

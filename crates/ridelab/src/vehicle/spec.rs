@@ -138,11 +138,13 @@ pub struct Seat {
 /// Anti-roll bar between two corners of an axle, as an equivalent vertical rate at the
 /// wheels k_arb (N/m): F_body,left = −k_arb (Δ_left − Δ_right), F_body,right = −F_body,left.
 /// A bar of torsional rate k_φ (N·m/rad) on a track t has k_arb = k_φ / t².
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct AntiRollBar {
     pub left: usize,
     pub right: usize,
     pub stiffness: f64,
+    /// The key it was given at (e.g. `vehicle.anti_roll_bar.front`), named by errors.
+    pub key: String,
 }
 
 /// External loads on the body (time tables): heave force (N, up positive), pitch moment

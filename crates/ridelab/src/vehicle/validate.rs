@@ -76,9 +76,9 @@ impl Vehicle {
         if let Some(s) = &self.seat {
             s.validate("vehicle.seat")?;
         }
-        for (k, bar) in self.anti_roll_bars.iter().enumerate() {
-            let at = format!("vehicle.anti_roll_bars[{k}]");
-            require_non_negative(&format!("{at}.stiffness"), bar.stiffness)?;
+        for bar in &self.anti_roll_bars {
+            let at = bar.key.as_str();
+            require_non_negative(at, bar.stiffness)?;
             let n = self.corners.len();
             if bar.left >= n || bar.right >= n || bar.left == bar.right {
                 return Err(Error::invalid(

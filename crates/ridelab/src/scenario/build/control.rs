@@ -40,7 +40,7 @@ pub(crate) fn commanded_dampers(
         }
     }
     if out.is_empty() {
-        return Err(Error::invalid("control.type", format!("the {by} controller needs commanded dampers (e.g. type = \"mr-spencer\"); this vehicle has none")));
+        return Err(Error::invalid("control.type", format!("the {by} controller needs commanded dampers (e.g. type = \"mr-spencer\"); this vehicle has none (no vehicle.corners.<id>.damper or vehicle.corner_defaults.damper takes a command)")));
     }
     Ok(out)
 }

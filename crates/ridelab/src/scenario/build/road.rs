@@ -145,7 +145,6 @@ pub const DEFAULT_FADE_IN: f64 = 10.0;
 
 /// One profile part; `start` is the front axle's distance at t = 0 (random profiles
 /// fade in from there).
-#[allow(clippy::too_many_arguments)]
 /// The most road wavelengths a run may drive over: the integrator resolves each, so a
 /// 1e-9 m sine (which used to hang) is refused with its key.
 const MAX_ROAD_CYCLES: f64 = 1e7;
@@ -157,8 +156,10 @@ fn cycles_ok(path: &str, wavelength: f64, range: (f64, f64)) -> Result<f64> {
         return Err(Error::invalid(
             path,
             format!(
-                "a wavelength of {wavelength} m over the {:.0} m the wheels drive is {cycles:.3e} cycles; allowed: at most {MAX_ROAD_CYCLES:.0e}",
-                (range.1 - range.0).abs()
+                "a wavelength of {} m over the {} m the wheels drive (road.speed × simulation.duration, and the wheelbase) is {} cycles; allowed: at most 1e7",
+                crate::number::format(wavelength),
+                crate::number::format((range.1 - range.0).abs()),
+                crate::number::format(cycles)
             ),
         ));
     }
@@ -170,6 +171,7 @@ fn spatial_frequency(path: &str, n: f64, range: (f64, f64)) -> Result<f64> {
     cycles_ok(path, 1.0 / n, range).map(|_| n)
 }
 
+#[allow(clippy::too_many_arguments)]
 fn profile(
     p: &ProfileSpec,
     start: f64,

@@ -14,6 +14,26 @@ fn positive_opt(path: &str, v: Option<f64>, what: &str) -> Result<f64> {
     }
 }
 
+/// The largest CG-to-axle distance or track (m) accepted: a rigid body 100 m long is
+/// outside every model here, and the road is generated over the vehicle's length (a
+/// 1e300 m wheelbase made the road range itself overflow).
+pub const MAX_DIMENSION: f64 = 50.0;
+
+/// [`positive_opt`] of a length of the vehicle, at most [`MAX_DIMENSION`].
+fn dimension(path: &str, v: Option<f64>, what: &str) -> Result<f64> {
+    let x = positive_opt(path, v, what)?;
+    if x > MAX_DIMENSION {
+        return Err(Error::invalid(
+            path,
+            format!(
+                "{} m; allowed: at most {MAX_DIMENSION} m (a rigid vehicle body)",
+                crate::number::format(x)
+            ),
+        ));
+    }
+    Ok(x)
+}
+
 /// Builds the vehicle. `corners` are the merged corner tables, already typed. Physical
 /// values are checked by `Vehicle::validate` (in `VehicleModel::new`), which names them
 /// by the same key paths; this layer checks only what the description itself needs
@@ -53,8 +73,8 @@ pub fn vehicle(spec: &VehicleSpec, corners: &[(String, CornerSpec)]) -> Result<V
     let g = &spec.geometry;
     let (a, b) = if topology.has_pitch() {
         (
-            positive_opt("vehicle.geometry.a", g.a, "CG to front axle distance in m")?,
-            positive_opt("vehicle.geometry.b", g.b, "CG to rear axle distance in m")?,
+            dimension("vehicle.geometry.a", g.a, "CG to front axle distance in m")?,
+            dimension("vehicle.geometry.b", g.b, "CG to rear axle distance in m")?,
         )
     } else {
         (0.0, 0.0)
@@ -69,12 +89,12 @@ pub fn vehicle(spec: &VehicleSpec, corners: &[(String, CornerSpec)]) -> Result<V
             g.track_rear.or(t)
         };
         (
-            positive_opt(
+            dimension(
                 "vehicle.geometry.track_front",
                 tf,
                 "front track in m (or `track` for both axles)",
             )?,
-            positive_opt(
+            dimension(
                 "vehicle.geometry.track_rear",
                 tr,
                 "rear track in m (or `track` for both axles)",
@@ -213,10 +233,12 @@ pub fn vehicle(spec: &VehicleSpec, corners: &[(String, CornerSpec)]) -> Result<V
         };
         for (name, k, l, r) in axles {
             if let Some(k) = k {
+                let key = format!("vehicle.anti_roll_bar.{name}");
                 bars.push(AntiRollBar {
                     left: l,
                     right: r,
-                    stiffness: require_non_negative(&format!("vehicle.anti_roll_bar.{name}"), k)?,
+                    stiffness: require_non_negative(&key, k)?,
+                    key,
                 });
             }
         }
