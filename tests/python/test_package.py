@@ -87,6 +87,15 @@ def test_errors_carry_file_path_and_allowed():
     with pytest.raises(TypeError, match="vehicle.body.mass"):
         ridelab.Scenario.from_file(BUMP, overrides={"vehicle.body.mass": object()})
     assert issubclass(ridelab.ScenarioError, ridelab.Error)
+    # A run that fails numerically is a SimulationError, located at the extreme input
+    # value that most likely caused it (a 1e300 N·s/m damper: step-size underflow).
+    s = ridelab.Scenario.from_file(
+        BUMP, overrides={"vehicle.corner_defaults.damper.coefficient": 1e300}
+    )
+    with pytest.raises(ridelab.SimulationError) as e:
+        s.run()
+    assert e.value.path == "vehicle.corner_defaults.damper.coefficient"
+    assert "step size underflow" in str(e.value) and "most likely cause" in str(e.value)
 
 
 def test_linear_equals_the_cli_and_python_control():

@@ -1033,7 +1033,7 @@ fn a_run_the_scenario_refuses_names_the_study_key_that_asked_for_it() {
     let line = one_error_line(&o);
     assert!(
         line.contains("compare.toml: config[1] (run `soft`)")
-            && line.contains("vehicle.corners.wheel.spring.stiffness"),
+            && line.contains("vehicle.corner_defaults.spring.stiffness: must be a finite number >= 0, got -9000 (at corner `wheel`)"),
         "{line}"
     );
     assert!(!out.exists());

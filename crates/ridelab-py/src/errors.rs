@@ -67,6 +67,8 @@ pub fn to_py(e: LibError) -> PyErr {
             LibError::Io { path, message } => (0, None, format!("{path}: {message}")),
             LibError::Binding(b) => (0, Some("control".to_string()), b.to_string()),
             LibError::Unsupported(m) => (0, None, m.clone()),
+            // A failure of the run, located at the input value that most likely caused it.
+            LibError::LikelyCause { path, .. } => (1, Some(path.clone()), inner.to_string()),
             other => (1, None, other.to_string()),
         };
         let err = if kind == 0 {

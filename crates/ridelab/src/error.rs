@@ -22,6 +22,17 @@ pub enum Error {
     /// An integrator could not proceed (step size underflow, too many steps).
     #[error("integrator: {0}")]
     Integrator(String),
+    /// A numerical failure of a run (`inner`: [`Error::Integrator`] or
+    /// [`Error::Diverged`]) traced to the input value most likely to have caused it, an
+    /// extreme one (`scenario::suspect`): `path` is its key, `also` lists other extreme
+    /// values (empty, or ` (also extreme: …)`).
+    #[error("{path}: {} is the most likely cause of this failure: {inner}{also}; allowed: values a run can resolve in double precision (magnitudes in SI between 1e-15 and 1e15 are safe)", crate::number::format(*.value))]
+    LikelyCause {
+        path: String,
+        value: f64,
+        inner: Box<Error>,
+        also: String,
+    },
     /// The operation needs a cargo feature this build does not have (e.g. `lmi`).
     #[error("{0}")]
     Unsupported(String),

@@ -347,7 +347,7 @@ fn negative_spring_stiffness() {
             "spring = { stiffness = 18000.0 }",
             "spring = { stiffness = -18000.0 }",
         ),
-        "vehicle.corners.wheel.spring.stiffness",
+        "vehicle.corner_defaults.spring.stiffness",
         &["must be a finite number >= 0"],
     );
 }
@@ -356,7 +356,7 @@ fn negative_spring_stiffness() {
 fn negative_damper_coefficient() {
     rejected_at(
         &with("coefficient = 1200.0", "coefficient = -1200.0"),
-        "vehicle.corners.wheel.damper.coefficient",
+        "vehicle.corner_defaults.damper.coefficient",
         &["must be a finite number >= 0"],
     );
     rejected_at(
@@ -364,7 +364,7 @@ fn negative_damper_coefficient() {
             "damper = { type = \"linear\", coefficient = 1200.0 }",
             "damper = { type = \"bilinear\", bump = 1000.0, rebound = -1.0 }",
         ),
-        "vehicle.corners.wheel.damper.rebound",
+        "vehicle.corner_defaults.damper.rebound",
         &["must be a finite number >= 0"],
     );
 }
@@ -373,12 +373,12 @@ fn negative_damper_coefficient() {
 fn tyre_stiffness_zero() {
     rejected_at(
         &with("stiffness = 180000.0", "stiffness = 0.0"),
-        "vehicle.corners.wheel.tire.stiffness",
+        "vehicle.corner_defaults.tire.stiffness",
         &["must be a finite number > 0"],
     );
     rejected_at(
         &with("damping = 120.0", "damping = -1.0"),
-        "vehicle.corners.wheel.tire.damping",
+        "vehicle.corner_defaults.tire.damping",
         &["must be a finite number >= 0"],
     );
 }
@@ -388,13 +388,15 @@ fn unsprung_mass_must_be_positive() {
     for v in ["0.0", "-50.0"] {
         rejected_at(
             &with("unsprung_mass = 50.0", &format!("unsprung_mass = {v}")),
-            "vehicle.corners.wheel.unsprung_mass",
-            &["must be a finite number > 0"],
+            "vehicle.corner_defaults.unsprung_mass",
+            &["must be a finite number > 0", "(at corner `wheel`)"],
         );
     }
 }
 
-/// A value given in the corner's own table is reported at the same path.
+/// A value given in the corner's own table is reported at the corner's path; one the
+/// corner takes from `vehicle.corner_defaults` is reported there, naming the corner
+/// (`unsprung_mass_must_be_positive`).
 #[test]
 fn corner_table_value_is_located() {
     let text = with(
@@ -468,7 +470,7 @@ fn non_finite_values() {
             "spring = { stiffness = 18000.0 }",
             "spring = { stiffness = -inf }",
         ),
-        "vehicle.corners.wheel.spring.stiffness",
+        "vehicle.corner_defaults.spring.stiffness",
         &["must be a finite number"],
     );
     rejected_at(
@@ -1133,7 +1135,7 @@ fn an_extreme_stiffness_that_makes_statics_singular_is_named() {
             "tire = { stiffness = 180000.0, damping = 120.0 }",
             "tire = { stiffness = 1.8e-295, damping = 120.0 }",
         ),
-        "vehicle.corners.wheel.tire.stiffness",
+        "vehicle.corner_defaults.tire.stiffness",
         &["1.8e-295 N/m", "singular"],
     );
 }
@@ -1146,7 +1148,7 @@ fn a_zero_rate_that_makes_statics_singular_is_named() {
             "spring = { stiffness = 18000.0 }",
             "spring = { stiffness = 0.0 }",
         ),
-        "vehicle.corners.wheel.spring.stiffness",
+        "vehicle.corner_defaults.spring.stiffness",
         &["0 N/m", "singular"],
     );
 }
@@ -1201,7 +1203,12 @@ fn a_numerical_failure_names_the_extreme_value_that_caused_it() {
         "damper = { type = \"linear\", coefficient = 1200.0 }",
         "damper = { type = \"linear\", coefficient = 1e300 }",
     ));
-    let (path, message) = invalid(s.run().err().unwrap());
+    let e = s.run().err().unwrap();
+    let message = e.to_string();
+    let Error::LikelyCause { path, inner, .. } = e else {
+        panic!("not traced to a value: {message}")
+    };
+    assert!(matches!(*inner, Error::Integrator(_)), "{message}");
     assert_eq!(
         path, "vehicle.corner_defaults.damper.coefficient",
         "{message}"

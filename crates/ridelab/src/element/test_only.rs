@@ -76,7 +76,7 @@ mod tests {
             .expect("negative c2 accepted");
         assert_eq!(
             e.to_string(),
-            "vehicle.corners.wheel.damper.c2: must be a finite number >= 0, got -1"
+            "vehicle.corner_defaults.damper.c2: must be a finite number >= 0, got -1 (at corner `wheel`)"
         );
     }
 }

@@ -211,6 +211,34 @@ fn rename(path: &str, renames: &[(String, String)]) -> String {
     path.to_string()
 }
 
+/// An error at `vehicle.corners.<id>.KEY` whose value the corner took from
+/// `vehicle.corner_defaults` (its own table does not give KEY) is located where the user
+/// wrote it, `vehicle.corner_defaults.KEY`, with the corner named in the message. `tree`
+/// is the scenario as run (presets expanded, overrides applied).
+fn corner_provenance(e: Error, tree: &Value) -> Error {
+    let Error::Invalid { path: p, message } = &e else {
+        return e;
+    };
+    let Some((id, key)) = p
+        .strip_prefix("vehicle.corners.")
+        .and_then(|r| r.split_once('.'))
+    else {
+        return e;
+    };
+    let vehicle = tree.get("vehicle");
+    let given = |t: Option<&Value>| t.is_some_and(|t| path::get(t, key).ok().flatten().is_some());
+    let own = vehicle
+        .and_then(|v| v.get("corners"))
+        .and_then(|c| c.get(id));
+    if given(own) || !given(vehicle.and_then(|v| v.get("corner_defaults"))) {
+        return e;
+    }
+    Error::invalid(
+        format!("vehicle.corner_defaults.{key}"),
+        format!("{message} (at corner `{id}`)"),
+    )
+}
+
 /// Applies [`rename`] to the path of an `Invalid` error.
 fn rename_err(e: Error, renames: &[(String, String)]) -> Error {
     match e {
@@ -542,6 +570,7 @@ impl Scenario {
         let as_run = tree.clone();
         let renames = normalise_profiles(&mut tree);
         let spec: ScenarioSpec = typed(tree, "", &renames).map_err(other_file_kind)?;
+        let from_defaults = |e: Error| corner_provenance(e, &as_run);
         // Corners: corner_defaults merged under each corner table.
         let ids = spec.vehicle.topology.corner_ids().to_vec();
         let defaults = match &spec.vehicle.corner_defaults {
@@ -568,11 +597,12 @@ impl Scenario {
                 }
                 None => {}
             }
-            let _: CornerPartial = typed(t.clone(), &format!("vehicle.corners.{id}"), &[])?;
-            let c: CornerSpec = typed(t, &format!("vehicle.corners.{id}"), &[])?;
+            let at = format!("vehicle.corners.{id}");
+            let _: CornerPartial = typed(t.clone(), &at, &[]).map_err(from_defaults)?;
+            let c: CornerSpec = typed(t, &at, &[]).map_err(from_defaults)?;
             corners.push((id, c));
         }
-        let vehicle = build::vehicle(&spec.vehicle, &corners)?;
+        let vehicle = build::vehicle(&spec.vehicle, &corners).map_err(from_defaults)?;
         let settings = build::settings(&spec.simulation)?;
         let seed = match spec.seed {
             None => 0,
@@ -612,7 +642,7 @@ impl Scenario {
         let road = build::road(&spec.road, base_dir, range, &mut rng, right_used)
             .map_err(|e| rename_err(e, &renames))?;
         let loads = build::loads(&spec.loads)?;
-        let model = VehicleModel::new(vehicle, road, loads)?;
+        let model = VehicleModel::new(vehicle, road, loads).map_err(from_defaults)?;
         // The number of output samples is known now: refuse a run too short for its
         // metrics (which used to fail only after the run, and in a compare only after the
         // other configurations had run). Whether the samples fit in memory matters only

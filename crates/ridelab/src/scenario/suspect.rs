@@ -62,9 +62,10 @@ fn walk(v: &Value, path: &mut Vec<Segment>, out: &mut Vec<(String, f64)>) {
 }
 
 /// `e` itself unless it is a numerical failure of a run (integrator or divergence) and
-/// one of `trees` holds an extreme value ([`extreme_values`]): then an
-/// [`Error::Invalid`] at the most extreme value's key, whose message gives the value,
-/// the failure and any other extreme values.
+/// one of `trees` holds an extreme value ([`extreme_values`]): then
+/// [`Error::LikelyCause`] at the most extreme value's key, which keeps the failure and
+/// lists any other extreme values. It stays a failure of the run (Python's
+/// `SimulationError`), now located at a key.
 pub fn likely_cause(e: Error, trees: &[&Value]) -> Error {
     if !matches!(e, Error::Integrator(_) | Error::Diverged { .. }) {
         return e;
@@ -85,13 +86,12 @@ pub fn likely_cause(e: Error, trees: &[&Value]) -> Error {
     } else {
         format!(" (also extreme: {})", others.join(", "))
     };
-    Error::invalid(
-        key,
-        format!(
-            "{} is the most likely cause of this failure: {e}{also}; allowed: values a run can resolve in double precision (magnitudes in SI between 1e-15 and 1e15 are safe)",
-            crate::number::format(value)
-        ),
-    )
+    Error::LikelyCause {
+        path: key,
+        value,
+        inner: Box::new(e),
+        also,
+    }
 }
 
 #[cfg(test)]
@@ -120,13 +120,15 @@ mod tests {
             Error::Integrator("step size underflow (h = 1e-15 s) at t = 0 s".into()),
             &[&t],
         );
-        let Error::Invalid { path, message } = e else {
-            panic!("not traced: {e}")
+        let message = e.to_string();
+        let Error::LikelyCause { path, inner, .. } = e else {
+            panic!("not traced: {message}")
         };
         assert!(
             path == "vehicle.coefficient" || path == "vehicle.mass",
             "{path}"
         );
+        assert!(matches!(*inner, Error::Integrator(_)));
         assert!(message.contains("step size underflow"), "{message}");
         assert!(message.contains("also extreme"), "{message}");
         // Not a numerical failure: untouched.
