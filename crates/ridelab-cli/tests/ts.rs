@@ -185,7 +185,7 @@ fn bad_t_s_models_are_rejected_with_located_messages() {
         ),
         (
             text.replace("output_rate = 500.0", "output_rate = 1.0"),
-            "validation.output_rate: 1 Hz gives 1 samples over the 1 s; allowed: 10 to 10⁷",
+            "validation.output_rate: 1 Hz over validation.duration = 1 s gives about 1 samples; allowed: 10 to 10⁷",
         ),
         (
             text.replace(

@@ -31,6 +31,12 @@ pub fn format(v: f64) -> String {
     s
 }
 
+/// [`format`] of `v` rounded to 3 significant digits, for sizes quoted in messages
+/// (`6e303` rather than `6.000000000000001e303`).
+pub fn format_approx(v: f64) -> String {
+    format(format!("{v:.2e}").parse::<f64>().unwrap_or(v))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -124,11 +124,11 @@ impl SineTest {
             return Err(Error::invalid(
             key,
             format!(
-                "{} cycles at {} Hz sampled at {} Hz is {} samples per command level; allowed: at most 1e7 samples and 1e5 cycles",
+                "test.cycles = {} at test.frequency = {} Hz sampled at test.sample_rate = {} Hz is about {} samples per command level; allowed: at most 1e7 samples and 1e5 cycles",
                 fmt(test.cycles),
                 fmt(test.frequency),
                 fmt(test.sample_rate),
-                fmt(samples)
+                crate::number::format_approx(samples)
             ),
         ));
         }

@@ -113,7 +113,20 @@ pub fn design_lqg(
         &DMatrix::zeros(nx, ny),
     )
     .map_err(|e| match e {
-        Error::Linalg(m) => Error::invalid(path, format!("Kalman filter: {m}")),
+        Error::Linalg(m) => {
+            // Noise intensities spanning too many decades (a road noise of 1e300 m²·s
+            // beside σ²·T_s of 1e-9): name the extreme one, as the LQR does its weights.
+            let mut all: Vec<(String, f64)> = vec![(format!("{path}.road_noise"), road_noise)];
+            all.extend(
+                measured
+                    .iter()
+                    .map(|(n, s)| (format!("{path}.measured.{n}"), s * s * sample_time)),
+            );
+            match crate::design::lqr::widest(&all, "noise intensities") {
+                Some((key, span)) => Error::invalid(key, format!("Kalman filter: {m}; {span}")),
+                None => Error::invalid(path, format!("Kalman filter: {m}")),
+            }
+        }
         other => other,
     })?;
     let vinv = v

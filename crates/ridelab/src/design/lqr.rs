@@ -159,7 +159,14 @@ fn widest_weight(w: &LqrWeights, path: &str) -> Option<(String, String)> {
             .iter()
             .map(|(k, &v)| (format!("{path}.states.{k}"), v)),
     );
-    all.retain(|(_, v)| *v > 0.0);
+    widest(&all, "weights")
+}
+
+/// Of keyed positive values (`what`: "weights", "noise intensities") spanning more than
+/// 1e12, the key farthest in decades from their median, and a sentence giving the span;
+/// `None` for a narrower span. Zeros are ignored.
+pub(crate) fn widest(values: &[(String, f64)], what: &str) -> Option<(String, String)> {
+    let all: Vec<&(String, f64)> = values.iter().filter(|(_, v)| *v > 0.0).collect();
     let lo = all.iter().min_by(|a, b| a.1.total_cmp(&b.1))?;
     let hi = all.iter().max_by(|a, b| a.1.total_cmp(&b.1))?;
     if hi.1 / lo.1 <= 1e12 {
@@ -177,7 +184,7 @@ fn widest_weight(w: &LqrWeights, path: &str) -> Option<(String, String)> {
     Some((
         far.0.clone(),
         format!(
-            "the weights span {} ({}) to {} ({}), too wide for a Riccati solve in double precision; allowed: weights within 1e12 of each other (rescale or drop {})",
+            "the {what} span {} ({}) to {} ({}), too wide for a Riccati solve in double precision; allowed: {what} within 1e12 of each other (rescale or drop {})",
             f(lo.1),
             lo.0,
             f(hi.1),

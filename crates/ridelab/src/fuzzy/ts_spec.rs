@@ -89,15 +89,31 @@ impl ValidationSpec {
         }
         let samples = self.duration * self.output_rate;
         if !(10.0..=1e7).contains(&samples) {
-            return Err(Error::invalid(
-                "validation.output_rate",
-                format!(
-                    "{} Hz gives {} samples over the {} s; allowed: 10 to 10⁷",
-                    f(self.output_rate),
-                    f(samples.round()),
-                    f(self.duration)
-                ),
-            ));
+            // Named: whichever of the two is farther (in decades) from its default.
+            let off = |v: f64, default: f64| (v / default).log10().abs();
+            let by_duration =
+                off(self.duration, default_duration()) > off(self.output_rate, default_rate());
+            let n = crate::number::format_approx(samples.round());
+            let (key, what) = if by_duration {
+                (
+                    "validation.duration",
+                    format!(
+                        "{} s at validation.output_rate = {} Hz gives about {n} samples",
+                        f(self.duration),
+                        f(self.output_rate)
+                    ),
+                )
+            } else {
+                (
+                    "validation.output_rate",
+                    format!(
+                        "{} Hz over validation.duration = {} s gives about {n} samples",
+                        f(self.output_rate),
+                        f(self.duration)
+                    ),
+                )
+            };
+            return Err(Error::invalid(key, format!("{what}; allowed: 10 to 10⁷")));
         }
         Ok(())
     }
