@@ -179,7 +179,7 @@ static int attempt(double t, const double *x, double v, double h) {
         err += (e / sk) * (e / sk);
     }
     err = sqrt(err / NX);
-    double fac11 = pow(err, 0.2);
+    double fac11 = pow(err, 0.2 - 0.75 * 0.04); /* Hairer's PI exponent 1/5 - 0.75 beta, as ridelab */
     if (err <= 1.0) {
         double fac = fac11 / pow(fac_old, 0.04) / 0.9;
         fac = fac < 0.1 ? 0.1 : (fac > 5.0 ? 5.0 : fac);

@@ -576,6 +576,16 @@ fn bad_lqg_input_is_located() {
         huge.contains("design.lqg.measured.wheel.travel: σ = 1e300") && huge.contains("= inf"),
         "{huge}"
     );
+    // A road noise 1e309 times the measurement intensities: the filter's Riccati solve
+    // fails, and the extreme intensity is named with the span.
+    let road = scenario_err(&base.replace("road_noise = 1.0e-3", "road_noise = 1e300")).to_string();
+    assert!(
+        road.contains("design.lqg.road_noise: Kalman filter:")
+            && road.contains(
+                "the noise intensities span 1e-9 (design.lqg.measured.wheel.travel) to 1e300"
+            ),
+        "{road}"
+    );
     let no_filter = base
         .replace("[design.lqg]", "[ignored]")
         .replace("measured = {", "# measured = {")

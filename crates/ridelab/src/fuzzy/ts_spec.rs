@@ -369,3 +369,33 @@ pub fn parse(tree: toml::Value) -> Result<TsStudySpec> {
     }
     Ok(spec)
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    fn key(duration: f64, output_rate: f64) -> String {
+        match (ValidationSpec {
+            duration,
+            output_rate,
+        })
+        .check()
+        {
+            Err(Error::Invalid { path, .. }) => path,
+            other => panic!("accepted or not Invalid: {other:?}"),
+        }
+    }
+
+    /// Too few or too many samples are refused at whichever key is farther (in decades)
+    /// from its default (5 s, 500 Hz): the one the user most likely mistyped.
+    #[test]
+    fn a_validation_of_too_few_samples_names_the_key_to_change() {
+        assert!(ValidationSpec::default().check().is_ok());
+        assert_eq!(key(1e-300, 500.0), "validation.duration");
+        assert_eq!(key(5.0, 1e-300), "validation.output_rate");
+        assert_eq!(key(1.0, 1.0), "validation.output_rate");
+        assert_eq!(key(5.0, 1e7), "validation.output_rate");
+        assert_eq!(key(2e4, 500.0), "validation.duration");
+    }
+}
