@@ -1006,37 +1006,34 @@ fn a_run_the_scenario_refuses_names_the_study_key_that_asked_for_it() {
             "schema_version = 1\nscenario = {scen}\n\n[[parameter]]\npath = \"vehicle.body.mass\"\nvalues = [300.0, -1.0]\n"
         ),
     );
-    let out = dir.join("out");
-    let o = ridelab(&[
-        "sweep",
-        study.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    let line = one_error_line(&o);
-    assert!(
-        line.contains("sweep.toml: parameter[0].values[1] (run `vehicle.body.mass=-1 (run 1)`)")
-            && line.contains("vehicle.body.mass: must be a finite number > 0"),
-        "{line}"
-    );
-    assert!(!out.exists());
     let cmp = dir.write(
         "compare.toml",
         &compare_study("base").replace("= 9000.0", "= -9000.0"),
     );
-    let o = ridelab(&[
-        "compare",
-        cmp.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    let line = one_error_line(&o);
-    assert!(
-        line.contains("compare.toml: config[1] (run `soft`)")
-            && line.contains("vehicle.corner_defaults.spring.stiffness: must be a finite number >= 0, got -9000 (at corner `wheel`)"),
-        "{line}"
-    );
-    assert!(!out.exists());
+    let out = dir.join("out");
+    for (command, file, needles) in [
+        (
+            "sweep",
+            &study,
+            [
+                "sweep.toml: parameter[0].values[1] (run `vehicle.body.mass=-1 (run 1)`)",
+                "vehicle.body.mass: must be a finite number > 0",
+            ],
+        ),
+        (
+            "compare",
+            &cmp,
+            [
+                "compare.toml: config[1] (run `soft`)",
+                "vehicle.corner_defaults.spring.stiffness: must be a finite number >= 0, got -9000 (at corner `wheel`)",
+            ],
+        ),
+    ] {
+        let o = ridelab(&[command, file.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+        let line = one_error_line(&o);
+        assert!(needles.iter().all(|n| line.contains(n)), "{line}");
+        assert!(!out.exists());
+    }
 }
 
 // ---- help ---------------------------------------------------------------------------------
