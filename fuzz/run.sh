@@ -32,10 +32,12 @@ status=0
 for t in "${targets[@]}"; do
   mkdir -p "artifacts/$t" "corpus/$t"
   echo "== fuzz $t for ${seconds} s"
-  # -timeout: one input taking 10 s is a hang (the scenario target cuts runs to 50 ms);
+  # -timeout: one input taking 30 s is a hang (the scenario target cuts runs to 50 ms;
+  # an accepted input at the size limits, such as a road of 16 million grid points,
+  # takes about 3 s in release and over 10 s in this instrumented build);
   # -rss_limit_mb: growing past 2 GiB is an allocation the input should have been
   # refused for.
-  if ! "$bin/$t" "corpus/$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+  if ! "$bin/$t" "corpus/$t" -max_total_time="$seconds" -timeout=30 -rss_limit_mb=2048 \
       -artifact_prefix="artifacts/$t/" -print_final_stats=1 2> "artifacts/$t.log"; then
     echo "fuzz $t: FAILED; the input is in fuzz/artifacts/$t/, the log in fuzz/artifacts/$t.log"
     tail -40 "artifacts/$t.log"

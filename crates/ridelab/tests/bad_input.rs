@@ -1279,3 +1279,17 @@ fn an_lqg_sample_time_that_cannot_finish_is_refused_before_the_design() {
     assert_eq!(path, "control.sample_time", "{message}");
     assert!(message.contains("controller samples"), "{message}");
 }
+
+/// An ISO 8608 band reaching sub-centimetre wavelengths is refused at `n_max` (the fuzz
+/// target's n_max = 2483 cycles/m built 16 million grid points per track, 1.5 GB).
+#[test]
+fn an_iso8608_band_of_sub_centimetre_wavelengths_is_refused() {
+    rejected_at(
+        &with_profile(r#"profile = { type = "iso8608", class = "D", n_max = 2483.0 }"#),
+        "road.profile.n_max",
+        &["2483 cycles/m", "at most 100 cycles/m"],
+    );
+    common::scenario(&with_profile(
+        r#"profile = { type = "iso8608", class = "D", n_max = 100.0 }"#,
+    ));
+}

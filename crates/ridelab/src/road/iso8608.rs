@@ -57,6 +57,9 @@ pub const DEFAULT_N_MAX: f64 = 2.83;
 /// Largest synthesis grid (points per FFT) accepted by [`Iso8608Profile::generate`].
 pub const MAX_GRID_POINTS: usize = 1 << 24;
 
+/// The highest upper band limit `n_max` accepted (cycles/m): a 1 cm wavelength.
+pub const MAX_N_MAX: f64 = 100.0;
+
 /// ISO 8608 road classes A (very good) … H (very poor).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum RoadClass {
@@ -245,6 +248,19 @@ impl Iso8608Settings {
                 format!(
                     "must be greater than n_min = {} cycles/m, got {}",
                     self.n_min, self.n_max
+                ),
+            ));
+        }
+        // Wavelengths below 1 cm are texture that a tyre's contact patch (about 0.1 m
+        // long) filters out, far outside ISO 8608's band (up to 2.83 cycles/m); above
+        // this the grid (spacing 1/(20 n_max)) grows to millions of points per metre
+        // driven (n_max = 2483 built 16 million points per track, 1.5 GB, in 3 s).
+        if self.n_max > MAX_N_MAX {
+            return Err(Error::invalid(
+                "n_max",
+                format!(
+                    "{} cycles/m; allowed: above n_min and at most {MAX_N_MAX} cycles/m (a 1 cm wavelength)",
+                    crate::number::format(self.n_max)
                 ),
             ));
         }
