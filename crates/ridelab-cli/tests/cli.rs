@@ -1412,28 +1412,17 @@ fn set_values_with_line_breaks_and_negative_freq_bounds_are_refused_clearly() {
 #[test]
 fn late_failures_are_refused_up_front_with_their_key() {
     let dir = Scratch::new("late-failures");
-    let damper = read(&root().join("studies/mr-damper/spencer1997.toml")).replacen(
-        "amplitude = 0.015",
-        "amplitude = 1e-300",
-        1,
-    );
-    let f = dir.write("d.toml", &damper);
     let out = dir.join("out");
-    let o = ridelab(&[
-        "characterize",
-        f.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    let line = one_error_line(&o);
-    assert!(
-        line.contains("test.amplitude") && line.contains("allowed"),
-        "{line}"
-    );
-    // A stroke frequency no damper test resolves (the sample rate then printed as a
-    // 300-digit number), and a damper table whose `preset` was deleted.
+    // An amplitude of 1e-300 m (the summary's equivalent damping was inf), a stroke
+    // frequency no damper test resolves (the sample rate then printed as a 300-digit
+    // number), and a damper table whose `preset` was deleted.
     let spencer = read(&root().join("studies/mr-damper/spencer1997.toml"));
     for (from, to, needles) in [
+        (
+            "amplitude = 0.015",
+            "amplitude = 1e-300",
+            ["test.amplitude", "allowed"],
+        ),
         (
             "frequency = 2.5",
             "frequency = 1e300",

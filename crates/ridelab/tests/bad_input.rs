@@ -1157,25 +1157,10 @@ fn a_zero_rate_that_makes_statics_singular_is_named() {
 /// (the mutation sweep's 1e300 N/m) is named by its scenario key.
 #[test]
 fn an_extreme_anti_roll_bar_that_makes_statics_singular_is_named() {
-    let full =
-        std::fs::read_to_string(common::repo_root().join("studies/fullcar-mr-fuzzy/sedan-mr.toml"))
-            .unwrap();
-    let tree = parse_text(&full).unwrap();
-    let base = common::repo_root().join("studies/fullcar-mr-fuzzy");
-    let e = Scenario::from_tree(
-        tree,
-        &base,
-        "arb",
-        &[("vehicle.anti_roll_bar.front".into(), Value::Float(1e300))],
-        0,
-    )
-    .err()
-    .unwrap();
-    let (path, message) = invalid(e);
-    assert_eq!(path, "vehicle.anti_roll_bar.front", "{message}");
-    assert!(
-        message.contains("1e300 N/m") && message.contains("singular"),
-        "{message}"
+    sedan_rejected_at(
+        &[("vehicle.anti_roll_bar.front", Value::Float(1e300))],
+        "vehicle.anti_roll_bar.front",
+        &["1e300 N/m", "singular"],
     );
 }
 
