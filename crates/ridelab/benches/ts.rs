@@ -2,7 +2,7 @@
 //! studies/halfcar-mr-ts/model.toml: building the 16-rule model from the vehicle, one
 //! nonlinear run and one validation case (the vehicle and its T-S model side by side,
 //! 5 s each at rtol 1e-10), and, with the `lmi` feature, the H∞ PDC synthesis (17 LMIs
-//! of order 18).
+//! of order 18, and the 137 of the all-pairs form).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use ridelab::fuzzy::takagi_sugeno::build;
@@ -89,6 +89,16 @@ fn ts(c: &mut Criterion) {
         };
         g.bench_function("synthesize_hinf_halfcar", |b| {
             b.iter(|| synthesize(&dts, black_box(&spec)).map(|d| d.gamma))
+        });
+        // The form a model with premise-dependent B takes: every rule's B scaled by
+        // 1 + 10⁻³·i, so no two agree and all 136 pair LMIs are listed (the half car's
+        // own B is common and needs only the 16 diagonal ones).
+        let mut pairs = dts.clone();
+        for (i, r) in pairs.rules.iter_mut().enumerate() {
+            r.b *= 1.0 + 1e-3 * i as f64;
+        }
+        g.bench_function("synthesize_hinf_halfcar_136_pairs", |b| {
+            b.iter(|| synthesize(&pairs, black_box(&spec)).map(|d| d.gamma))
         });
     }
     g.finish();

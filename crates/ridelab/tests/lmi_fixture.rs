@@ -180,3 +180,74 @@ fn clarabel_matches_cvxopt_on_every_fixture_case() {
         }
     }
 }
+
+/// A pair whose input matrices agree (B_i = B_j) is implied by its two diagonal LMIs
+/// (Υ_ij + Υ_ji = Υ_ii + Υ_jj), so it is not listed. Four rules whose B depends on the
+/// second premise only: 4 diagonal and the 4 cross LMIs between the two B classes, plus
+/// X ⪰ I. The design must meet all 10 pair conditions, the unlisted ones included
+/// (checked here from X and M_j = K_j X with plain matrix products), and its decay bound.
+#[test]
+fn pairs_with_equal_input_matrices_are_implied_and_not_listed() {
+    let a = |k: f64, c: f64| DMatrix::from_row_slice(2, 2, &[0.0, 1.0, k, -c]);
+    let b = |g: f64| DMatrix::from_row_slice(2, 1, &[0.0, g]);
+    let vertices = [
+        (a(1.0, 0.1), 1.0),
+        (a(1.0, 0.1), 2.0),
+        (a(-2.0, 0.5), 1.0),
+        (a(-2.0, 0.5), 2.0),
+    ];
+    let premise = |name: &str| Premise {
+        name: name.into(),
+        min: 0.0,
+        max: 1.0,
+    };
+    let ts = TsSystem {
+        states: vec!["x0".into(), "x1".into()],
+        inputs: vec!["u".into()],
+        disturbances: vec!["w".into()],
+        premises: vec![premise("p0"), premise("p1")],
+        rules: vertices
+            .iter()
+            .enumerate()
+            .map(|(i, (a, g))| Rule {
+                vertex: vec![(i >> 1) as u8, (i & 1) as u8],
+                a: a.clone(),
+                b: b(*g),
+                e: DMatrix::zeros(2, 1),
+            })
+            .collect(),
+    };
+    let spec = PdcSpec {
+        problem: PdcProblem::Stabilisation,
+        decay_rate: 0.5,
+        performance: None,
+        input_bound: None,
+        margin: None,
+        fixed_gamma: None,
+        refine_gamma: false,
+        state_scale: None,
+        settings: SdpSettings::default(),
+    };
+    let d = synthesize(&ts, &spec).expect("synthesis");
+    assert_eq!(d.status, PdcStatus::Feasible);
+    assert_eq!(d.n_lmis, 4 + 4 + 1, "{:?}", d.checks);
+    let listed: Vec<&str> = d.checks.iter().map(|c| c.name.as_str()).collect();
+    assert!(listed.contains(&"rules 0,1") && !listed.contains(&"rules 0,2"));
+    let x = d.x.as_ref().expect("X");
+    let m: Vec<DMatrix<f64>> = d.gains.iter().map(|k| k * x).collect();
+    let ups = |i: usize, j: usize| {
+        let q = &ts.rules[i].a * x + &ts.rules[i].b * &m[j];
+        &q + q.transpose() + x * (2.0 * spec.decay_rate)
+    };
+    for i in 0..4 {
+        for j in i..4 {
+            let s = if i == j {
+                ups(i, i)
+            } else {
+                ups(i, j) + ups(j, i)
+            };
+            let max = s.symmetric_eigenvalues().max();
+            assert!(max < 0.0, "pair ({i}, {j}): largest eigenvalue {max}");
+        }
+    }
+}

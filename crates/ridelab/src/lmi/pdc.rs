@@ -233,27 +233,25 @@ impl PdcStatus {
     }
 }
 
-/// Rule pairs (i, j), i ≤ j, in the order the LMIs are listed. When every rule has the
-/// same B (and the same D), the closed loop is exactly Σ_i h_i (A_i + B K_i) (because
-/// Σ_j h_j = 1), so the diagonal conditions suffice and the cross terms are not listed
-/// (Tanaka & Wang 2001, Thm 2.3 and its H∞ counterpart).
+/// Rule pairs (i, j), i ≤ j, in the order the LMIs are listed: every diagonal condition,
+/// and the cross condition of each pair whose input matrices differ. When B_i = B_j (and,
+/// for H∞, D_i = D_j), Υ_ij + Υ_ji = Υ_ii + Υ_jj (the sum takes A_i, A_j, B M_i and B M_j
+/// once each, and E, F and −γI alike), so the pair's LMI is the sum of two diagonal ones
+/// and adds nothing. With every B (and D) the same, the closed loop is exactly
+/// Σ_i h_i (A_i + B K_i) and only the diagonal remains (Tanaka & Wang 2001, Thm 2.3 and
+/// its H∞ counterpart); with every B different, all r(r+1)/2 pairs.
 fn pairs(ts: &TsSystem, spec: &PdcSpec) -> Vec<(usize, usize)> {
     let r = ts.rules.len();
-    if common_input_matrices(ts, spec) {
-        return (0..r).map(|i| (i, i)).collect();
-    }
-    (0..r).flat_map(|i| (i..r).map(move |j| (i, j))).collect()
-}
-
-/// Every B_i (and, for H∞, every D_i) equal.
-pub fn common_input_matrices(ts: &TsSystem, spec: &PdcSpec) -> bool {
-    let b0 = &ts.rules[0].b;
-    let same_b = ts.rules.iter().all(|r| &r.b == b0);
-    let same_d = match (spec.problem, &spec.performance) {
-        (PdcProblem::Hinf, Some(p)) => p.d.iter().all(|d| d == &p.d[0]),
-        _ => true,
+    let d = match (spec.problem, &spec.performance) {
+        (PdcProblem::Hinf, Some(p)) => Some(&p.d),
+        _ => None,
     };
-    same_b && same_d
+    let same_inputs =
+        |i: usize, j: usize| ts.rules[i].b == ts.rules[j].b && d.is_none_or(|d| d[i] == d[j]);
+    (0..r)
+        .flat_map(|i| (i..r).map(move |j| (i, j)))
+        .filter(|&(i, j)| i == j || !same_inputs(i, j))
+        .collect()
 }
 
 /// Checks the spec against the model; errors are located (`synthesis.*`).
@@ -621,12 +619,20 @@ pub fn synthesize(ts: &TsSystem, spec: &PdcSpec) -> Result<PdcDesign> {
     refine_gamma(ts, spec, d)
 }
 
+/// The H∞ refinement stops when the best verified γ is within this factor of a γ proven
+/// infeasible: the optimum is then certified to 0.5 %.
+const GAMMA_BRACKET: f64 = 1.005;
+
 /// H∞: the minimising solve can stop far above the optimum on badly conditioned models
 /// (γ should scale exactly with the output weights; on the study half car weights ×0.01
-/// gave 2.4·10⁴ instead of ≤ 10²), while feasibility at a fixed γ is well posed. So γ is
-/// bisected (geometric mean) between a proven-infeasible `lo` and the best verified `hi`
-/// until hi/lo ≤ 1.01 or 16 solves; only verified designs are kept, and `gamma_lower`
-/// is set only from proofs of infeasibility.
+/// gave 2.4·10⁴ instead of ≤ 10²), while feasibility at a fixed γ is well posed. So the
+/// minimised γ is first tested against γ/1.005: on a well-conditioned model that one
+/// solve proves it within [`GAMMA_BRACKET`] of the optimum (on the study half car the
+/// minimiser lands 0.3 % above it, and the plain bisection spent 9 solves to confirm
+/// that). Otherwise γ is bisected (geometric mean, starting from hi/4) between a
+/// proven-infeasible `lo` and the best verified `hi` until hi/lo ≤ [`GAMMA_BRACKET`] or 16
+/// solves; only verified designs are kept, and `gamma_lower` is set only from proofs of
+/// infeasibility.
 fn refine_gamma(ts: &TsSystem, spec: &PdcSpec, first: PdcDesign) -> Result<PdcDesign> {
     let Some(mut hi) = first.gamma.filter(|_| first.status == PdcStatus::Feasible) else {
         return Ok(first);
@@ -634,8 +640,10 @@ fn refine_gamma(ts: &TsSystem, spec: &PdcSpec, first: PdcDesign) -> Result<PdcDe
     let mut best = first;
     let mut lo = 0.0f64;
     let mut solves = 0;
-    while solves < 16 && (lo == 0.0 || hi / lo > 1.01) {
-        let mid = if lo == 0.0 {
+    while solves < 16 && (lo == 0.0 || hi / lo > GAMMA_BRACKET) {
+        let mid = if solves == 0 {
+            hi / GAMMA_BRACKET
+        } else if lo == 0.0 {
             hi / 4.0
         } else {
             (lo * hi).sqrt()
