@@ -262,7 +262,8 @@ def main():
     rk4_sets = [
         'simulation.integrator="rk4"',
         "simulation.step=1e-3",
-        "output={channels=[" + ", ".join(f'"{s}"' for s in states) + "]}",
+        # The states written and only their metrics: no model evaluation per sample.
+        "output={channels=[" + ", ".join(f'"{s}"' for s in states) + '], metrics="selected"}',
     ]
     ver = {}
 

@@ -18,7 +18,9 @@ struct Extremes {
 
 /// A [`SampleSink`] that keeps the samples to plot.
 pub struct PlotBuffer {
+    /// The channels kept, and their positions in an output sample.
     channels: Vec<Channel>,
+    columns: Vec<usize>,
     /// Samples per bucket (1: every sample kept as it is).
     bucket: usize,
     t: Vec<f64>,
@@ -34,6 +36,19 @@ pub struct PlotBuffer {
 impl PlotBuffer {
     /// A buffer for a run of `samples` output samples of `channels`.
     pub fn new(channels: &[Channel], samples: usize) -> Self {
+        let all: Vec<usize> = (0..channels.len()).collect();
+        Self::over(channels, &all, samples)
+    }
+
+    /// A buffer of the channels at `columns` (indices into `channels`) only
+    /// (`output.metrics = "selected"`).
+    pub fn over(channels: &[Channel], columns: &[usize], samples: usize) -> Self {
+        let columns: Vec<usize> = columns
+            .iter()
+            .copied()
+            .filter(|&k| k < channels.len())
+            .collect();
+        let kept: Vec<Channel> = columns.iter().map(|&k| channels[k].clone()).collect();
         // Two points (min and max) per bucket.
         let bucket = if samples <= PLOT_POINTS {
             1
@@ -41,10 +56,11 @@ impl PlotBuffer {
             samples.div_ceil(PLOT_POINTS / 2)
         };
         PlotBuffer {
-            channels: channels.to_vec(),
+            data: vec![Vec::new(); kept.len()],
+            channels: kept,
+            columns,
             bucket,
             t: Vec::new(),
-            data: vec![Vec::new(); channels.len()],
             first_t: 0.0,
             last_t: 0.0,
             count: 0,
@@ -100,22 +116,27 @@ impl PlotBuffer {
 
 impl SampleSink for PlotBuffer {
     fn sample(&mut self, t: f64, y: &[f64]) -> Result<()> {
+        let value = |k: usize| y.get(k).copied().unwrap_or(0.0);
         if self.bucket == 1 {
             self.t.push(t);
-            for (d, v) in self.data.iter_mut().zip(y) {
-                d.push(*v);
+            for (d, &k) in self.data.iter_mut().zip(&self.columns) {
+                d.push(value(k));
             }
             return Ok(());
         }
         if self.count == 0 {
             self.first_t = t;
             self.extremes.clear();
-            self.extremes.extend(y.iter().map(|&v| Extremes {
-                min: (v, 0),
-                max: (v, 0),
+            self.extremes.extend(self.columns.iter().map(|&k| Extremes {
+                min: (value(k), 0),
+                max: (value(k), 0),
             }));
         } else {
-            for (e, &v) in self.extremes.iter_mut().zip(y) {
+            for (e, v) in self
+                .extremes
+                .iter_mut()
+                .zip(self.columns.iter().map(|&k| value(k)))
+            {
                 if v < e.min.0 {
                     e.min = (v, self.count);
                 }
@@ -130,6 +151,9 @@ impl SampleSink for PlotBuffer {
             self.flush();
         }
         Ok(())
+    }
+    fn reads(&self) -> Option<Vec<usize>> {
+        Some(self.columns.clone())
     }
 }
 

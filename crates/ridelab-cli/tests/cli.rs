@@ -146,6 +146,55 @@ fn run_scenario(scenario: &str, out: &Path, extra: &[&str]) -> Output {
 
 // ---- run ------------------------------------------------------------------------------------
 
+/// `output.metrics = "selected"` on the random quarter car: metrics.json says so and holds
+/// the metrics of the selected channels only, each equal to the default run's; the plots
+/// and the PSDs are of those channels (no road channel selected: no psd.csv); a selection
+/// of states costs one right-hand side fewer per output sample. A misspelt scope is
+/// refused at its key with the allowed values.
+#[test]
+fn selected_metrics_cover_the_selected_channels_only() {
+    let dir = Scratch::new("run-selected");
+    let states = r#"output={channels=["body.heave", "body.heave_vel", "wheel.wheel", "wheel.wheel_vel"], metrics="selected"}"#;
+    ok(&run_scenario(RANDOM, &dir.join("all"), &[]), "run");
+    ok(
+        &run_scenario(RANDOM, &dir.join("sel"), &["--set", states]),
+        "run selected",
+    );
+    let all = read_json(&dir.join("all/metrics.json"));
+    let sel = read_json(&dir.join("sel/metrics.json"));
+    assert!(all.get("metrics_scope").is_none());
+    assert_eq!(sel["metrics_scope"], "selected");
+    let names: Vec<&String> = sel["metrics"].as_object().unwrap().keys().collect();
+    assert_eq!(
+        names.len(),
+        4 * 3,
+        "rms, peak, crest of 4 channels: {names:?}"
+    );
+    for (k, v) in sel["metrics"].as_object().unwrap() {
+        assert_eq!(v, &all["metrics"][k], "{k}");
+    }
+    assert!(dir.join("all/psd.csv").exists());
+    assert!(!dir.join("sel/psd.csv").exists());
+    let report = std::fs::read_to_string(dir.join("sel/report.html")).unwrap();
+    assert!(report.contains("Body motion") && !report.contains("Dynamic tyre force"));
+    let evals = |m: &Json| m["run"]["rhs_evals"].as_u64().unwrap();
+    let samples = read_csv(&dir.join("sel/timeseries.csv")).1.len() as u64;
+    assert_eq!(evals(&all) - evals(&sel), samples);
+
+    let bad = run_scenario(
+        RANDOM,
+        &dir.join("bad"),
+        &["--set", r#"output={metrics="some"}"#],
+    );
+    assert!(!bad.status.success());
+    let e = stderr(&bad);
+    assert!(
+        e.contains("output.metrics") && e.contains("all") && e.contains("selected"),
+        "{e}"
+    );
+    assert!(!dir.join("bad").exists());
+}
+
 #[test]
 fn run_writes_the_documented_outputs() {
     let dir = Scratch::new("run-outputs");

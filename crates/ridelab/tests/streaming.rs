@@ -179,3 +179,155 @@ fn the_csv_writer_holds_the_selected_decimated_samples_of_the_recording() {
         }
     }
 }
+
+/// Keeps the channels it says it reads ([`SampleSink::reads`]), and nothing else.
+struct KeepSome {
+    cols: Vec<usize>,
+    rows: Vec<Vec<f64>>,
+}
+
+impl SampleSink for KeepSome {
+    fn sample(&mut self, _t: f64, y: &[f64]) -> ridelab::Result<()> {
+        self.rows.push(self.cols.iter().map(|&k| y[k]).collect());
+        Ok(())
+    }
+    fn reads(&self) -> Option<Vec<usize>> {
+        Some(self.cols.clone())
+    }
+}
+
+/// On every shipped scenario: the channels a model says equal a state
+/// (`Plant::channel_state`) are, at every output sample, the bits the full evaluation
+/// gives them; a run whose sinks read only those copies them and evaluates the model at
+/// no output sample (the same steps, one right-hand side fewer per sample). Every body
+/// coordinate's displacement and velocity is among them.
+#[test]
+fn a_states_only_run_copies_the_states_and_evaluates_nothing_per_sample() {
+    let mut files = Vec::new();
+    common::tomls(&common::repo_root().join("studies"), &mut files);
+    let set = [("simulation.duration".to_string(), toml::Value::Float(0.6))];
+    let mut checked = 0;
+    for f in &files {
+        let Ok(s) = Scenario::from_file(f, &set) else {
+            continue;
+        };
+        let name = f.display();
+        let n_ch = s.model.channels().len();
+        let cols: Vec<usize> = (0..n_ch)
+            .filter(|&k| s.model.channel_state(k).is_some())
+            .collect();
+        let pos = |c: &str| s.model.channels().iter().position(|x| x.name == c);
+        if pos("body.heave").is_some() {
+            for c in ["body.heave", "body.heave_vel"] {
+                assert!(
+                    pos(c).is_some_and(|k| cols.contains(&k)),
+                    "{name}: {c} is a state channel"
+                );
+            }
+        }
+        let mut all = Keep::default();
+        let (st_all, _) = s.run_into(&mut all).expect("run");
+        let mut some = KeepSome {
+            cols: cols.clone(),
+            rows: Vec::new(),
+        };
+        let (st_some, _) = s.run_into(&mut some).expect("run");
+        assert_eq!(some.rows.len(), all.rows.len(), "{name}");
+        for (a, b) in all.rows.iter().zip(&some.rows) {
+            for (&k, v) in cols.iter().zip(b) {
+                assert_eq!(a[k].to_bits(), v.to_bits(), "{name}: channel {k}");
+            }
+        }
+        assert_eq!(st_all.steps, st_some.steps, "{name}");
+        assert_eq!(
+            st_all.rhs_evals - st_some.rhs_evals,
+            all.rows.len() as u64,
+            "{name}"
+        );
+        checked += 1;
+    }
+    assert!(checked >= 20, "only {checked} scenarios");
+}
+
+/// `output.metrics = "selected"`: metrics of the selected channels only, each the same
+/// bits as in the run with every channel, from the streamed and the in-memory path; a
+/// selection of states evaluates the model at no output sample.
+#[test]
+fn selected_metrics_are_those_of_the_full_run_for_the_selected_channels() {
+    let file = common::repo_root().join("studies/model-comparison/full-random.toml");
+    let set = |extra: &str| {
+        let mut v = vec![("simulation.duration".to_string(), toml::Value::Float(2.0))];
+        if !extra.is_empty() {
+            let t: toml::Table = toml::from_str(&format!("output = {extra}")).expect("toml");
+            v.push(("output".to_string(), t["output"].clone()));
+        }
+        v
+    };
+    let full = Scenario::from_file(&file, &set("")).expect("scenario");
+    let r_full = ridelab::study::execute_into(&full, &mut Keep::default()).expect("run");
+    for (sel, states_only) in [
+        (
+            r#"{ channels = ["body.heave", "body.heave_acc", "fl.tire_force"], metrics = "selected" }"#,
+            false,
+        ),
+        (
+            r#"{ channels = ["body.*", "*.wheel", "*.wheel_vel"], metrics = "selected" }"#,
+            false,
+        ),
+        (
+            r#"{ channels = ["body.heave", "body.pitch", "body.roll", "body.*_vel", "*.wheel", "*.wheel_vel"], metrics = "selected" }"#,
+            true,
+        ),
+    ] {
+        let s = Scenario::from_file(&file, &set(sel)).expect("scenario");
+        let cols = s.metric_channels.clone().expect("selected");
+        assert_eq!(cols, s.output.columns);
+        let mut nothing = KeepSome {
+            cols: Vec::new(),
+            rows: Vec::new(),
+        };
+        let r = ridelab::study::execute_into(&s, &mut nothing).expect("run");
+        let names: Vec<String> = s.model.channels().iter().map(|c| c.name.clone()).collect();
+        // A channel's own metrics, and a corner's lift-off fraction with its tyre force;
+        // the corner means where every corner is selected (compared below).
+        let covered = |metric: &str| {
+            cols.iter().any(|&k| {
+                let c = &names[k];
+                metric.starts_with(&format!("{c}."))
+                    || c.strip_suffix(".tire_force")
+                        .is_some_and(|id| metric == format!("{id}.lift_off_fraction"))
+            })
+        };
+        let own = |m: &&str| !m.starts_with("corner_mean.");
+        let expected: Vec<&str> = r_full
+            .metrics
+            .names()
+            .map(String::as_str)
+            .filter(|m| covered(m))
+            .collect();
+        assert_eq!(
+            r.metrics
+                .names()
+                .map(String::as_str)
+                .filter(own)
+                .collect::<Vec<_>>(),
+            expected,
+            "{sel}"
+        );
+        assert!(!expected.is_empty());
+        let means = r.metrics.names().map(String::as_str).filter(|m| !own(m));
+        for m in expected.iter().copied().chain(means) {
+            assert_eq!(
+                r.metrics.get(m).map(f64::to_bits),
+                r_full.metrics.get(m).map(f64::to_bits),
+                "{sel}: {m}"
+            );
+        }
+        let in_memory = ridelab::study::execute(&s).expect("run");
+        assert_eq!(in_memory.metrics, r.metrics, "{sel}");
+        // One evaluation fewer per output sample exactly when only states are read.
+        let samples = 2001;
+        let fewer = r_full.stats.rhs_evals - r.stats.rhs_evals;
+        assert_eq!(fewer, if states_only { samples } else { 0 }, "{sel}");
+    }
+}

@@ -45,7 +45,7 @@ impl TimeseriesFormat {
 /// The metrics.json document (docs/outputs.md).
 pub fn metrics_json(s: &Scenario, r: &StreamedRun) -> serde_json::Value {
     let st = r.stats;
-    json!({
+    let mut v = json!({
         "ridelab_version": env!("CARGO_PKG_VERSION"),
         "scenario": s.name,
         "seed": if s.uses_random || s.seed_given { json!(s.seed) } else { serde_json::Value::Null },
@@ -59,7 +59,12 @@ pub fn metrics_json(s: &Scenario, r: &StreamedRun) -> serde_json::Value {
             "rhs_evals": st.rhs_evals,
             "events": st.events,
         }
-    })
+    });
+    // Only with `output.metrics = "selected"`: the metrics cover the selected channels.
+    if s.metric_channels.is_some() {
+        v["metrics_scope"] = json!("selected");
+    }
+    v
 }
 
 /// One line for the terminal: what ran, how fast (`wall_time_s` of the simulation).
@@ -330,7 +335,10 @@ pub fn cmd(
     check_size(&s, &f, format, samples, &out.path)?;
     let stage = Staging::new(out)?;
     let channels = ridelab::sim::Plant::channels(&s.model);
-    let mut plots = PlotBuffer::new(channels, samples);
+    let mut plots = match &s.metric_channels {
+        Some(columns) => PlotBuffer::over(channels, columns, samples),
+        None => PlotBuffer::new(channels, samples),
+    };
     let mut writers = Writers::open(&s, &stage, format)?;
     // Random roads: the PSDs, from every output sample as the run streams.
     let mut psd = super::run_psd::RunPsd::for_scenario(&s, samples);

@@ -66,11 +66,16 @@ impl RunPsd {
         wanted.extend(corners.iter().map(|c| format!("{c}.tire_force")));
         let mut idx = Vec::new();
         let mut names = Vec::new();
+        // With `output.metrics = "selected"`, the PSDs of the selected channels only.
+        let covered = |j: &usize| s.metric_channels.as_ref().is_none_or(|c| c.contains(j));
         for w in wanted {
-            if let Some(j) = channels.iter().position(|c| c.name == w) {
+            if let Some(j) = channels.iter().position(|c| c.name == w).filter(covered) {
                 idx.push(j);
                 names.push((w, channels[j].unit.clone()));
             }
+        }
+        if idx.is_empty() {
+            return None;
         }
         let d = 1.0 / s.settings.output_rate;
         let welch = OnlineWelch::new(idx, d, len, 0.5).ok()?;

@@ -110,7 +110,9 @@ impl ChannelSums {
 pub struct OnlineMetrics {
     /// Samples seen (by `push_sample`; `push_column` counts the longest column).
     samples: u64,
+    /// The channels with metrics, and their positions in an output sample.
     channels: Vec<Channel>,
+    columns: Vec<usize>,
     sums: Vec<ChannelSums>,
     wk: Option<WeightingFilter>,
     dt: f64,
@@ -127,6 +129,33 @@ impl OnlineMetrics {
         dt: f64,
         duration: f64,
     ) -> Result<Self> {
+        let all: Vec<usize> = (0..channels.len()).collect();
+        Self::over(channels, &all, static_loads, dt, duration)
+    }
+
+    /// Sums for the channels at `columns` (indices into `channels`, each an output
+    /// sample's position) only: `output.metrics = "selected"`. The metrics of a channel
+    /// do not depend on the others, so each is the same bits as with every channel.
+    pub fn over(
+        all_channels: &[Channel],
+        columns: &[usize],
+        static_loads: &[(String, f64)],
+        dt: f64,
+        duration: f64,
+    ) -> Result<Self> {
+        let channels: Vec<Channel> = columns
+            .iter()
+            .filter_map(|&k| all_channels.get(k).cloned())
+            .collect();
+        if channels.len() != columns.len() {
+            return Err(Error::invalid(
+                "output.channels",
+                format!(
+                    "a metric column is beyond the model's {} channels",
+                    all_channels.len()
+                ),
+            ));
+        }
         let weighted = |c: &Channel| is_wk_weighted(&c.name);
         let wk = if channels.iter().any(weighted) {
             Some(WeightingFilter::new(Weighting::Wk, dt)?)
@@ -152,7 +181,8 @@ impl OnlineMetrics {
             .collect();
         Ok(OnlineMetrics {
             samples: 0,
-            channels: channels.to_vec(),
+            channels,
+            columns: columns.to_vec(),
             sums,
             wk,
             dt,
@@ -161,15 +191,19 @@ impl OnlineMetrics {
         })
     }
 
-    /// Adds one output sample: a value per channel, in channel order.
+    /// Adds one output sample: a value per channel of the model, in channel order (only
+    /// the columns with metrics are read).
     pub fn push_sample(&mut self, y: &[f64]) {
         self.samples += 1;
-        for (s, &x) in self.sums.iter_mut().zip(y) {
-            s.push(x, self.wk.as_ref(), self.dt);
+        for (s, &k) in self.sums.iter_mut().zip(&self.columns) {
+            if let Some(&x) = y.get(k) {
+                s.push(x, self.wk.as_ref(), self.dt);
+            }
         }
     }
 
-    /// Adds a run of samples of channel `j` (the same sums as sample by sample).
+    /// Adds a run of samples of the `j`-th channel with metrics (the same sums as sample
+    /// by sample).
     pub fn push_column(&mut self, j: usize, xs: &[f64]) {
         if let Some(s) = self.sums.get_mut(j) {
             for &x in xs {
@@ -268,6 +302,9 @@ impl SampleSink for OnlineMetrics {
     fn sample(&mut self, _t: f64, y: &[f64]) -> Result<()> {
         self.push_sample(y);
         Ok(())
+    }
+    fn reads(&self) -> Option<Vec<usize>> {
+        Some(self.columns.clone())
     }
 }
 

@@ -42,6 +42,16 @@ pub const WEIGHTED_CHANNELS: [&str; 2] = ["body.heave_acc", "seat.heave_acc"];
 ///
 /// `static_loads` pairs corner ids with static tyre loads (N), in corner order.
 pub fn summarize(rec: &Recording, static_loads: &[(String, f64)]) -> Result<Metrics> {
+    summarize_columns(rec, None, static_loads)
+}
+
+/// [`summarize`] of the channels at `columns` only (`None`: every channel), as a run with
+/// `output.metrics = "selected"` reports them.
+pub fn summarize_columns(
+    rec: &Recording,
+    columns: Option<&[usize]>,
+    static_loads: &[(String, f64)],
+) -> Result<Metrics> {
     if rec.t.len() < 2 {
         return Err(Error::invalid(
             "simulation",
@@ -54,9 +64,13 @@ pub fn summarize(rec: &Recording, static_loads: &[(String, f64)]) -> Result<Metr
     let dt = rec.t[1] - rec.t[0];
     // The streaming sums fed a channel at a time: one definition of every metric, for
     // recordings in memory and for runs that never hold their samples.
-    let mut online = OnlineMetrics::new(&rec.channels, static_loads, dt, rec.duration)?;
-    for (j, x) in rec.data.iter().enumerate() {
-        online.push_column(j, x);
+    let all: Vec<usize> = (0..rec.channels.len()).collect();
+    let columns = columns.unwrap_or(&all);
+    let mut online = OnlineMetrics::over(&rec.channels, columns, static_loads, dt, rec.duration)?;
+    for (j, &k) in columns.iter().enumerate() {
+        if let Some(x) = rec.data.get(k) {
+            online.push_column(j, x);
+        }
     }
     online.finish()
 }

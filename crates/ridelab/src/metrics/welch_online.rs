@@ -104,6 +104,9 @@ impl SampleSink for OnlineWelch {
         self.push(y);
         Ok(())
     }
+    fn reads(&self) -> Option<Vec<usize>> {
+        Some(self.channels.clone())
+    }
 }
 
 #[cfg(test)]

@@ -585,7 +585,9 @@ impl Iso8608Profile {
     fn hermite(&self, s: f64) -> (f64, f64) {
         let x = ((s - self.s_min) / self.ds).max(0.0);
         let last = self.heights.len() - 2;
-        let k = (x.floor() as usize).min(last);
+        // x ≥ 0, so truncation is floor (without the libm call `floor` is on x86-64's
+        // baseline: 15 % of an MR sedan run was in this function).
+        let k = (x as usize).min(last);
         let t = x - k as f64;
         let (z0, z1) = (self.heights[k], self.heights[k + 1]);
         let (m0, m1) = (self.slopes[k], self.slopes[k + 1]);

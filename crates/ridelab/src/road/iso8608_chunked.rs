@@ -184,7 +184,8 @@ impl ChunkedIso8608Profile {
     /// Height and slope inside [s_min, s_max]: one chunk, or two crossfaded.
     fn evaluate(&self, s: f64) -> (f64, f64) {
         let x = (s - self.s_min) / self.core;
-        let c = (x.floor().max(0.0) as usize).min(self.chunks - 1);
+        // Truncation of x ≥ 0 is floor, and x < 0 (or NaN) gives chunk 0 either way.
+        let c = (x.max(0.0) as usize).min(self.chunks - 1);
         let offset = s - (self.s_min + c as f64 * self.core);
         let half = 0.5 * self.crossfade;
         if c > 0 && offset < half {

@@ -50,6 +50,9 @@ pub struct Scenario {
     pub base_dir: PathBuf,
     /// What the time-series files hold (`[output]`: channels and decimation).
     pub output: OutputSelection,
+    /// The channels the metrics, plots and PSDs cover: `None` for every channel,
+    /// `Some(columns)` with `output.metrics = "selected"` (the columns of `output`).
+    pub metric_channels: Option<Vec<usize>>,
 }
 
 /// Parses TOML text into a tree; syntax errors become `Invalid` at path "(syntax)".
@@ -693,6 +696,8 @@ impl Scenario {
             .clone()
             .unwrap_or_else(|| default_name.to_string());
         let seed_given = spec.seed.is_some();
+        let metric_channels = (spec.output.metrics == Some(schema::MetricsScope::Selected))
+            .then(|| output.columns.clone());
         Ok(Self {
             name,
             tree: as_run,
@@ -704,6 +709,7 @@ impl Scenario {
             seed_given,
             design,
             base_dir: base_dir.to_path_buf(),
+            metric_channels,
             output,
         })
     }

@@ -33,8 +33,9 @@ pub struct ScenarioSpec {
     pub output: OutputSpec,
 }
 
-/// `[output]`: which channels the time-series files hold and how densely. The metrics
-/// always use every channel at every output sample (`simulation.output_rate`).
+/// `[output]`: which channels the time-series files hold and how densely, and whether the
+/// metrics cover every channel (the default) or the selected ones, at every output
+/// sample (`simulation.output_rate`).
 #[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct OutputSpec {
@@ -50,6 +51,22 @@ pub struct OutputSpec {
     /// disk space); a run whose files would be larger is refused before it starts.
     #[serde(default)]
     pub max_bytes: Option<f64>,
+    /// Which channels get metrics (metrics.json), plots and PSDs: `"all"` (default) or
+    /// `"selected"`, the channels of `channels`. A selection of states only (displacements,
+    /// velocities, element states) then costs no model evaluation per output sample.
+    #[serde(default)]
+    pub metrics: Option<MetricsScope>,
+}
+
+/// `output.metrics`: which channels the metrics, plots and PSDs of a run cover.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MetricsScope {
+    /// Every channel of the model (the output contract of docs/outputs.md).
+    #[default]
+    All,
+    /// The channels `[output] channels` selects.
+    Selected,
 }
 
 #[derive(Debug, Clone, Default, Deserialize, Serialize)]

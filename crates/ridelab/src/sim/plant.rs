@@ -40,6 +40,13 @@ pub trait Plant: Sync {
     fn channels(&self) -> &[Channel];
     /// Writes the channel values at (t, x, u) into `y`.
     fn outputs(&self, t: f64, x: &[f64], u: &[f64], y: &mut [f64]);
+    /// The state index whose value channel `k` always equals (a displacement or velocity
+    /// channel), or `None` (the default: the channel must be evaluated). A run whose
+    /// sinks read only such channels copies them from the state at each output sample
+    /// instead of calling [`Plant::outputs`].
+    fn channel_state(&self, _k: usize) -> Option<usize> {
+        None
+    }
     /// Times in (t0, t1) where f is not smooth in t (road edges, load-table knots).
     fn breakpoints(&self, t0: f64, t1: f64) -> Vec<f64>;
     /// The breakpoints in (t0, t1) where an input of f jumps (an abrupt road edge): the

@@ -79,14 +79,56 @@ struct Sampler<'s> {
     n: usize,
     k: usize,
     sink: &'s mut dyn SampleSink,
+    /// When every channel the sink reads equals a state (`Plant::channel_state`): the
+    /// (channel, state) pairs to copy instead of evaluating the plant's outputs.
+    copy: Option<Vec<(usize, usize)>>,
 }
 
-impl Sampler<'_> {
+impl<'s> Sampler<'s> {
+    fn new(rate: f64, n: usize, plant: &dyn Plant, sink: &'s mut dyn SampleSink) -> Self {
+        let copy = sink.reads().and_then(|read| {
+            read.iter()
+                .map(|&k| plant.channel_state(k).map(|j| (k, j)))
+                .collect()
+        });
+        Sampler {
+            rate,
+            n,
+            k: 0,
+            sink,
+            copy,
+        }
+    }
     fn time(&self, k: usize) -> f64 {
         k as f64 / self.rate
     }
+    /// The channels at (t, x, u) into `y`: copied from x when the sink reads states only,
+    /// else evaluated (counted as a right-hand-side evaluation).
+    fn fill(
+        &self,
+        plant: &dyn Plant,
+        (t, x, u): (f64, &[f64], &[f64]),
+        y: &mut [f64],
+        stats: &mut SolverStats,
+    ) {
+        match &self.copy {
+            Some(copy) => {
+                for &(k, j) in copy {
+                    y[k] = x[j];
+                }
+            }
+            None => {
+                plant.outputs(t, x, u, y);
+                stats.rhs_evals += 1;
+            }
+        }
+    }
     fn record(&mut self, t: f64, y: &[f64], names: &[super::Channel]) -> Result<()> {
-        if let Some(j) = y.iter().position(|v| !v.is_finite()) {
+        let bad = match &self.copy {
+            Some(copy) => copy.iter().map(|&(k, _)| k).find(|&k| !y[k].is_finite()),
+            None => y.iter().position(|v| !v.is_finite()),
+        };
+        if let Some(j) = bad {
             return Err(Error::Diverged {
                 t,
                 state: names[j].name.clone(),
@@ -333,8 +375,8 @@ impl<'a> Runner<'a> {
             self.sample_controller()?;
             if let Some(s) = sampler.as_deref_mut() {
                 while s.k < s.n && same(s.time(s.k), self.t) {
-                    self.plant.outputs(self.t, &self.x, &self.u, &mut self.y);
-                    self.stats.rhs_evals += 1;
+                    let at = (self.t, &self.x[..], &self.u[..]);
+                    s.fill(self.plant, at, &mut self.y, &mut self.stats);
                     s.record(self.t, &self.y, self.plant.channels())?;
                 }
             }
@@ -410,8 +452,7 @@ impl<'a> Runner<'a> {
                         break;
                     }
                     self.stepper.dense().eval(ts, &mut self.xs);
-                    plant.outputs(ts, &self.xs, &self.u, &mut self.y);
-                    self.stats.rhs_evals += 1;
+                    s.fill(plant, (ts, &self.xs, &self.u), &mut self.y, &mut self.stats);
                     s.record(ts, &self.y, plant.channels())?;
                 }
             }
@@ -501,7 +542,10 @@ impl<'a> Runner<'a> {
 
     /// Runs from t = 0 to `settings.duration` and hands every output sample (all
     /// channels at `settings.output_rate`, t = 0 included) to `sink` as it is produced:
-    /// memory does not grow with the duration. Returns the solver statistics.
+    /// memory does not grow with the duration. When every channel the sink reads
+    /// ([`SampleSink::reads`]) equals a state ([`Plant::channel_state`]), the samples are
+    /// copied from the state and the plant's outputs are never evaluated for them (the
+    /// unread entries are unspecified). Returns the solver statistics.
     pub fn run_into(
         plant: &'a dyn Plant,
         controller: &'a mut dyn Controller,
@@ -511,14 +555,8 @@ impl<'a> Runner<'a> {
         validate_settings(settings)?;
         let n_out = output_samples(settings)?;
         let mut r = Runner::new(plant, controller, settings.method, settings.duration)?;
-        let mut sampler = Sampler {
-            rate: settings.output_rate,
-            n: n_out,
-            k: 0,
-            sink,
-        };
-        plant.outputs(0.0, &r.x, &r.u, &mut r.y);
-        r.stats.rhs_evals += 1;
+        let mut sampler = Sampler::new(settings.output_rate, n_out, plant, sink);
+        sampler.fill(plant, (0.0, &r.x, &r.u), &mut r.y, &mut r.stats);
         sampler.record(0.0, &r.y, plant.channels())?;
         let last = sampler.time(n_out - 1);
         r.advance_sampled(last, &mut Some(&mut sampler))?;

@@ -1,5 +1,6 @@
 //! Which channels a run's time-series files hold, and how densely (`[output]` of a
-//! scenario). Metrics are not affected: they use every channel at every output sample.
+//! scenario). Metrics use every channel at every output sample unless the scenario says
+//! `output.metrics = "selected"` (`Scenario::metric_channels`).
 
 use super::Channel;
 use crate::error::{Error, Result};

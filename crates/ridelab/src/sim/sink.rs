@@ -10,6 +10,28 @@ use crate::error::Result;
 pub trait SampleSink {
     /// One output sample: time t (s) and the channel values `y` (channel units).
     fn sample(&mut self, t: f64, y: &[f64]) -> Result<()>;
+
+    /// The channels this sink reads, as indices in the plant's channel order, or `None`
+    /// for every channel (the default). When the sinks of a run read only channels that
+    /// equal a state ([`super::Plant::channel_state`]), the runner fills those from the
+    /// state and evaluates nothing else; the entries of `y` that no sink reads are then
+    /// unspecified (finite).
+    fn reads(&self) -> Option<Vec<usize>> {
+        None
+    }
+}
+
+/// The union of what several sinks read, sorted (`None` if any reads every channel).
+pub fn union_of_reads<'a>(
+    sinks: impl IntoIterator<Item = &'a dyn SampleSink>,
+) -> Option<Vec<usize>> {
+    let mut all = Vec::new();
+    for s in sinks {
+        all.extend(s.reads()?);
+    }
+    all.sort_unstable();
+    all.dedup();
+    Some(all)
 }
 
 /// Several sinks fed the same samples, in order (metrics, files, a plot buffer).
@@ -21,6 +43,9 @@ impl SampleSink for Fanout<'_> {
             s.sample(t, y)?;
         }
         Ok(())
+    }
+    fn reads(&self) -> Option<Vec<usize>> {
+        union_of_reads(self.0.iter().map(|s| &**s as &dyn SampleSink))
     }
 }
 

@@ -82,6 +82,9 @@ impl<W: Write> SampleSink for TimeseriesCsv<W> {
             .write_all(self.line.as_bytes())
             .map_err(|e| io_error(&self.label, e))
     }
+    fn reads(&self) -> Option<Vec<usize>> {
+        Some(self.selection.columns.clone())
+    }
 }
 
 /// `timeseries.parquet`: column `t` then the selected channels, Float64, each field's
@@ -190,6 +193,9 @@ impl<W: Write + Send> SampleSink for TimeseriesParquet<W> {
             self.write_chunk()?;
         }
         Ok(())
+    }
+    fn reads(&self) -> Option<Vec<usize>> {
+        Some(self.selection.columns.clone())
     }
 }
 

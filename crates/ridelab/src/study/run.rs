@@ -43,7 +43,11 @@ pub fn execute(s: &Scenario) -> Result<RunResult> {
     let start = Instant::now();
     let (recording, controller) = s.run_with_report()?;
     let wall_time_s = start.elapsed().as_secs_f64();
-    let metrics = crate::metrics::summary::summarize(&recording, &static_loads(s))?;
+    let metrics = crate::metrics::summary::summarize_columns(
+        &recording,
+        s.metric_channels.as_deref(),
+        &static_loads(s),
+    )?;
     Ok(RunResult {
         recording,
         controller,
@@ -61,8 +65,8 @@ pub struct StreamedRun {
     pub duration: f64,
     /// What the controller reported about the run.
     pub controller: Vec<(String, f64)>,
-    /// Every metric, computed online from every output sample (the same bits as
-    /// [`execute`]'s).
+    /// Every metric (of the selected channels with `output.metrics = "selected"`),
+    /// computed online from every output sample (the same bits as [`execute`]'s).
     pub metrics: Metrics,
     /// Wall time of the simulation and its online metrics (s): what the real-time factor
     /// is of, comparable with [`RunResult::wall_time_s`].
@@ -80,12 +84,17 @@ impl StreamedRun {
 
 /// Runs a built scenario once, handing every output sample to `sink` (file writers, a
 /// plot buffer) and to the online metrics as it is produced: memory does not grow with
-/// the duration.
+/// the duration. When `sink` and the metrics read only channels that equal a state
+/// ([`SampleSink::reads`], `output.metrics = "selected"`), no output sample evaluates
+/// the model.
 pub fn execute_into(s: &Scenario, sink: &mut dyn SampleSink) -> Result<StreamedRun> {
     let start = Instant::now();
     let dt = 1.0 / s.settings.output_rate;
     let channels = crate::sim::Plant::channels(&s.model);
-    let mut metrics = OnlineMetrics::new(channels, &static_loads(s), dt, s.settings.duration)?;
+    let all: Vec<usize> = (0..channels.len()).collect();
+    let columns = s.metric_channels.as_deref().unwrap_or(&all);
+    let mut metrics =
+        OnlineMetrics::over(channels, columns, &static_loads(s), dt, s.settings.duration)?;
     let mut timed = Timed {
         inner: sink,
         seconds: 0.0,
@@ -118,5 +127,8 @@ impl SampleSink for Timed<'_> {
         let r = self.inner.sample(t, y);
         self.seconds += start.elapsed().as_secs_f64();
         r
+    }
+    fn reads(&self) -> Option<Vec<usize>> {
+        self.inner.reads()
     }
 }

@@ -44,6 +44,37 @@ impl Plant for VehicleModel {
             y,
         );
     }
+    /// The channels that are a state itself: the displacements q and velocities q̇ of
+    /// the body coordinates (flat slots 0..nq and MAX_Q..MAX_Q + nq, which
+    /// `outputs_explicit` copies from x), the element states, and each wheel's
+    /// `<c>.wheel` / `<c>.wheel_vel` (its q and q̇, `evaluate`) except on a McPherson
+    /// corner, whose wheel point moves on the arm.
+    fn channel_state(&self, k: usize) -> Option<usize> {
+        let nq = self.lay.nq;
+        let j = match *self.outs.get(k)? {
+            Out::State(j) => return Some(j),
+            Out::Flat(j) => j,
+        };
+        if j < nq {
+            return Some(j);
+        }
+        if (MAX_Q..MAX_Q + nq).contains(&j) {
+            return Some(nq + j - MAX_Q);
+        }
+        if self.mcp.is_some() {
+            return None;
+        }
+        (0..self.vehicle.corners.len()).find_map(|i| {
+            let w = self.lay.wheel(i);
+            if j == flat_corner(i, Cq::Wheel) {
+                Some(w)
+            } else if j == flat_corner(i, Cq::WheelVel) {
+                Some(nq + w)
+            } else {
+                None
+            }
+        })
+    }
     /// The instants at which some wheel crosses an abrupt edge. Crossings closer than
     /// the Runner's "same instant" (1e-9 s, relative above 1 s) form one instant, named by
     /// its first time: [`Plant::apply_jump`] at that time applies all of them, once.
