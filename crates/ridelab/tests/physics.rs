@@ -428,3 +428,61 @@ fn fade_in_zero_keeps_the_raw_profile_and_csv_tracks_read_their_own_columns() {
     );
     let _ = std::fs::remove_file(&file);
 }
+
+/// `VehicleModel::travel_at` (what the T-S premises read at every right-hand side) is
+/// the travel and travel rate the whole model computes, bit for bit, on every shipped
+/// scenario at scattered states; `None` exactly for the McPherson corner.
+#[test]
+fn the_travel_shortcut_is_the_models_travel_bit_for_bit() {
+    let mut files = Vec::new();
+    tomls(&repo_root().join("studies"), &mut files);
+    let mut checked = 0;
+    for f in &files {
+        let Ok(s) = ridelab::scenario::Scenario::from_file(f, &[]) else {
+            continue;
+        };
+        let m = &s.model;
+        let n = m.state_names().len();
+        let names: Vec<&str> = m.channels().iter().map(|c| c.name.as_str()).collect();
+        for k in 0..5u32 {
+            // Deterministic scattered states (centimetres, and units for rates).
+            let x: Vec<f64> = (0..n)
+                .map(|j| ((j as f64 + 1.0) * (f64::from(k) + 0.37)).sin() * 0.03)
+                .collect();
+            let u = vec![0.0; m.n_commands()];
+            let mut y = vec![0.0; names.len()];
+            m.outputs(0.0, &x, &u, &mut y);
+            for (i, c) in m.vehicle.corners.iter().enumerate() {
+                let at = |suffix: &str| {
+                    let p = names
+                        .iter()
+                        .position(|c2| *c2 == format!("{}.{suffix}", c.id));
+                    p.map(|p| y[p])
+                };
+                match m.travel_at(i, &x) {
+                    Some((d, dv)) => {
+                        assert_eq!(
+                            Some(d.to_bits()),
+                            at("travel").map(f64::to_bits),
+                            "{}",
+                            f.display()
+                        );
+                        assert_eq!(
+                            Some(dv.to_bits()),
+                            at("travel_vel").map(f64::to_bits),
+                            "{}",
+                            f.display()
+                        );
+                    }
+                    None => assert!(
+                        names.iter().any(|c| c.ends_with(".camber")),
+                        "{}",
+                        f.display()
+                    ),
+                }
+            }
+        }
+        checked += 1;
+    }
+    assert!(checked >= 20, "only {checked} scenarios");
+}

@@ -626,24 +626,21 @@ impl VehicleTs {
     /// θ at the vehicle state `x` (all the vehicle's states) into `theta`, allocating
     /// nothing: the form the T-S plant calls at every right-hand-side evaluation.
     pub fn premises_into(&self, x: &[f64], theta: &mut [f64]) {
-        let mut ev = Eval::default();
-        let nc = self.model.vehicle.corners.len();
-        // One command at most per corner (`VehicleModel`).
-        let u = [0.0; crate::vehicle::model::MAX_CORNERS];
-        let road = [(0.0, 0.0); crate::vehicle::model::MAX_CORNERS];
-        self.model.evaluate(
-            x,
-            &u[..self.inputs.len()],
-            &road[..nc],
-            [0.0; 3],
-            &mut ev,
-            None,
-        );
+        // The premises read each damper's travel and rate, and its own states: the
+        // travel alone (`VehicleModel::travel_at`, the same bits as `evaluate`), not the
+        // whole model, except on a corner that has no such shortcut.
+        let mut ev: Option<Eval> = None;
         for d in &self.dampers {
-            let ce = &ev.corner[d.corner];
+            let (travel, travel_vel) = match self.model.travel_at(d.corner, x) {
+                Some(t) => t,
+                None => {
+                    let ce = &ev.get_or_insert_with(|| self.evaluated(x)).corner[d.corner];
+                    (ce.travel, ce.travel_vel)
+                }
+            };
             let input = ElementInput {
-                travel: ce.travel,
-                travel_vel: ce.travel_vel,
+                travel,
+                travel_vel,
                 command: 0.0,
             };
             let mut s = [0.0; MAX_ELEMENT_STATES];
@@ -658,6 +655,24 @@ impl VehicleTs {
                 );
             }
         }
+    }
+
+    /// The whole vehicle evaluated at state `x` with no command, road or load.
+    fn evaluated(&self, x: &[f64]) -> Eval {
+        let mut ev = Eval::default();
+        let nc = self.model.vehicle.corners.len();
+        // One command at most per corner (`VehicleModel`).
+        let u = [0.0; crate::vehicle::model::MAX_CORNERS];
+        let road = [(0.0, 0.0); crate::vehicle::model::MAX_CORNERS];
+        self.model.evaluate(
+            x,
+            &u[..self.inputs.len()],
+            &road[..nc],
+            [0.0; 3],
+            &mut ev,
+            None,
+        );
+        ev
     }
 
     /// The vehicle state at the T-S state x̃ into `full` (as [`VehicleTs::vehicle_state`],

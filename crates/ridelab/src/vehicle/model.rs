@@ -286,10 +286,8 @@ impl VehicleModel {
         for (i, c) in self.vehicle.corners.iter().enumerate() {
             let e = &mut ev.corner[i];
             let w = lay.wheel(i);
-            e.body = q[0] + c.x * pitch + c.y * roll;
-            e.body_vel = v[0] + c.x * pitch_v + c.y * roll_v;
-            e.wheel = q[w];
-            e.wheel_vel = v[w];
+            [e.body, e.body_vel, e.wheel, e.wheel_vel] =
+                corner_points(c, q, v, w, [pitch, roll, pitch_v, roll_v]);
             e.travel = e.body - e.wheel;
             e.travel_vel = e.body_vel - e.wheel_vel;
             e.road = road[i].0;
@@ -378,6 +376,29 @@ impl VehicleModel {
                 }
             }
         }
+    }
+
+    /// Suspension travel Δ = z_c − z_u (m) and its rate Δ̇ (m/s) of corner `i` at state
+    /// `x`, the bits `evaluate` gives them, without evaluating anything else (what a T-S
+    /// premise reads at every right-hand side). `None` on a McPherson corner, whose
+    /// wheel point moves on the arm, and for an unknown corner.
+    pub fn travel_at(&self, i: usize, x: &[f64]) -> Option<(f64, f64)> {
+        if self.mcp.is_some() {
+            return None;
+        }
+        let c = self.vehicle.corners.get(i)?;
+        let lay = &self.lay;
+        let nq = lay.nq;
+        let (q, v) = (&x[..nq], &x[nq..2 * nq]);
+        let at = |j: Option<usize>, s: &[f64]| j.map_or(0.0, |j| s[j]);
+        let angles = [
+            at(lay.pitch, q),
+            at(lay.roll, q),
+            at(lay.pitch, v),
+            at(lay.roll, v),
+        ];
+        let [body, body_vel, wheel, wheel_vel] = corner_points(c, q, v, lay.wheel(i), angles);
+        Some((body - wheel, body_vel - wheel_vel))
     }
 
     /// `evaluate` with the road and loads at time t (what integration sees).
@@ -507,4 +528,22 @@ impl VehicleModel {
     pub fn wheel_positions(&self) -> &[(f64, Side)] {
         &self.wheels
     }
+}
+
+/// Corner `c`'s body point and wheel, displacement and velocity, from the generalised
+/// coordinates q, q̇ (wheel coordinate `w`) and the body's `[θ, φ, θ̇, φ̇]`:
+/// z_c = z + x_c θ + y_c φ (small angles), ż_c likewise, z_u = q_w (docs/models.md §2).
+fn corner_points(
+    c: &super::Corner,
+    q: &[f64],
+    v: &[f64],
+    w: usize,
+    [pitch, roll, pitch_v, roll_v]: [f64; 4],
+) -> [f64; 4] {
+    [
+        q[0] + c.x * pitch + c.y * roll,
+        v[0] + c.x * pitch_v + c.y * roll_v,
+        q[w],
+        v[w],
+    ]
 }
