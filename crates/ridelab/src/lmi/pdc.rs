@@ -623,16 +623,22 @@ pub fn synthesize(ts: &TsSystem, spec: &PdcSpec) -> Result<PdcDesign> {
 /// infeasible: the optimum is then certified to 0.5 %.
 const GAMMA_BRACKET: f64 = 1.005;
 
+/// The first downward probes of the H∞ refinement, as divisors of the best verified γ:
+/// the minimiser is usually within a few per cent of the optimum (the bench half car's
+/// 0.3 %, the study half car's 9.6 %, where Clarabel stops "almost solved"), and only a
+/// badly conditioned model needs the steps of 4 that follow.
+const PROBE_LADDER: [f64; 3] = [GAMMA_BRACKET, 1.05, 1.25];
+
 /// H∞: the minimising solve can stop far above the optimum on badly conditioned models
 /// (γ should scale exactly with the output weights; on the study half car weights ×0.01
 /// gave 2.4·10⁴ instead of ≤ 10²), while feasibility at a fixed γ is well posed. So the
-/// minimised γ is first tested against γ/1.005: on a well-conditioned model that one
-/// solve proves it within [`GAMMA_BRACKET`] of the optimum (on the study half car the
-/// minimiser lands 0.3 % above it, and the plain bisection spent 9 solves to confirm
-/// that). Otherwise γ is bisected (geometric mean, starting from hi/4) between a
-/// proven-infeasible `lo` and the best verified `hi` until hi/lo ≤ [`GAMMA_BRACKET`] or 16
-/// solves; only verified designs are kept, and `gamma_lower` is set only from proofs of
-/// infeasibility.
+/// minimised γ is first tested against γ/1.005: when the minimiser landed within 0.5 %
+/// of the optimum that one solve proves it (the bench half car: 0.3 % above; a plain
+/// bisection from γ/4 spent 9 solves to confirm that). While no γ is proven infeasible
+/// the probes go down a ladder, [`PROBE_LADDER`] and then γ/4 each time, and from the
+/// first infeasible one γ is bisected (geometric mean) between it (`lo`) and the best
+/// verified `hi` until hi/lo ≤ [`GAMMA_BRACKET`] or 16 solves. Only verified designs
+/// are kept, and `gamma_lower` is set only from proofs of infeasibility.
 fn refine_gamma(ts: &TsSystem, spec: &PdcSpec, first: PdcDesign) -> Result<PdcDesign> {
     let Some(mut hi) = first.gamma.filter(|_| first.status == PdcStatus::Feasible) else {
         return Ok(first);
@@ -640,11 +646,10 @@ fn refine_gamma(ts: &TsSystem, spec: &PdcSpec, first: PdcDesign) -> Result<PdcDe
     let mut best = first;
     let mut lo = 0.0f64;
     let mut solves = 0;
+    let mut ladder = PROBE_LADDER.into_iter();
     while solves < 16 && (lo == 0.0 || hi / lo > GAMMA_BRACKET) {
-        let mid = if solves == 0 {
-            hi / GAMMA_BRACKET
-        } else if lo == 0.0 {
-            hi / 4.0
+        let mid = if lo == 0.0 {
+            hi / ladder.next().unwrap_or(4.0)
         } else {
             (lo * hi).sqrt()
         };
