@@ -280,7 +280,7 @@ fn selected_metrics_are_those_of_the_full_run_for_the_selected_channels() {
         ),
     ] {
         let s = Scenario::from_file(&file, &set(sel)).expect("scenario");
-        let cols = s.metric_channels.clone().expect("selected");
+        let cols = s.metric_channels().expect("selected").to_vec();
         assert_eq!(cols, s.output.columns);
         let mut nothing = KeepSome {
             cols: Vec::new(),

@@ -61,7 +61,7 @@ pub fn metrics_json(s: &Scenario, r: &StreamedRun) -> serde_json::Value {
         }
     });
     // Only with `output.metrics = "selected"`: the metrics cover the selected channels.
-    if s.metric_channels.is_some() {
+    if s.metric_channels().is_some() {
         v["metrics_scope"] = json!("selected");
     }
     v
@@ -335,7 +335,7 @@ pub fn cmd(
     check_size(&s, &f, format, samples, &out.path)?;
     let stage = Staging::new(out)?;
     let channels = ridelab::sim::Plant::channels(&s.model);
-    let mut plots = match &s.metric_channels {
+    let mut plots = match s.metric_channels() {
         Some(columns) => PlotBuffer::over(channels, columns, samples),
         None => PlotBuffer::new(channels, samples),
     };

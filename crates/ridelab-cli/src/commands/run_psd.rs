@@ -67,7 +67,7 @@ impl RunPsd {
         let mut idx = Vec::new();
         let mut names = Vec::new();
         // With `output.metrics = "selected"`, the PSDs of the selected channels only.
-        let covered = |j: &usize| s.metric_channels.as_ref().is_none_or(|c| c.contains(j));
+        let covered = |j: &usize| s.metric_channels().is_none_or(|c| c.contains(j));
         for w in wanted {
             if let Some(j) = channels.iter().position(|c| c.name == w).filter(covered) {
                 idx.push(j);

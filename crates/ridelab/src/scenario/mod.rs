@@ -50,9 +50,6 @@ pub struct Scenario {
     pub base_dir: PathBuf,
     /// What the time-series files hold (`[output]`: channels and decimation).
     pub output: OutputSelection,
-    /// The channels the metrics, plots and PSDs cover: `None` for every channel,
-    /// `Some(columns)` with `output.metrics = "selected"` (the columns of `output`).
-    pub metric_channels: Option<Vec<usize>>,
 }
 
 /// Parses TOML text into a tree; syntax errors become `Invalid` at path "(syntax)".
@@ -527,6 +524,13 @@ fn normalise_profiles(tree: &mut Value) -> Vec<(String, String)> {
 }
 
 impl Scenario {
+    /// The channels the metrics, plots and PSDs cover: `None` for every channel, the
+    /// columns of `output` with `output.metrics = "selected"`.
+    pub fn metric_channels(&self) -> Option<&[usize]> {
+        (self.spec.output.metrics == Some(schema::MetricsScope::Selected))
+            .then_some(&self.output.columns[..])
+    }
+
     /// Loads a scenario file, applying `overrides` (path = value) after the preset.
     pub fn from_file(file: &Path, overrides: &[(String, Value)]) -> Result<Self> {
         let tree = read_tree(file)?;
@@ -696,8 +700,6 @@ impl Scenario {
             .clone()
             .unwrap_or_else(|| default_name.to_string());
         let seed_given = spec.seed.is_some();
-        let metric_channels = (spec.output.metrics == Some(schema::MetricsScope::Selected))
-            .then(|| output.columns.clone());
         Ok(Self {
             name,
             tree: as_run,
@@ -709,7 +711,6 @@ impl Scenario {
             seed_given,
             design,
             base_dir: base_dir.to_path_buf(),
-            metric_channels,
             output,
         })
     }

@@ -21,19 +21,6 @@ pub trait SampleSink {
     }
 }
 
-/// The union of what several sinks read, sorted (`None` if any reads every channel).
-pub fn union_of_reads<'a>(
-    sinks: impl IntoIterator<Item = &'a dyn SampleSink>,
-) -> Option<Vec<usize>> {
-    let mut all = Vec::new();
-    for s in sinks {
-        all.extend(s.reads()?);
-    }
-    all.sort_unstable();
-    all.dedup();
-    Some(all)
-}
-
 /// Several sinks fed the same samples, in order (metrics, files, a plot buffer).
 pub struct Fanout<'a>(pub Vec<&'a mut dyn SampleSink>);
 
@@ -44,8 +31,15 @@ impl SampleSink for Fanout<'_> {
         }
         Ok(())
     }
+    /// The union of what the sinks read, sorted (`None` if any reads every channel).
     fn reads(&self) -> Option<Vec<usize>> {
-        union_of_reads(self.0.iter().map(|s| &**s as &dyn SampleSink))
+        let mut all = Vec::new();
+        for s in &self.0 {
+            all.extend(s.reads()?);
+        }
+        all.sort_unstable();
+        all.dedup();
+        Some(all)
     }
 }
 

@@ -45,7 +45,7 @@ pub fn execute(s: &Scenario) -> Result<RunResult> {
     let wall_time_s = start.elapsed().as_secs_f64();
     let metrics = crate::metrics::summary::summarize_columns(
         &recording,
-        s.metric_channels.as_deref(),
+        s.metric_channels(),
         &static_loads(s),
     )?;
     Ok(RunResult {
@@ -92,7 +92,7 @@ pub fn execute_into(s: &Scenario, sink: &mut dyn SampleSink) -> Result<StreamedR
     let dt = 1.0 / s.settings.output_rate;
     let channels = crate::sim::Plant::channels(&s.model);
     let all: Vec<usize> = (0..channels.len()).collect();
-    let columns = s.metric_channels.as_deref().unwrap_or(&all);
+    let columns = s.metric_channels().unwrap_or(&all);
     let mut metrics =
         OnlineMetrics::over(channels, columns, &static_loads(s), dt, s.settings.duration)?;
     let mut timed = Timed {
